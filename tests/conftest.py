@@ -1,0 +1,22 @@
+"""Shared fixtures: the real data the tests run on."""
+
+from pathlib import Path
+
+import pytest
+
+CMU_DIR = Path("/usr/share/assimp/models/BVH")
+
+
+@pytest.fixture(scope="session")
+def cmu_dir():
+    """The CMU and Boxing BVH files of Debian's assimp-testmodels (.ci/run installs the package)."""
+    if not (CMU_DIR / "01_01.bvh").is_file():
+        pytest.fail(f"{CMU_DIR} is missing: install Debian's assimp-testmodels (apt-get install assimp-testmodels)")
+    return CMU_DIR
+
+
+@pytest.fixture(scope="session")
+def dance_a():
+    import workbench as wb
+
+    return wb.load_motion("deepmimic:dance_a")

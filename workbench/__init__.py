@@ -1,0 +1,26 @@
+"""Puppeteering workbench: interactive control of an artificial dancer.
+
+>>> import workbench as wb
+>>> motion = wb.load_motion("deepmimic:dance_a")
+"""
+
+from .core import (
+    COMMON_NAMES,
+    FPS,
+    Motion,
+    MotionFileError,
+    Skeleton,
+    SkeletonError,
+    StreamBlender,
+    WorkbenchError,
+    blend_sequences,
+    forward_kinematics,
+    forward_kinematics_with_rotations,
+    hann_window,
+    load_motion,
+    resample_by_time,
+    save_bvh,
+)
+from .core import quat
+
+__version__ = "0.1.0"

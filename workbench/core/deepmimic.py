@@ -1,0 +1,160 @@
+"""DeepMimic humanoid clips, the bundled default data, read from the installed ``pybullet_data``.
+
+A clip is JSON ``{"Loop", "Frames"}``; each frame is 44 floats: the time to the next frame, root
+position (m, +Y up), root rotation (w, x, y, z), then the joints of `FRAME_LAYOUT`: spherical joints as
+quaternions, knees and elbows as one angle (radians) about their URDF axis (local +Z). The skeleton comes
+from ``humanoid/humanoid.urdf``, scaled by 0.25 as DeepMimic does. Clips: DeepMimic, Peng et al. 2018.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from .errors import MotionFileError
+from .quat import quat_from_axis_angle
+from .skeleton import Skeleton
+
+URDF_SCALE = 0.25
+#: (joint, number of values) after the root, in the order the 44-float frame stores them
+FRAME_LAYOUT = (
+    ("chest", 4), ("neck", 4),
+    ("right_hip", 4), ("right_knee", 1), ("right_ankle", 4), ("right_shoulder", 4), ("right_elbow", 1),
+    ("left_hip", 4), ("left_knee", 1), ("left_ankle", 4), ("left_shoulder", 4), ("left_elbow", 1),
+)  # fmt: skip
+FRAME_WIDTH = 1 + 3 + 4 + sum(n for _, n in FRAME_LAYOUT)
+PREFIX = "deepmimic:"
+
+
+def data_path() -> Path:
+    import pybullet_data
+
+    return Path(pybullet_data.getDataPath())
+
+
+def bundled_clips() -> dict[str, Path]:
+    """Bundled humanoid clip names (``dance_a``, ``walker/turn_left0``, ...) and their files."""
+    motions = data_path() / "data" / "motions"
+    clips = {p.stem.removeprefix("humanoid3d_"): p for p in sorted(motions.glob("humanoid3d_*.txt"))}
+    clips.update({f"walker/{p.stem}": p for p in sorted((motions / "walker").glob("*.txt"))})
+    return clips
+
+
+def bundled_clip_path(name: str) -> Path:
+    """File of a bundled clip given as ``deepmimic:dance_a`` or ``dance_a``."""
+    clips = bundled_clips()
+    key = name.removeprefix(PREFIX)
+    if key not in clips:
+        raise MotionFileError(name, f"no bundled clip of that name; bundled: {', '.join(PREFIX + c for c in clips)}")
+    return clips[key]
+
+
+@functools.lru_cache(maxsize=None)
+def humanoid_skeleton(urdf_path: str | None = None) -> tuple[Skeleton, dict[str, np.ndarray]]:
+    """The humanoid skeleton from its URDF, in cm, and the axis of each revolute joint.
+
+    Joints are ordered depth first, as a BVH file would hold them. Fixed URDF joints (the wrists) become
+    sites; each leaf link with a collision shape and no fixed child gets a site at the shape's centre
+    (``neck_end``: the head; ``right_ankle_end``: the middle of the foot).
+    """
+    path = Path(urdf_path) if urdf_path else data_path() / "humanoid" / "humanoid.urdf"
+    try:
+        root = ET.fromstring(path.read_bytes().rstrip(b"\0\r\n \t"))
+    except (OSError, ET.ParseError) as exc:
+        raise MotionFileError(path, f"cannot read the humanoid URDF: {exc}") from None
+
+    def xyz(element, attr="xyz"):
+        return np.array([float(v) for v in element.get(attr, "0 0 0").split()])
+
+    children, kind, offset, axis = {}, {}, {}, {}
+    for joint in root.iter("joint"):
+        parent, child = joint.find("parent").get("link"), joint.find("child").get("link")
+        if parent == "base":  # the fixed joint from the world to the root link
+            continue
+        children.setdefault(parent, []).append(child)
+        kind[child] = joint.get("type")
+        offset[child] = xyz(joint.find("origin")) * URDF_SCALE * 100.0
+        if joint.get("type") == "revolute":
+            axis[child] = xyz(joint.find("axis"))
+    shape_centre = {}
+    for link in root.iter("link"):
+        origin = link.find("collision/origin")
+        if origin is not None and not children.get(link.get("name")):
+            shape_centre[link.get("name")] = xyz(origin) * URDF_SCALE * 100.0
+
+    joints, sites = [("root", -1, np.zeros(3))], []
+    stack = [(c, 0) for c in reversed(children.get("root", []))]
+    while stack:
+        name, parent = stack.pop()
+        if kind[name] == "fixed":
+            sites.append((name, parent, offset[name]))
+            continue
+        joints.append((name, parent, offset[name]))
+        here = len(joints) - 1
+        kids = children.get(name, [])
+        if not kids and name in shape_centre:
+            sites.append((f"{name}_end", here, shape_centre[name]))
+        stack.extend((c, here) for c in reversed(kids))
+    points = joints + sites
+    skeleton = Skeleton(
+        names=tuple(p[0] for p in points),
+        parents=tuple(p[1] for p in points),
+        offsets=np.array([p[2] for p in points]),
+        n_joints=len(joints),
+    )
+    return skeleton, axis
+
+
+def read_deepmimic(path):
+    """Read a DeepMimic clip at its own frame times.
+
+    Returns
+    -------
+    dict with ``skeleton``, ``rotations (T, J, 4)``, ``root_positions (T, 3)`` in cm and ``times (T,)`` in s.
+    """
+    path = Path(path)
+    try:
+        data = json.loads(path.read_bytes().rstrip(b"\0"))
+    except OSError as exc:
+        raise MotionFileError(path, f"cannot read: {exc.strerror or exc}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise MotionFileError(path, f"not DeepMimic JSON: {getattr(exc, 'msg', exc)}", getattr(exc, "lineno", None)) from None
+    frames = data.get("Frames") if isinstance(data, dict) else None
+    if not isinstance(frames, list) or not frames:
+        raise MotionFileError(path, "expected a JSON object with a non-empty list 'Frames'")
+    for k, frame in enumerate(frames):
+        if not isinstance(frame, list) or len(frame) != FRAME_WIDTH:
+            got = len(frame) if isinstance(frame, list) else type(frame).__name__
+            raise MotionFileError(path, f"'Frames'[{k}] must hold {FRAME_WIDTH} numbers, found {got}")
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in frame):
+            raise MotionFileError(path, f"'Frames'[{k}] holds a value that is not a number")
+    values = np.array(frames, dtype=np.float64)
+    if not np.isfinite(values).all():
+        raise MotionFileError(path, f"'Frames'[{int((~np.isfinite(values)).any(1).argmax())}] holds NaN or infinity")
+    durations = values[:, 0]
+    if (durations[:-1] <= 0).any():
+        raise MotionFileError(path, f"'Frames'[{int((durations[:-1] <= 0).argmax())}]: the time to the next frame must be positive")
+
+    skeleton, axes = humanoid_skeleton()
+    rotations = np.zeros((len(values), skeleton.n_joints, 4))
+    column = 4
+    quats = [(0, values[:, column : column + 4])]
+    column += 4
+    for name, width in FRAME_LAYOUT:
+        block = values[:, column : column + width]
+        column += width
+        if width == 1:
+            block = quat_from_axis_angle(np.tile(axes[name], (len(values), 1)), block[:, 0])
+        quats.append((skeleton.index(name), block))
+    for i, q in quats:
+        norm = np.linalg.norm(q, axis=1)
+        if (norm < 1e-6).any():
+            k = int((norm < 1e-6).argmax())
+            raise MotionFileError(path, f"'Frames'[{k}]: the quaternion of {skeleton.names[i]!r} has zero length")
+        rotations[:, i] = q / norm[:, None]
+    times = np.concatenate([[0.0], np.cumsum(durations[:-1])])
+    return dict(skeleton=skeleton, rotations=rotations, root_positions=values[:, 1:4] * 100.0, times=times)

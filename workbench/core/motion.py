@@ -1,0 +1,148 @@
+"""The one motion type, and loading it from BVH files, DeepMimic files and bundled clip names."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from . import bvh, deepmimic
+from .errors import MotionFileError
+from .fk import forward_kinematics
+from .quat import quat_make_continuous, quat_mirror, quat_slerp_shortest
+from .skeleton import Skeleton
+
+#: the frame rate the model, the engine and the instrument run at
+FPS = 50.0
+
+
+@dataclass(frozen=True, eq=False)
+class Motion:
+    """A recording: local joint rotations over time, the root's path, and where it came from.
+
+    ``rotations (T, J, 4)`` are unit quaternions (w, x, y, z), local to the parent, made sign-continuous
+    over time; ``root_positions (T, 3)`` in cm, world axes, +Y up. ``unit`` is the length unit of the
+    source file (everything here is already in cm); ``source_fps`` its frame rate.
+    """
+
+    skeleton: Skeleton
+    rotations: np.ndarray
+    root_positions: np.ndarray
+    fps: float
+    source: str = ""
+    unit: str = "cm"
+    source_fps: float | None = None
+
+    def __post_init__(self):
+        rot = np.asarray(self.rotations, dtype=np.float64)
+        root = np.asarray(self.root_positions, dtype=np.float64)
+        t, j = len(rot), self.skeleton.n_joints
+        if rot.shape != (t, j, 4) or root.shape != (t, 3) or t < 1:
+            raise ValueError(
+                f"a motion of {j} joints needs rotations (T, {j}, 4) and root_positions (T, 3) with T >= 1, "
+                f"got {rot.shape} and {root.shape}"
+            )
+        if not (np.isfinite(rot).all() and np.isfinite(root).all()):
+            raise ValueError("rotations and root positions must be finite")
+        norm = np.sqrt(np.einsum("...i,...i->...", rot, rot))[..., None]
+        if (norm < 1e-6).any():
+            raise ValueError("rotations hold a zero-length quaternion")
+        object.__setattr__(self, "rotations", quat_make_continuous(rot / norm))
+        object.__setattr__(self, "root_positions", root)
+        if self.source_fps is None:
+            object.__setattr__(self, "source_fps", float(self.fps))
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.rotations)
+
+    @property
+    def duration(self) -> float:
+        """Seconds from the first frame to the last."""
+        return (self.n_frames - 1) / self.fps
+
+    def positions(self, world: bool = False) -> np.ndarray:
+        """Point positions ``(T, P, 3)`` in cm: relative to the root in world axes, or in the world."""
+        pos = forward_kinematics(self.rotations, self.skeleton.offsets, self.skeleton.parents)
+        return pos + self.root_positions[:, None] if world else pos
+
+    def resampled(self, fps: float = FPS) -> "Motion":
+        """The same motion at another frame rate, sampled by time (itself when the rate is already that)."""
+        if np.isclose(fps, self.fps, rtol=1e-5):
+            return self
+        times = np.arange(self.n_frames) / self.fps
+        rotations, root = resample_by_time(times, self.rotations, self.root_positions, fps)
+        return replace(self, rotations=rotations, root_positions=root, fps=float(fps))
+
+    def mirrored(self) -> "Motion":
+        """Left and right swapped, as in a mirror (data augmentation); exact for symmetric skeletons."""
+        perm = self.skeleton.mirror_pairs()[: self.skeleton.n_joints]
+        axis = self.skeleton.lateral_axis()
+        root = self.root_positions.copy()
+        root[:, axis] *= -1
+        return replace(self, rotations=quat_mirror(self.rotations[:, perm], axis), root_positions=root,
+                       source=f"{self.source} (mirrored)")
+
+    def __repr__(self):
+        return (f"Motion({self.source!r}, {self.n_frames} frames at {self.fps:g} fps, "
+                f"{self.skeleton.n_joints} joints)")
+
+
+def resample_by_time(times, rotations, root_positions, fps: float):
+    """Sample frames given at ``times (T,)`` seconds every ``1/fps`` s: SLERP rotations, lerp positions."""
+    times = np.asarray(times, dtype=np.float64)
+    if not fps > 0:
+        raise ValueError(f"fps must be positive, got {fps}")
+    new_times = np.arange(0.0, times[-1] - times[0] + 1e-9, 1.0 / fps) + times[0]
+    upper = np.clip(np.searchsorted(times, new_times, side="right"), 1, max(len(times) - 1, 1))
+    lower = upper - 1
+    if len(times) == 1:
+        return rotations[:1].copy(), root_positions[:1].copy()
+    span = times[upper] - times[lower]
+    alpha = np.clip((new_times - times[lower]) / span, 0.0, 1.0)
+    rot = quat_slerp_shortest(rotations[lower], rotations[upper], alpha[:, None])
+    root = root_positions[lower] + alpha[:, None] * (root_positions[upper] - root_positions[lower])
+    return rot, root
+
+
+def load_motion(source, fps: float | None = FPS, unit: str = "auto") -> Motion:
+    """Load a motion from a ``.bvh`` file, a DeepMimic ``.txt`` file or a bundled name (``deepmimic:dance_a``).
+
+    Parameters
+    ----------
+    fps : resample to this frame rate (by time); None keeps the source's frames
+    unit : length unit of a BVH file (``m``, ``cm``, ``mm``, ``inch``, ``cmu``), or ``auto`` to guess it
+
+    Examples
+    --------
+    >>> motion = load_motion("deepmimic:dance_a")
+    >>> motion.fps, motion.skeleton.index("right_hand") > 0
+    (50.0, True)
+    """
+    name = str(source)
+    if name.startswith(deepmimic.PREFIX):
+        path = deepmimic.bundled_clip_path(name)
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise MotionFileError(path, "no such file")
+    suffix = path.suffix.lower()
+    if suffix == ".bvh":
+        data = bvh.read_bvh(path, unit=unit)
+        motion = Motion(data["skeleton"], data["rotations"], data["root_positions"], data["fps"], name, data["unit"])
+        return motion if fps is None else motion.resampled(fps)
+    if suffix in (".txt", ".json"):
+        data = deepmimic.read_deepmimic(path)
+        times = data["times"]
+        source_fps = (len(times) - 1) / times[-1] if len(times) > 1 else FPS
+        rotations, root = data["rotations"], data["root_positions"]
+        if fps is not None:
+            rotations, root = resample_by_time(times, quat_make_continuous(rotations), root, fps)
+        return Motion(data["skeleton"], rotations, root, fps or source_fps, name, "m", source_fps)
+    raise MotionFileError(path, f"unknown motion format {suffix or '(no suffix)'!r}; expected .bvh or a DeepMimic .txt")
+
+
+def save_bvh(motion: Motion, path) -> None:
+    """Write a motion as a BVH file in centimetres that standard readers accept."""
+    bvh.write_bvh(path, motion.skeleton, motion.rotations, motion.root_positions, motion.fps)
