@@ -162,6 +162,8 @@ def _frame_values(path, lines, first, n_frames, n_channels):
                     float(word)
                 except ValueError:
                     raise MotionFileError(path, f"frame value {word!r} is not a number", n) from None
+        # every line is fine by Python's rules (e.g. unusual whitespace that loadtxt does not split on)
+        values = np.array([line.split() for _, line in numbered], dtype=np.float64)
     bad = ~np.isfinite(values).all(axis=1)
     if bad.any():
         raise MotionFileError(path, "frame values must be finite (found NaN or infinity)", numbered[int(bad.argmax())][0])
