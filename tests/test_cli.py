@@ -41,3 +41,27 @@ def test_list_names_every_bundled_clip():
 def test_errors_are_one_clear_line(args, message):
     out = puppeteer(*args)
     assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr
+
+
+def test_train_then_eval_from_the_command_line(tmp_path):
+    out = tmp_path / "model"
+    trained = puppeteer("train", "deepmimic:dance_a", "--out", str(out), "--epochs", "2", "--hidden", "16", "--seed", "5")
+    assert trained.returncode == 0, trained.stderr
+    assert "position error" in trained.stdout and (out / "card.json").is_file() and (out / "model.pt").is_file()
+    import json
+
+    card = json.loads((out / "card.json").read_text())
+    assert card["command"].startswith("puppeteer train deepmimic:dance_a") and card["seed"] == 5
+    evaluated = puppeteer("eval", str(out), "deepmimic:dance_b", "--frames", "0:40")
+    assert evaluated.returncode == 0, evaluated.stderr
+    assert "deepmimic:dance_b frames 0:40: 33 windows" in evaluated.stdout
+    assert "rotation error" in evaluated.stdout and "latent std" in evaluated.stdout
+
+
+def test_eval_refuses_a_motion_of_another_skeleton(tmp_path, cmu_dir):
+    out = tmp_path / "model"
+    assert puppeteer("train", "deepmimic:dance_a", "--out", str(out), "--epochs", "1", "--hidden", "8").returncode == 0
+    refused = puppeteer("eval", str(out), str(cmu_dir / "01_01.bvh"))
+    assert refused.returncode == 2 and "does not match the model's" in refused.stderr
+    missing = puppeteer("eval", str(tmp_path / "nothing"), "deepmimic:dance_a")
+    assert missing.returncode == 2 and "no such model directory" in missing.stderr

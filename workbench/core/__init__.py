@@ -1,7 +1,13 @@
-"""The headless core: motion data, skeletons, quaternions, forward kinematics, blending."""
+"""The headless core: motion data, skeletons, quaternions, forward kinematics, blending, the model."""
 
 from .blend import StreamBlender, blend_sequences, hann_window
-from .errors import MotionFileError, SkeletonError, WorkbenchError
+from .errors import ModelFileError, MotionFileError, SkeletonError, WorkbenchError
 from .fk import forward_kinematics, forward_kinematics_with_rotations
-from .motion import FPS, Motion, load_motion, resample_by_time, save_bvh
+from .motion import FPS, Motion, load_motion, resample_by_time, save_bvh, windows
 from .skeleton import COMMON_NAMES, Skeleton
+from .model import AdversarialAutoencoder, ModelConfig
+from .model_file import Model, check_motion_fits, load_model, save_model
+from .training import TrainConfig, evaluate, train
+from .controls import ControlError
+from .engine import Engine, Frames
+from .index import LatentIndex

@@ -20,3 +20,11 @@ class SkeletonError(WorkbenchError, KeyError):
 
     def __str__(self):  # KeyError would quote the message
         return str(self.args[0])
+
+
+class ModelFileError(WorkbenchError, ValueError):
+    """A model directory, weights file or model card that cannot be used; names the file and field."""
+
+    def __init__(self, path, message):
+        self.path = str(path)
+        super().__init__(f"{self.path}: {message}")

@@ -6,6 +6,8 @@ data use the same code. The root joint's rotation applies; its translation does 
 
 from __future__ import annotations
 
+import functools
+
 import torch
 
 from .quat import _numpy_or_torch, quat_mul, quat_rotate
@@ -39,14 +41,40 @@ def forward_kinematics_with_rotations(rotations, offsets, parents):
             f"offsets must be (P, 3) with P >= {n_joints} joints and one parent each, "
             f"got offsets {tuple(offsets.shape)} and {len(parents)} parents"
         )
-    glob = [rotations[..., 0, :]]
-    pos = [torch.zeros(rotations.shape[:-2] + (3,), dtype=rotations.dtype)]
-    for i in range(1, offsets.shape[0]):
-        p = int(parents[i])
-        pos.append(pos[p] + quat_rotate(glob[p], offsets[i]))
-        if i < n_joints:
-            glob.append(quat_mul(glob[p], rotations[..., i, :]))
-    return torch.stack(pos, dim=-2), torch.stack(glob, dim=-2)
+    plan = _plan(tuple(int(p) for p in parents), n_joints)
+    batch = rotations.shape[:-2]
+    pos = rotations.new_zeros(batch + (offsets.shape[0], 3))
+    glob = rotations.new_empty(batch + (n_joints, 4))
+    glob[..., 0, :] = rotations[..., 0, :]
+    # all points of one depth in the tree at once: a few batched steps instead of one per point
+    for points, joints, parents_of_points, parents_of_joints in plan.levels:
+        parent_rot = glob.index_select(-2, parents_of_points)
+        moved = pos.index_select(-2, parents_of_points) + quat_rotate(parent_rot, offsets[points])
+        pos = pos.index_copy(-2, points, moved)
+        if len(joints):
+            turned = quat_mul(glob.index_select(-2, parents_of_joints), rotations.index_select(-2, joints))
+            glob = glob.index_copy(-2, joints, turned)
+    return pos, glob
+
+
+class _Plan:
+    """The points grouped by depth in the tree: each level's points, joints and their parents."""
+
+    def __init__(self, parents: tuple, n_joints: int):
+        depth = [0] * len(parents)
+        for i in range(1, len(parents)):
+            depth[i] = depth[parents[i]] + 1
+        self.levels = []
+        for d in range(1, max(depth) + 1):
+            points = [i for i in range(len(parents)) if depth[i] == d]
+            joints = [i for i in points if i < n_joints]
+            self.levels.append((torch.tensor(points), torch.tensor(joints, dtype=torch.long),
+                                torch.tensor([parents[i] for i in points]), torch.tensor([parents[i] for i in joints], dtype=torch.long)))
+
+
+@functools.lru_cache(maxsize=64)
+def _plan(parents: tuple, n_joints: int) -> _Plan:
+    return _Plan(parents, n_joints)
 
 
 def forward_kinematics(rotations, offsets, parents):

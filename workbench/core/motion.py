@@ -89,6 +89,12 @@ class Motion:
                 f"{self.skeleton.n_joints} joints)")
 
 
+def windows(rotations: np.ndarray, seq_len: int, stride: int = 1) -> np.ndarray:
+    """All windows ``(N, L, J, 4)`` of ``seq_len`` consecutive frames, ``stride`` apart."""
+    starts = np.arange(0, len(rotations) - seq_len + 1, stride)
+    return rotations[starts[:, None] + np.arange(seq_len)] if len(starts) else np.empty((0, seq_len) + rotations.shape[1:])
+
+
 def resample_by_time(times, rotations, root_positions, fps: float):
     """Sample frames given at ``times (T,)`` seconds every ``1/fps`` s: SLERP rotations, lerp positions."""
     times = np.asarray(times, dtype=np.float64)

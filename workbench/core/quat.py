@@ -90,10 +90,8 @@ def quat_rotate(q, v):
     """Rotate vectors ``v (..., 3)`` by unit quaternions ``q (..., 4)``."""
     _check_last(q, 4, "q")
     _check_last(v, 3, "v")
-    shape = torch.broadcast_shapes(q.shape[:-1], v.shape[:-1])
+    u, v = torch.broadcast_tensors(q[..., 1:], v)
     w = q[..., :1]
-    u = q[..., 1:].expand(shape + (3,))
-    v = v.expand(shape + (3,))
     t = 2.0 * torch.linalg.cross(u, v, dim=-1)
     return v + w * t + torch.linalg.cross(u, t, dim=-1)
 

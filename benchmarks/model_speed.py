@@ -1,0 +1,79 @@
+"""Model speed on one CPU thread: single-window encode+decode latency, batch encoding, training epoch.
+
+    python benchmarks/model_speed.py [--model DIR] [--configs]
+
+Prints p50/p99 latency of one encode+decode (the unit of work of the engine: joint orientation control
+at enc = 10 does ten of them per step), batch encoding throughput in windows/s (the position-control
+index), and the wall time of one training epoch on the default data. With --configs, the same latency
+for candidate layer sizes, including the public reference's (2 LSTM layers of 512, dense 512).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+
+import workbench as wb
+from workbench.core import deepmimic
+from workbench.core.model import AdversarialAutoencoder, ModelConfig
+
+
+def latency_ms(net, x, repeats=500):
+    with torch.inference_mode():
+        for _ in range(20):
+            net.decode(net.encode(x))
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            net.decode(net.encode(x))
+            times.append(time.perf_counter() - start)
+    return np.percentile(times, 50) * 1e3, np.percentile(times, 99) * 1e3
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--model", default=None, help="model directory (default: the shipped one)")
+    parser.add_argument("--configs", action="store_true", help="also time candidate layer sizes")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    motion = wb.load_motion("deepmimic:dance_a")
+    try:
+        model = wb.load_model(args.model)
+        net, label = model.net, f"model {model.path}"
+    except wb.ModelFileError as exc:
+        print(f"({exc}; timing an untrained default-size model)")
+        net, label = AdversarialAutoencoder(ModelConfig()).eval(), "untrained default config"
+    x = torch.from_numpy(motion.rotations[None, :8]).float()
+    p50, p99 = latency_ms(net, x)
+    print(f"{label}: one window encode+decode, 1 thread: p50 {p50:.3f} ms  p99 {p99:.3f} ms"
+          f"  (x10 iterations = {10 * p50:.1f} ms p50)")
+    batch = torch.from_numpy(wb.windows(motion.rotations, 8)).float().repeat(8, 1, 1, 1)
+    with torch.inference_mode():
+        net.encode(batch)
+        start = time.perf_counter()
+        net.encode(batch)
+        rate = len(batch) / (time.perf_counter() - start)
+    print(f"batch encoding: {rate:,.0f} windows/s ({len(batch)} windows)")
+
+    if args.configs:
+        for hidden, layers in [(64, 1), (128, 1), (192, 1), (256, 1), (128, 2), (256, 2), (512, 2)]:
+            cfg = ModelConfig(hidden=hidden, lstm_layers=layers, dense=hidden)
+            p50, p99 = latency_ms(AdversarialAutoencoder(cfg).eval(), x, repeats=200)
+            print(f"  LSTM {layers} x {hidden:3d}, dense {hidden:3d}: p50 {p50:6.3f} ms  p99 {p99:6.3f} ms")
+
+    clips = [deepmimic.PREFIX + c for c in deepmimic.bundled_clips()]
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as out:
+        start = time.perf_counter()
+        trained = wb.train(clips, out, ModelConfig(), wb.TrainConfig(epochs=1), progress=False)
+        print(f"training: one epoch on all {len(clips)} bundled clips (with mirroring, "
+              f"{trained.card['training_windows']} windows): {trained.card['wall_time_s']:.1f} s"
+              f" ({time.perf_counter() - start:.1f} s with loading), {torch.get_num_threads()} thread")
+
+
+if __name__ == "__main__":
+    main()

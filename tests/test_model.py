@@ -1,0 +1,155 @@
+import json
+import pickle
+
+import numpy as np
+import pytest
+import torch
+
+import workbench as wb
+from workbench.core.model import AdversarialAutoencoder, ModelConfig, autoencoder_losses
+from workbench.core.training import split_by_time
+
+
+@pytest.fixture(scope="module")
+def dance_windows(dance_a):
+    return torch.from_numpy(wb.windows(dance_a.rotations, 8)).float()
+
+
+def test_prior_gradient_reaches_the_encoder_and_latent_can_be_negative(dance_a, dance_windows):
+    torch.manual_seed(0)
+    net = AdversarialAutoencoder(ModelConfig(w_rotation=0, w_position=0, w_norm=0, w_prior=1))
+    offsets = torch.as_tensor(dance_a.skeleton.offsets, dtype=torch.float32)
+    loss, parts, z = autoencoder_losses(net, dance_windows[:32], offsets, dance_a.skeleton.parents)
+    loss.backward()
+    encoder_grad = sum(p.grad.abs().sum() for n, p in net.named_parameters() if n.startswith("encoder"))
+    decoder_grad = sum(p.grad.abs().sum() for n, p in net.named_parameters() if n.startswith("decoder"))
+    assert encoder_grad > 0, "the adversarial (generator) term must shape the encoder"
+    assert decoder_grad == 0
+    assert (z < 0).any() and (z > 0).any(), "no ReLU on the latent"
+
+
+def test_rotation_loss_treats_q_and_minus_q_alike(dance_a, dance_windows):
+    torch.manual_seed(0)
+    net = AdversarialAutoencoder(ModelConfig())
+    offsets = torch.as_tensor(dance_a.skeleton.offsets, dtype=torch.float32)
+    x = dance_windows[:16]
+    flipped = x.clone()
+    flipped[:, :, 3] *= -1  # one joint's quaternions negated: the same rotations
+    with torch.no_grad():
+        a = autoencoder_losses(net, x, offsets, dance_a.skeleton.parents)[1]
+        b = autoencoder_losses(net, flipped, offsets, dance_a.skeleton.parents)[1]
+    assert torch.allclose(a["rotation"], b["rotation"]) and torch.allclose(a["position"], b["position"])
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory, dance_a):
+    out = tmp_path_factory.mktemp("tiny")
+    model = wb.train([dance_a], out, ModelConfig(hidden=32, dense=32, disc_hidden=32),
+                     wb.TrainConfig(epochs=6, checkpoint_every=3, mirror=False, seed=3, batch_size=8), progress=False)
+    return model, out
+
+
+def test_training_lowers_the_loss_and_writes_a_full_card(tiny):
+    model, out = tiny
+    history = model.card["history"]
+    assert history[-1]["rotation"] < 0.8 * history[0]["rotation"]
+    assert history[-1]["position"] < history[0]["position"]
+    card = json.loads((out / "card.json").read_text())
+    for key in ("skeleton", "model_config", "train_config", "data", "seed", "epochs", "wall_time_s", "metrics", "date"):
+        assert key in card, key
+    assert card["data"][0]["validation_frames"] == [69, 81] and card["data"][0]["train_frames"] == [0, 69]
+    metrics = card["metrics"]["validation"]
+    assert len(metrics["latent_mean"]) == 32 and len(metrics["latent_std"]) == 32
+    assert metrics["position_error_cm"] > 0 and metrics["rotation_error_deg"] > 0
+
+
+def test_save_and_load_give_identical_outputs(tiny, dance_windows):
+    model, out = tiny
+    again = wb.load_model(out)
+    x = dance_windows[:20].numpy()
+    assert np.array_equal(again.encode(x), model.encode(x))
+    assert np.array_equal(again.decode(model.encode(x)), model.decode(model.encode(x)))
+
+
+def test_training_is_deterministic_and_resumes_exactly_after_a_crash(tiny, tmp_path, dance_a):
+    model, _ = tiny
+
+    def crash(row):
+        if row["epoch"] == 4:
+            raise KeyboardInterrupt  # the kernel dies after epoch 4; the checkpoint holds epoch 3
+
+    args = ([dance_a], tmp_path, ModelConfig(hidden=32, dense=32, disc_hidden=32),
+            wb.TrainConfig(epochs=6, checkpoint_every=3, mirror=False, seed=3, batch_size=8))
+    with pytest.raises(KeyboardInterrupt):
+        wb.train(*args, progress=False, on_epoch=crash)
+    resumed = wb.train(*args, resume=True, progress=False)
+    assert [row["epoch"] for row in resumed.card["history"]] == [1, 2, 3, 4, 5, 6]
+    for key, value in model.net.state_dict().items():
+        assert torch.equal(value, resumed.net.state_dict()[key]), key
+
+
+def test_validation_windows_never_overlap_training_frames(dance_a):
+    (a, b), (c, d) = split_by_time(dance_a, 8, 0.15)
+    assert b == c and d == dance_a.n_frames and d - c >= 8
+
+
+def test_motion_of_another_skeleton_is_refused(tiny, cmu_dir):
+    model, _ = tiny
+    with pytest.raises(wb.SkeletonError, match="does not match the model's.*lacks root, chest"):
+        wb.check_motion_fits(model.skeleton, wb.load_motion(cmu_dir / "01_01.bvh"))
+
+
+@pytest.fixture()
+def model_copy(tiny, tmp_path):
+    import shutil
+
+    _, out = tiny
+    target = tmp_path / "copy"
+    shutil.copytree(out, target)
+    return target
+
+
+def edit_card(folder, change):
+    card = json.loads((folder / "card.json").read_text())
+    change(card)
+    (folder / "card.json").write_text(json.dumps(card))
+
+
+class Exploit:
+    def __reduce__(self):
+        return (open, ("/tmp/workbench-pickle-ran", "w"))
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda f: (f / "card.json").unlink(), "no model card here"),
+    (lambda f: (f / "card.json").write_text("{not json"), "not readable JSON"),
+    (lambda f: edit_card(f, lambda c: c.pop("model_config")), "lacks the field 'model_config'"),
+    (lambda f: edit_card(f, lambda c: c["model_config"].update(colour=1)), "unknown keys: colour"),
+    (lambda f: edit_card(f, lambda c: c["model_config"].update(hidden=-4)), "hidden must be a positive"),
+    (lambda f: edit_card(f, lambda c: c["skeleton"].pop("parents")), "'skeleton' lacks 'parents'"),
+    (lambda f: edit_card(f, lambda c: c.update(format="something else")), "card field 'format'"),
+    (lambda f: (f / "model.pt").write_bytes((f / "model.pt").read_bytes()[:500]), "sha256 differs"),
+    (lambda f: (f / "model.pt").unlink(), "no weights file"),
+])
+def test_bad_model_files_are_refused_clearly(model_copy, damage, message):
+    damage(model_copy)
+    with pytest.raises(wb.ModelFileError, match=message) as err:
+        wb.load_model(model_copy)
+    assert str(model_copy) in str(err.value)
+
+
+def test_foreign_and_malicious_weights_are_refused(model_copy):
+    edit_card(model_copy, lambda c: c.pop("weights"))  # no hash to catch it: the loader itself must
+    (model_copy / "model.pt").write_bytes((model_copy / "model.pt").read_bytes()[:700])
+    with pytest.raises(wb.ModelFileError, match="not a readable weights file"):
+        wb.load_model(model_copy)
+    torch.save(AdversarialAutoencoder(ModelConfig(hidden=48, dense=32, disc_hidden=32)).state_dict(), model_copy / "model.pt")
+    with pytest.raises(wb.ModelFileError, match=r"has shape \(192, 52\), the card.s model needs \(128, 52\)"):
+        wb.load_model(model_copy)
+    with open(model_copy / "model.pt", "wb") as f:
+        pickle.dump({"x": Exploit()}, f)
+    with pytest.raises(wb.ModelFileError, match="not a readable weights file"):
+        wb.load_model(model_copy)
+    import os
+
+    assert not os.path.exists("/tmp/workbench-pickle-ran"), "a pickled payload was executed"

@@ -1,0 +1,105 @@
+"""What the user can hold the dancer by: validated, immutable control values for the engine.
+
+Each control is a frozen dataclass checked when it is made, so that bad input fails at the call that
+gave it and a running engine only ever sees complete, valid controls (DESIGN.md §4–5).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import WorkbenchError
+from .quat import quat_from_euler
+
+__all__ = ["ControlError", "Orientation", "Reach", "Playhead", "Controls", "orientation_quat", "check_whole", "check_number", "check_vector"]
+
+
+class ControlError(WorkbenchError, ValueError):
+    """A control value that cannot be applied; the message names the parameter and the value."""
+
+
+def check_vector(name, values, size) -> np.ndarray:
+    """``values`` as a float array of ``size`` finite numbers, else a `ControlError` naming it."""
+    try:
+        arr = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.shape != (size,) or not np.isfinite(arr).all():
+        raise ControlError(f"{name} must be {size} finite numbers, got {values!r}")
+    return arr
+
+
+def check_whole(name, value, low, high) -> int:
+    """``value`` as an int if it is a whole number in [low, high], else a `ControlError` naming it."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
+        raise ControlError(f"{name} must be a whole number from {low} to {high}, got {value!r}")
+    return int(value)
+
+
+def check_number(name, value, low, high) -> float:
+    """``value`` as a float if it is a finite number in [low, high], else a `ControlError` naming it."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or not (np.isfinite(value) and low <= value <= high):
+        raise ControlError(f"{name} must be a number from {low} to {high}, got {value!r}")
+    return float(value)
+
+
+def orientation_quat(euler=None, order: str = "XYZ", quat=None) -> np.ndarray:
+    """A unit quaternion from Euler angles (degrees, in ``order``) or from a quaternion (w, x, y, z)."""
+    if (euler is None) == (quat is None):
+        raise ControlError("give the orientation as euler=(a, b, c) degrees or as quat=(w, x, y, z), one of them")
+    if quat is not None:
+        q = check_vector("quat", quat, 4)
+        norm = np.linalg.norm(q)
+        if norm < 1e-9:
+            raise ControlError(f"quat must not be zero-length, got {quat!r}")
+        return q / norm
+    angles = check_vector("euler", euler, len(order) if isinstance(order, str) and order else 3)
+    try:
+        return quat_from_euler(angles, order)
+    except ValueError as exc:
+        raise ControlError(str(exc)) from None
+
+
+@dataclass(frozen=True)
+class Orientation:
+    """Joint orientation control: ``joint`` (a rotating joint's index) held at ``quat`` (local)."""
+
+    joint: int
+    name: str
+    quat: np.ndarray
+    overwrite: int  # the paper's int: passes before which the joint is overwritten again
+
+
+@dataclass(frozen=True)
+class Reach:
+    """Joint position control: ``point`` pulled toward ``target`` (cm, relative to the root)."""
+
+    point: int
+    name: str
+    target: np.ndarray
+    png: int
+    sca: float
+
+
+@dataclass(frozen=True)
+class Playhead:
+    """Where in the recording the engine reads: frames ``[start, stop)``, ``increment`` per step."""
+
+    start: int
+    stop: int
+    increment: int
+    loop: bool = True
+
+
+@dataclass(frozen=True)
+class Controls:
+    """Everything a step reads, replaced whole: a change is never half-applied."""
+
+    playhead: Playhead
+    enc: int = 1  # autoencoding passes per step
+    orientation: Orientation | None = None
+    reaches: tuple[Reach, ...] = ()
+    latent_offset: np.ndarray | None = None
+    random_walk: float = 0.0  # step size of the latent random walk, 0: off

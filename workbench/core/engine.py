@@ -1,0 +1,292 @@
+"""The real-time engine (DESIGN.md §3–5): playhead → autoencoding with controls → blended stream.
+
+Each step takes the window at the playhead, applies joint orientation control (iterative autoencoding
+with overwrites), joint position control (latent differences found through the KD-tree index) and
+latent navigation, decodes, and blends the sequence into the output stream, which yields ``hop`` new
+frames. Controls are replaced whole under a lock and read once per step, so a change made from another
+thread (a widget, the sensor, OSC, MIDI) takes effect at the next step and is never half-applied.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, replace
+
+import numpy as np
+import torch
+
+from .blend import StreamBlender
+from .controls import Controls, ControlError, Orientation, Playhead, Reach, check_number, check_vector, check_whole, orientation_quat
+from .errors import SkeletonError
+from .fk import forward_kinematics
+from .index import LatentIndex, window_positions
+from .model_file import Model, check_motion_fits
+from .motion import FPS, Motion
+
+__all__ = ["Engine", "Frames"]
+
+#: the most autoencoding passes per step the engine accepts (the paper goes to 10)
+MAX_ITERATIONS = 100
+
+
+@dataclass(frozen=True)
+class Frames:
+    """The frames one step adds to the stream.
+
+    ``rotations (H, J, 4)`` local unit quaternions; ``positions (H, P, 3)`` cm relative to the root,
+    world axes; ``first`` the stream index of the first of them; ``playhead`` the recording frame the
+    step's window started at; ``step_ms`` how long the step took.
+    """
+
+    first: int
+    rotations: np.ndarray
+    positions: np.ndarray
+    playhead: int
+    step_ms: float
+
+    def __len__(self):
+        return len(self.rotations)
+
+
+class Engine:
+    """The dancer: a model, a recording, controls, and the blended output stream.
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> engine = wb.Engine(wb.load_model(), wb.load_motion("deepmimic:dance_a"))
+    >>> engine.set_orientation("right_shoulder", euler=(0, 0, -120), enc=5, int=5)
+    >>> frames = engine.step()
+    >>> frames.rotations.shape
+    (4, 13, 4)
+    """
+
+    #: the mean-reversion of the latent random walk per step, so that it wanders but stays near the prior
+    WALK_DECAY = 0.98
+
+    def __init__(self, model: Model, motion: Motion, hop: int = 4, seed: int = 0, cache: bool = True):
+        check_motion_fits(model.skeleton, motion)
+        self.model, self.motion, self.hop, self.cache = model, motion, hop, cache
+        self.seq_len = model.config.seq_len
+        if motion.n_frames < self.seq_len:
+            raise ControlError(f"{motion.source}: {motion.n_frames} frames, fewer than one window of {self.seq_len}")
+        self._lock = threading.Lock()
+        self._controls = Controls(Playhead(0, motion.n_frames, hop, True))
+        self._indices: dict[int, LatentIndex] = {}
+        self._blender = StreamBlender(self.seq_len, hop)
+        self._position = 0
+        self._emitted = 0
+        self._walk = np.zeros(model.config.latent_dim)
+        self._rng = np.random.default_rng(seed)
+        self._net = model.net.eval()
+        self.step_times_ms: deque[float] = deque(maxlen=10_000)
+        self._live: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._listeners: list = []
+
+    # ---- controls: each setter validates first, then swaps the whole Controls under the lock ----
+    @property
+    def controls(self) -> Controls:
+        return self._controls
+
+    def _swap(self, **changes) -> None:
+        with self._lock:
+            self._controls = replace(self._controls, **changes)
+
+    def set_playhead(self, start=None, stop=None, increment=None, loop=None) -> None:
+        """Read frames ``[start, stop)`` of the recording, moving ``increment`` frames per step."""
+        p = self._controls.playhead
+        start = p.start if start is None else start
+        stop = p.stop if stop is None else stop
+        n = self.motion.n_frames
+        start = check_whole("playhead start", start, 0, n - self.seq_len)
+        stop = check_whole("playhead stop", stop, start + self.seq_len, n)
+        span = stop - start
+        increment = check_whole("playhead increment", p.increment if increment is None else increment, -span, span)
+        self._swap(playhead=Playhead(start, stop, increment, p.loop if loop is None else bool(loop)))
+
+    def set_iterations(self, enc: int) -> None:
+        """Autoencoding passes per step (the paper's enc), with or without orientation control."""
+        o = self._controls.orientation
+        self._swap(enc=check_whole("enc", enc, max(o.overwrite if o else 1, 1), MAX_ITERATIONS))
+
+    def set_orientation(self, joint: str, euler=None, order: str = "XYZ", quat=None, enc: int | None = None, int: int | None = None) -> None:
+        """Hold ``joint``'s local orientation (Euler degrees in ``order``, or a quaternion); DESIGN.md §4.
+
+        The joint is overwritten in the input window, the window autoencoded ``enc`` times, and the joint
+        overwritten again before each of the first ``int`` passes (0 ≤ int ≤ enc).
+        """
+        index = self._joint(joint, joint_only=True)
+        q = orientation_quat(euler, order, quat)
+        enc = check_whole("enc", self._controls.enc if enc is None else enc, 1, MAX_ITERATIONS)
+        overwrite = check_whole("int", enc if int is None else int, 0, MAX_ITERATIONS)
+        if overwrite > enc:
+            raise ControlError(f"int ({overwrite}) must not exceed enc ({enc})")
+        self._swap(enc=enc, orientation=Orientation(index, joint, q, overwrite))
+
+    def clear_orientation(self) -> None:
+        self._swap(orientation=None)
+
+    def index_for(self, joint: str) -> LatentIndex:
+        """The KD-tree index for ``joint`` on this recording (built once, cached on disk)."""
+        point = self._joint(joint)
+        if point not in self._indices:
+            self._indices[point] = LatentIndex(self.model, self.motion, joint, cache=self.cache)
+        return self._indices[point]
+
+    def set_reach(self, joint: str, target, png: int = 20, sca: float = 1.0) -> None:
+        """Pull ``joint`` toward ``target`` (x, y, z) cm relative to the root; DESIGN.md §5.
+
+        ``png`` nearest windows are averaged around the current and the target position; their latent
+        difference, times ``sca`` in [-1, 1], is added to the step's encoding. Several joints may reach
+        at once; calling again for a joint replaces its reach.
+        """
+        point = self._joint(joint)
+        target = check_vector("target (x, y, z) cm", target, 3)
+        sca = check_number("sca", sca, -1.0, 1.0)
+        index = self.index_for(joint)
+        png = check_whole("png (neighbours, at most the recording's windows)", png, 1, len(index))
+        reaches = tuple(r for r in self._controls.reaches if r.point != point)
+        self._swap(reaches=reaches + (Reach(point, joint, target, png, sca),))
+
+    def clear_reach(self, joint: str | None = None) -> None:
+        """Release one joint's position control, or all of them."""
+        point = None if joint is None else self._joint(joint)
+        self._swap(reaches=tuple(r for r in self._controls.reaches if point is not None and r.point != point))
+
+    def set_latent_offset(self, offset) -> None:
+        """Add a fixed vector to every step's encoding (Granular Dance's latent navigation); None: off."""
+        if offset is not None:
+            offset = check_vector("latent offset", offset, self.model.config.latent_dim)
+        self._swap(latent_offset=offset)
+
+    def set_random_walk(self, step: float) -> None:
+        """A latent random walk of this step size per engine step (0: off, and the walk returns home)."""
+        self._swap(random_walk=check_number("random walk step", step, 0.0, 10.0))
+
+    def _joint(self, name: str, joint_only: bool = False) -> int:
+        try:
+            return self.motion.skeleton.index(name, joint_only=joint_only)
+        except SkeletonError as exc:
+            raise ControlError(str(exc)) from None
+
+    # ---- stepping ----
+    def _window_start(self, p: Playhead) -> int:
+        last = p.stop - self.seq_len
+        return min(max(self._position, p.start), last)
+
+    def _advance(self, p: Playhead, start: int) -> None:
+        nxt = start + p.increment
+        last = p.stop - self.seq_len
+        span = last - p.start + 1
+        if p.start <= nxt <= last:
+            self._position = nxt
+        elif p.loop:
+            self._position = p.start + (nxt - p.start) % span
+        else:
+            self._position = min(max(nxt, p.start), last)
+
+    @torch.inference_mode()
+    def _latent(self, c: Controls, window: np.ndarray) -> torch.Tensor:
+        x = torch.from_numpy(window).float()[None]
+        o = c.orientation
+        if o is not None:
+            q = torch.from_numpy(o.quat).float()
+            x[:, :, o.joint] = q
+        for i in range(c.enc):
+            if o is not None and i < o.overwrite:
+                x[:, :, o.joint] = q
+            z = self._net.encode(x)
+            if i < c.enc - 1:
+                x = self._net.decode(z)
+        return z[0].double()
+
+    def step(self) -> Frames:
+        """Compute the next ``hop`` frames of the stream."""
+        began = time.perf_counter()
+        with self._lock:
+            c = self._controls
+        start = self._window_start(c.playhead)
+        window = self.motion.rotations[start : start + self.seq_len]
+        z = self._latent(c, window).numpy()
+        if c.reaches:
+            here = forward_kinematics(window, self.motion.skeleton.offsets, self.motion.skeleton.parents)
+            for r in c.reaches:
+                index = self._indices[r.point]
+                current = window_positions(here[:, r.point], self.seq_len)[0]
+                z = z + r.sca * (index.mean_encoding(r.target, r.png) - index.mean_encoding(current, r.png))
+        if c.latent_offset is not None:
+            z = z + c.latent_offset
+        if c.random_walk > 0:
+            self._walk = self.WALK_DECAY * self._walk + c.random_walk * self._rng.standard_normal(len(self._walk))
+        else:
+            self._walk *= self.WALK_DECAY
+        z = z + self._walk
+        with torch.inference_mode():
+            sequence = self._net.decode(torch.from_numpy(z).float()[None])[0].double().numpy()
+        rotations = self._blender.push(sequence)
+        positions = forward_kinematics(rotations, self.motion.skeleton.offsets, self.motion.skeleton.parents)
+        self._advance(c.playhead, start)
+        ms = (time.perf_counter() - began) * 1e3
+        self.step_times_ms.append(ms)
+        frames = Frames(self._emitted, rotations, positions, start, ms)
+        self._emitted += len(rotations)
+        return frames
+
+    def render(self, n_frames: int) -> Frames:
+        """Run as fast as possible and return the next ``n_frames`` frames of the stream together."""
+        steps = [self.step() for _ in range(-(-n_frames // self.hop))]
+        return Frames(steps[0].first, np.concatenate([s.rotations for s in steps])[:n_frames],
+                      np.concatenate([s.positions for s in steps])[:n_frames], steps[0].playhead,
+                      float(sum(s.step_ms for s in steps)))
+
+    # ---- live: a 50 fps clock on a thread ----
+    def add_listener(self, callback) -> None:
+        """Call ``callback(index, rotations (J, 4), positions (P, 3))`` for every frame, live, at 50 fps."""
+        self._listeners.append(callback)
+
+    def remove_listener(self, callback) -> None:
+        if callback in self._listeners:
+            self._listeners.remove(callback)
+
+    @property
+    def running(self) -> bool:
+        return self._live is not None and self._live.is_alive()
+
+    def start(self) -> None:
+        """Start the live clock (one frame every 20 ms); returns at once."""
+        if self.running:
+            return
+        self._stop.clear()
+        self._live = threading.Thread(target=self._run_live, name="workbench-engine", daemon=True)
+        self._live.start()
+
+    def stop(self) -> None:
+        """Stop the live clock and wait for its thread."""
+        self._stop.set()
+        if self._live is not None:
+            self._live.join(timeout=2.0)
+        self._live = None
+
+    def _run_live(self) -> None:
+        period = 1.0 / FPS
+        pending: deque = deque()
+        deadline = time.perf_counter()
+        while not self._stop.is_set():
+            if not pending:
+                frames = self.step()
+                pending.extend((frames.first + k, frames.rotations[k], frames.positions[k]) for k in range(len(frames)))
+            index, rot, pos = pending.popleft()
+            for callback in list(self._listeners):
+                try:
+                    callback(index, rot, pos)
+                except Exception as exc:  # a broken view must not stop the dancer
+                    self.last_listener_error = exc
+            deadline += period
+            late = time.perf_counter() - deadline
+            if late > 5 * period:  # fell far behind (a stall): start the clock again from now
+                deadline = time.perf_counter()
+            else:
+                self._stop.wait(max(0.0, -late))
