@@ -65,3 +65,27 @@ def test_eval_refuses_a_motion_of_another_skeleton(tmp_path, cmu_dir):
     assert refused.returncode == 2 and "does not match the model's" in refused.stderr
     missing = puppeteer("eval", str(tmp_path / "nothing"), "deepmimic:dance_a")
     assert missing.returncode == 2 and "no such model directory" in missing.stderr
+
+
+def test_perform_writes_a_bvh_and_the_metrics(tmp_path):
+    import json
+
+    import workbench as wb
+
+    out = tmp_path / "show"
+    run = puppeteer("perform", "--motion", "deepmimic:dance_b", "--seconds", "2", "--orient", "right_shoulder",
+                    "--euler", "0", "0", "-120", "--enc", "5", "--int", "5", "--reach", "left_hand",
+                    "--target", "20", "30", "-40", "--png", "10", "--sca", "0.8", "--out", str(out))
+    assert run.returncode == 0, run.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    for key in ("frames", "step_ms_p50", "step_ms_p99", "orientation_error_deg", "target_distance_cm",
+                "baseline_distance_cm", "deviation_cm"):
+        assert isinstance(metrics[key], (int, float)), key
+    assert metrics["frames"] == 100 and metrics["target_distance_cm"] < metrics["baseline_distance_cm"]
+    motion = wb.load_motion(out / "motion.bvh", fps=None)
+    assert motion.n_frames == 100 and motion.fps == 50 and motion.skeleton.joint_names == wb.load_motion("deepmimic:dance_b").skeleton.joint_names
+
+
+def test_perform_refuses_bad_controls_in_one_line(tmp_path):
+    run = puppeteer("perform", "--orient", "right_shoulder", "--enc", "2", "--int", "4", "--out", str(tmp_path / "x"))
+    assert run.returncode == 2 and "int (4) must not exceed enc (2)" in run.stderr and "Traceback" not in run.stderr

@@ -153,3 +153,22 @@ def test_foreign_and_malicious_weights_are_refused(model_copy):
     import os
 
     assert not os.path.exists("/tmp/workbench-pickle-ran"), "a pickled payload was executed"
+
+
+def test_the_shipped_model_meets_its_cards_numbers():
+    model = wb.load_model()
+    card = model.card
+    assert card["command"].startswith("puppeteer train") and card["model_config"]["latent_dim"] == 32
+    assert (wb.core.model_file.DEFAULT_MODEL / "model.pt").stat().st_size <= 20 * 2**20
+    parts = []
+    for entry in card["data"]:
+        motion = wb.load_motion(entry["source"])
+        a, b = entry["validation_frames"]
+        for variant in ([motion, motion.mirrored()] if card["train_config"]["mirror"] else [motion]):
+            parts.append(wb.windows(variant.rotations[a:b], model.config.seq_len))
+    metrics = wb.evaluate(model, np.concatenate(parts))
+    expected = card["metrics"]["validation"]
+    assert metrics["windows"] == expected["windows"]
+    assert metrics["position_error_cm"] == pytest.approx(expected["position_error_cm"], rel=0.02)
+    assert metrics["rotation_error_deg"] == pytest.approx(expected["rotation_error_deg"], rel=0.02)
+    assert np.allclose(metrics["latent_mean"], expected["latent_mean"], atol=0.02)

@@ -5,11 +5,18 @@ from __future__ import annotations
 import argparse
 import sys
 
+import json
+from pathlib import Path
+
+import torch
+
 from .core import deepmimic
 from .core.errors import WorkbenchError
 from .core.model import ModelConfig
-from .core.motion import load_motion
-from .core.training import TrainConfig
+from .core.model_file import check_motion_fits, load_model
+from .core.motion import load_motion, save_bvh, windows
+from .core.perform import Orient, ReachTarget, perform
+from .core.training import TrainConfig, evaluate, train
 
 
 def _info(args) -> int:
@@ -38,15 +45,10 @@ def _info(args) -> int:
 
 
 def _train(args) -> int:
-    sources = args.motion
-    if sources == ["deepmimic:all"]:
-        sources = [deepmimic.PREFIX + name for name in deepmimic.bundled_clips()]
-    from .core.training import train
-
     model = train(
-        sources, args.out,
+        args.motion, args.out,
         ModelConfig(seq_len=args.seq_len, latent_dim=args.latent, hidden=args.hidden, lstm_layers=args.layers, dense=args.hidden),
-        TrainConfig(epochs=args.epochs, seed=args.seed, mirror=not args.no_mirror, yaw_augment=not args.no_yaw,
+        TrainConfig(epochs=args.epochs, seed=args.seed, mirror=not args.no_mirror, yaw_augment=args.yaw,
                     device=args.device, batch_size=args.batch_size, lr=args.lr),
         resume=args.resume, command="puppeteer " + " ".join(sys.argv[1:]),
     )
@@ -68,15 +70,35 @@ def _print_metrics(metrics, title):
 
 
 def _eval(args) -> int:
-    from .core.model_file import check_motion_fits, load_model
-    from .core.motion import windows
-    from .core.training import evaluate
-
     model = load_model(args.model)
     motion = load_motion(args.motion)
     check_motion_fits(model.skeleton, motion)
     a, b = _frame_range(args.frames, motion.n_frames)
     _print_metrics(evaluate(model, windows(motion.rotations[a:b], model.config.seq_len)), f"{motion.source} frames {a}:{b}")
+    return 0
+
+
+def _perform(args) -> int:
+    torch.set_num_threads(1)  # the step times reported are for one thread
+    model = load_model(args.model)
+    motion = load_motion(args.motion)
+    check_motion_fits(model.skeleton, motion)
+    orient = reach = None
+    if args.orient:
+        orient = Orient(args.orient, tuple(args.euler), args.enc, args.enc if args.int is None else args.int, args.order)
+    if args.reach:
+        reach = ReachTarget(args.reach, tuple(args.target), args.png, args.sca)
+    generated, metrics = perform(model, motion, args.seconds, _frame_range(args.frames, motion.n_frames), orient, reach)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    save_bvh(generated, out / "motion.bvh")
+    metrics.update(model=str(model.path), motion=motion.source,
+                   orient=vars(orient) if orient else None, reach=vars(reach) if reach else None)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
+    for key, value in metrics.items():
+        if isinstance(value, float):
+            print(f"{key:32s} {value:10.3f}")
+    print(f"wrote {out / 'motion.bvh'} and {out / 'metrics.json'}")
     return 0
 
 
@@ -115,7 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--lr", type=float, default=TrainConfig.lr)
     tr.add_argument("--seed", type=int, default=TrainConfig.seed)
     tr.add_argument("--no-mirror", action="store_true", help="do not add left/right mirrored copies")
-    tr.add_argument("--no-yaw", action="store_true", help="do not turn training windows about the vertical")
+    tr.add_argument("--yaw", action="store_true", help="turn each training window about the vertical by a random angle")
     tr.add_argument("--device", default="auto", help="cpu, cuda or auto (CUDA when present)")
     tr.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
     tr.set_defaults(run=_train)
@@ -125,6 +147,23 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("motion", help="a motion file or bundled name")
     ev.add_argument("--frames", help="A:B, a frame range at 50 fps (default: all)")
     ev.set_defaults(run=_eval)
+
+    pf = sub.add_parser("perform", help="render a performance offline: motion.bvh and metrics.json")
+    pf.add_argument("--model", default=None, help="a model directory (default: the shipped model)")
+    pf.add_argument("--motion", default="deepmimic:dance_a", help="the recording the playhead moves through")
+    pf.add_argument("--frames", help="A:B, the playhead's frame range at 50 fps (default: all)")
+    pf.add_argument("--seconds", type=float, default=None, help="how long to perform (default: the frame range once)")
+    pf.add_argument("--orient", metavar="JOINT", help="joint orientation control on this joint")
+    pf.add_argument("--euler", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("A", "B", "C"), help="degrees")
+    pf.add_argument("--order", default="XYZ", help="the Euler sequence of --euler (default intrinsic XYZ)")
+    pf.add_argument("--enc", type=int, default=5, help="autoencoding passes per step")
+    pf.add_argument("--int", type=int, default=None, help="passes before which the joint is overwritten (default: enc)")
+    pf.add_argument("--reach", metavar="JOINT", help="joint position control on this joint")
+    pf.add_argument("--target", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "Z"), help="cm, relative to the root")
+    pf.add_argument("--png", type=int, default=20, help="nearest windows averaged")
+    pf.add_argument("--sca", type=float, default=1.0, help="scale of the latent difference, -1 to 1")
+    pf.add_argument("--out", required=True, help="directory to write motion.bvh and metrics.json")
+    pf.set_defaults(run=_perform)
     return parser
 
 

@@ -44,6 +44,14 @@ def bundled_clips() -> dict[str, Path]:
     return clips
 
 
+def expand_all(sources) -> list:
+    """Sources with ``deepmimic:all`` replaced by the names of every bundled clip."""
+    out = []
+    for source in sources:
+        out += [PREFIX + c for c in bundled_clips()] if source == PREFIX + "all" else [source]
+    return out
+
+
 def bundled_clip_path(name: str) -> Path:
     """File of a bundled clip given as ``deepmimic:dance_a`` or ``dance_a``."""
     clips = bundled_clips()

@@ -37,13 +37,14 @@ class Frames:
 
     ``rotations (H, J, 4)`` local unit quaternions; ``positions (H, P, 3)`` cm relative to the root,
     world axes; ``first`` the stream index of the first of them; ``playhead`` the recording frame the
-    step's window started at; ``step_ms`` how long the step took.
+    step's window started at; ``controls`` the controls the step used; ``step_ms`` how long it took.
     """
 
     first: int
     rotations: np.ndarray
     positions: np.ndarray
     playhead: int
+    controls: Controls
     step_ms: float
 
     def __len__(self):
@@ -85,19 +86,24 @@ class Engine:
         self._live: threading.Thread | None = None
         self._stop = threading.Event()
         self._listeners: list = []
+        self.last_listener_error: Exception | None = None
 
     # ---- controls: each setter validates first, then swaps the whole Controls under the lock ----
     @property
     def controls(self) -> Controls:
         return self._controls
 
-    def _swap(self, **changes) -> None:
+    def _swap(self, update) -> None:
+        """Replace the controls by ``update(current)`` (a dict of changes), read and written under the lock,
+        so that checks across fields (int ≤ enc) and edits of the reach list hold against other threads."""
         with self._lock:
-            self._controls = replace(self._controls, **changes)
+            self._controls = replace(self._controls, **update(self._controls))
 
     def set_playhead(self, start=None, stop=None, increment=None, loop=None) -> None:
         """Read frames ``[start, stop)`` of the recording, moving ``increment`` frames per step."""
-        p = self._controls.playhead
+        self._swap(lambda c: {"playhead": self._playhead(c.playhead, start, stop, increment, loop)})
+
+    def _playhead(self, p: Playhead, start, stop, increment, loop) -> Playhead:
         start = p.start if start is None else start
         stop = p.stop if stop is None else stop
         n = self.motion.n_frames
@@ -105,12 +111,11 @@ class Engine:
         stop = check_whole("playhead stop", stop, start + self.seq_len, n)
         span = stop - start
         increment = check_whole("playhead increment", p.increment if increment is None else increment, -span, span)
-        self._swap(playhead=Playhead(start, stop, increment, p.loop if loop is None else bool(loop)))
+        return Playhead(start, stop, increment, p.loop if loop is None else bool(loop))
 
     def set_iterations(self, enc: int) -> None:
         """Autoencoding passes per step (the paper's enc), with or without orientation control."""
-        o = self._controls.orientation
-        self._swap(enc=check_whole("enc", enc, max(o.overwrite if o else 1, 1), MAX_ITERATIONS))
+        self._swap(lambda c: {"enc": check_whole("enc", enc, max(c.orientation.overwrite if c.orientation else 1, 1), MAX_ITERATIONS)})
 
     def set_orientation(self, joint: str, euler=None, order: str = "XYZ", quat=None, enc: int | None = None, int: int | None = None) -> None:
         """Hold ``joint``'s local orientation (Euler degrees in ``order``, or a quaternion); DESIGN.md §4.
@@ -120,14 +125,19 @@ class Engine:
         """
         index = self._joint(joint, joint_only=True)
         q = orientation_quat(euler, order, quat)
-        enc = check_whole("enc", self._controls.enc if enc is None else enc, 1, MAX_ITERATIONS)
-        overwrite = check_whole("int", enc if int is None else int, 0, MAX_ITERATIONS)
-        if overwrite > enc:
-            raise ControlError(f"int ({overwrite}) must not exceed enc ({enc})")
-        self._swap(enc=enc, orientation=Orientation(index, joint, q, overwrite))
+        given_enc, given_int = enc, int
+
+        def update(c):
+            enc = check_whole("enc", c.enc if given_enc is None else given_enc, 1, MAX_ITERATIONS)
+            overwrite = check_whole("int", enc if given_int is None else given_int, 0, MAX_ITERATIONS)
+            if overwrite > enc:
+                raise ControlError(f"int ({overwrite}) must not exceed enc ({enc})")
+            return {"enc": enc, "orientation": Orientation(index, joint, q, overwrite)}
+
+        self._swap(update)
 
     def clear_orientation(self) -> None:
-        self._swap(orientation=None)
+        self._swap(lambda c: {"orientation": None})
 
     def index_for(self, joint: str) -> LatentIndex:
         """The KD-tree index for ``joint`` on this recording (built once, cached on disk)."""
@@ -148,23 +158,24 @@ class Engine:
         sca = check_number("sca", sca, -1.0, 1.0)
         index = self.index_for(joint)
         png = check_whole("png (neighbours, at most the recording's windows)", png, 1, len(index))
-        reaches = tuple(r for r in self._controls.reaches if r.point != point)
-        self._swap(reaches=reaches + (Reach(point, joint, target, png, sca),))
+        reach = Reach(point, joint, target, png, sca)
+        self._swap(lambda c: {"reaches": tuple(r for r in c.reaches if r.point != point) + (reach,)})
 
     def clear_reach(self, joint: str | None = None) -> None:
         """Release one joint's position control, or all of them."""
         point = None if joint is None else self._joint(joint)
-        self._swap(reaches=tuple(r for r in self._controls.reaches if point is not None and r.point != point))
+        self._swap(lambda c: {"reaches": tuple(r for r in c.reaches if point is not None and r.point != point)})
 
     def set_latent_offset(self, offset) -> None:
         """Add a fixed vector to every step's encoding (Granular Dance's latent navigation); None: off."""
         if offset is not None:
             offset = check_vector("latent offset", offset, self.model.config.latent_dim)
-        self._swap(latent_offset=offset)
+        self._swap(lambda c: {"latent_offset": offset})
 
     def set_random_walk(self, step: float) -> None:
         """A latent random walk of this step size per engine step (0: off, and the walk returns home)."""
-        self._swap(random_walk=check_number("random walk step", step, 0.0, 10.0))
+        step = check_number("random walk step", step, 0.0, 10.0)
+        self._swap(lambda c: {"random_walk": step})
 
     def _joint(self, name: str, joint_only: bool = False) -> int:
         try:
@@ -231,7 +242,7 @@ class Engine:
         self._advance(c.playhead, start)
         ms = (time.perf_counter() - began) * 1e3
         self.step_times_ms.append(ms)
-        frames = Frames(self._emitted, rotations, positions, start, ms)
+        frames = Frames(self._emitted, rotations, positions, start, c, ms)
         self._emitted += len(rotations)
         return frames
 
@@ -240,7 +251,7 @@ class Engine:
         steps = [self.step() for _ in range(-(-n_frames // self.hop))]
         return Frames(steps[0].first, np.concatenate([s.rotations for s in steps])[:n_frames],
                       np.concatenate([s.positions for s in steps])[:n_frames], steps[0].playhead,
-                      float(sum(s.step_ms for s in steps)))
+                      steps[-1].controls, float(sum(s.step_ms for s in steps)))
 
     # ---- live: a 50 fps clock on a thread ----
     def add_listener(self, callback) -> None:

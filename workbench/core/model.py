@@ -34,10 +34,10 @@ class ModelConfig:
     dense: int = 128
     disc_hidden: int = 128
     # loss weights
-    w_rotation: float = 1.0
-    w_position: float = 0.1
+    w_rotation: float = 4.0
+    w_position: float = 0.5
     w_norm: float = 0.1
-    w_prior: float = 0.1
+    w_prior: float = 0.3
     position_scale_cm: float = 10.0  # the position loss is the mean squared error in units of this
     joint_weights: tuple[float, ...] | None = None  # per joint, for the rotation loss; None: all 1
 

@@ -177,9 +177,8 @@ def _check_euler_order(order):
         )
 
 
-@_numpy_or_torch
 def quat_from_euler(angles, order: str = "XYZ", degrees: bool = True):
-    """Unit quaternions from Euler angles ``(..., len(order))`` in the stated sequence.
+    """Unit quaternions from Euler angles ``(..., len(order))`` in the stated sequence (any array-like).
 
     One to three axes, as in SciPy (BVH joints with fewer rotation channels use the shorter sequences).
 
@@ -188,6 +187,13 @@ def quat_from_euler(angles, order: str = "XYZ", degrees: bool = True):
     >>> quat_from_euler(np.array([0.0, 0.0, 90.0]), "XYZ").round(4)
     array([0.7071, 0.    , 0.    , 0.7071])
     """
+    if not isinstance(angles, torch.Tensor):
+        angles = np.asarray(angles, dtype=np.float64)
+    return _quat_from_euler(angles, order, degrees)
+
+
+@_numpy_or_torch
+def _quat_from_euler(angles, order, degrees):
     _check_euler_order(order)
     _check_last(angles, len(order), "angles")
     half = (torch.deg2rad(angles) if degrees else angles) / 2

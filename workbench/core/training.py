@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from . import deepmimic
 from .errors import WorkbenchError
 from .model import AdversarialAutoencoder, ModelConfig, autoencoder_losses, discriminator_loss
 from .model_file import CHECKPOINT_NAME, Model, check_motion_fits, save_model
@@ -31,14 +32,15 @@ __all__ = ["TrainConfig", "split_by_time", "train", "evaluate"]
 class TrainConfig:
     """How to train; saved in the model card next to the model's own config."""
 
-    epochs: int = 300
-    batch_size: int = 64
+    epochs: int = 200
+    batch_size: int = 32
     lr: float = 1e-3
     lr_final: float = 2e-5  # the learning rate decays from lr to this over the epochs (cosine)
     lr_discriminator: float = 5e-4
+    discriminator_steps: int = 1  # discriminator updates per autoencoder update
     val_fraction: float = 0.15
     mirror: bool = True  # add every clip mirrored left/right
-    yaw_augment: bool = True  # turn each training window about the vertical by a random angle
+    yaw_augment: bool = False  # turn each training window about the vertical by a random angle
     seed: int = 0
     checkpoint_every: int = 10
     device: str = "auto"  # "cpu", "cuda" or "auto" (CUDA when present)
@@ -103,7 +105,7 @@ def train(
     command: str | None = None,
     on_epoch=None,
 ) -> Model:
-    """Train on motions (paths, bundled names or `Motion`\\s of one skeleton) and write ``out_dir``.
+    """Train on motions (paths, bundled names, ``deepmimic:all``, or `Motion`\\s of one skeleton); write ``out_dir``.
 
     ``out_dir`` gets the weights, the model card and a checkpoint; with ``resume`` the run continues from
     that checkpoint up to ``train_config.epochs``. ``on_epoch(row)``, if given, receives each epoch's
@@ -117,7 +119,9 @@ def train(
     from tqdm.auto import tqdm
 
     tc = train_config or TrainConfig()
-    motions = [m if isinstance(m, Motion) else load_motion(m) for m in sources]
+    if isinstance(sources, (str, Path, Motion)):
+        sources = [sources]
+    motions = [m if isinstance(m, Motion) else load_motion(m) for m in deepmimic.expand_all(sources)]
     if not motions:
         raise WorkbenchError("train: give at least one motion")
     skeleton = motions[0].skeleton
@@ -129,15 +133,17 @@ def train(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
 
-    ranges, train_parts, val_parts = [], [], []
+    # the validation split holds the end of every clip the model learns from, mirrored copies included,
+    # so that its latent statistics describe the same distribution the prior was matched on
+    ranges, train_parts, val_by_source = [], [], {}
     for m in motions:
         (a, b), (c, d) = split_by_time(m, mc.seq_len, tc.val_fraction)
         ranges.append({"source": m.source, "fps": m.fps, "train_frames": [a, b], "validation_frames": [c, d]})
-        variants = [m, m.mirrored()] if tc.mirror else [m]
-        train_parts += [windows(v.rotations[a:b], mc.seq_len) for v in variants]
-        val_parts.append(windows(m.rotations[c:d], mc.seq_len))
+        for v in [m, m.mirrored()] if tc.mirror else [m]:
+            train_parts.append(windows(v.rotations[a:b], mc.seq_len))
+            val_by_source[v.source] = windows(v.rotations[c:d], mc.seq_len)
     train_x = torch.from_numpy(np.concatenate(train_parts)).float()
-    val_x = np.concatenate(val_parts)
+    val_x = np.concatenate(list(val_by_source.values()))
 
     torch.manual_seed(tc.seed)
     generator = torch.Generator().manual_seed(tc.seed)
@@ -150,8 +156,12 @@ def train(
     opt = torch.optim.Adam(autoencoder_params, lr=tc.lr)
     opt_d = torch.optim.Adam(net.discriminator.parameters(), lr=tc.lr_discriminator)
     floor = tc.lr_final / tc.lr
-    schedule = torch.optim.lr_scheduler.LambdaLR(
-        opt, lambda e: floor + (1 - floor) * 0.5 * (1 + math.cos(math.pi * min(e / max(tc.epochs, 1), 1.0))))
+
+    def cosine(e):  # both players slow down together, so that neither overpowers the other late on
+        return floor + (1 - floor) * 0.5 * (1 + math.cos(math.pi * min(e / max(tc.epochs, 1), 1.0)))
+
+    schedule = torch.optim.lr_scheduler.LambdaLR(opt, cosine)
+    schedule_d = torch.optim.lr_scheduler.LambdaLR(opt_d, cosine)
     history, start_epoch, wall = [], 0, 0.0
 
     checkpoint = out / CHECKPOINT_NAME
@@ -163,6 +173,7 @@ def train(
         opt.load_state_dict(state["optimizer"])
         opt_d.load_state_dict(state["optimizer_discriminator"])
         schedule.load_state_dict(state["schedule"])
+        schedule_d.load_state_dict(state["schedule_discriminator"])
         generator.set_state(state["generator"])
         torch.set_rng_state(state["torch_rng"])
         history, start_epoch, wall = state["history"], state["epoch"], state["wall_s"]
@@ -183,13 +194,15 @@ def train(
             opt.zero_grad()
             loss.backward()
             opt.step()
-            d_loss = discriminator_loss(net, z, generator)
-            opt_d.zero_grad()
-            d_loss.backward()
-            opt_d.step()
+            for _ in range(tc.discriminator_steps):
+                d_loss = discriminator_loss(net, z, generator)
+                opt_d.zero_grad()
+                d_loss.backward()
+                opt_d.step()
             for key, value in {**parts, "discriminator": d_loss.detach()}.items():
                 sums[key] = sums.get(key, 0.0) + float(value) * len(x)
         schedule.step()
+        schedule_d.step()
         net.eval()
         row = {"epoch": epoch + 1, **{k: v / len(train_x) for k, v in sums.items()}}
         if len(val_x):
@@ -202,7 +215,8 @@ def train(
         if (epoch + 1) % tc.checkpoint_every == 0 or epoch + 1 == tc.epochs:
             net.cpu()
             torch.save({"model": net.state_dict(), "optimizer": opt.state_dict(),
-                        "optimizer_discriminator": opt_d.state_dict(), "schedule": schedule.state_dict(), "generator": generator.get_state(),
+                        "optimizer_discriminator": opt_d.state_dict(), "schedule": schedule.state_dict(),
+                        "schedule_discriminator": schedule_d.state_dict(), "generator": generator.get_state(),
                         "torch_rng": torch.get_rng_state(), "history": history, "epoch": epoch + 1, "wall_s": wall},
                        checkpoint)
             net.to(device)
@@ -227,11 +241,9 @@ def train(
                     "validation_by_source": {}},
         "history": history,
     }
-    for m, r in zip(motions, ranges):
-        a, b = r["validation_frames"]
-        part = windows(m.rotations[a:b], mc.seq_len)
+    for source, part in val_by_source.items():
         if len(part):
-            card["metrics"]["validation_by_source"][m.source] = {
+            card["metrics"]["validation_by_source"][source] = {
                 k: v for k, v in evaluate(model, part).items() if k in ("windows", "position_error_cm", "rotation_error_deg")}
     save_model(model, out, card)
     return model

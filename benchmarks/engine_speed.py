@@ -1,0 +1,72 @@
+"""Engine step time on one CPU thread, as p50/p99 and headroom over the hop's time budget.
+
+    python benchmarks/engine_speed.py [--model DIR] [--steps N]
+
+Cases: plain autoencoding (enc = 1), joint orientation control at enc = int = 10 (right shoulder), joint
+position control at png = 20 (right hand), both at once, and the index build rate (windows/s).
+Headroom = the hop's duration (4 frames at 50 fps = 80 ms) / p99. Goal: p99 <= 8 ms (10x headroom) for
+each control alone; index build >= 2,000 windows/s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+
+import numpy as np
+import torch
+
+import workbench as wb
+
+
+def measure(engine, steps):
+    for _ in range(20):
+        engine.step()
+    engine.step_times_ms.clear()
+    for _ in range(steps):
+        engine.step()
+    ms = np.array(engine.step_times_ms)
+    return np.percentile(ms, 50), np.percentile(ms, 99), ms.max()
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--model", default=None)
+    parser.add_argument("--motion", default="deepmimic:dance_b")
+    parser.add_argument("--steps", type=int, default=1000)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    model = wb.load_model(args.model)
+    motion = wb.load_motion(args.motion)
+    budget_ms = 4 / wb.FPS * 1e3
+    print(f"model {model.path}, motion {motion.source} ({motion.n_frames} frames), 1 thread, {args.steps} steps each")
+    cases = {
+        "plain autoencoding (enc = 1)": lambda e: None,
+        "orientation control, enc = int = 10": lambda e: e.set_orientation("right_shoulder", euler=(0, 0, -120), enc=10, int=10),
+        "position control, png = 20": lambda e: e.set_reach("right_hand", (-60, 0, 0), png=20, sca=1.0),
+        "both at once": lambda e: (e.set_orientation("right_shoulder", euler=(0, 0, -120), enc=10, int=10),
+                                   e.set_reach("right_hand", (-60, 0, 0), png=20, sca=1.0)),
+    }
+    with tempfile.TemporaryDirectory() as cache:
+        import os
+
+        os.environ["PUPPETEER_CACHE"] = cache
+        for name, setup in cases.items():
+            engine = wb.Engine(model, motion)
+            setup(engine)
+            p50, p99, worst = measure(engine, args.steps)
+            print(f"{name:40s} p50 {p50:6.2f} ms  p99 {p99:6.2f} ms  max {worst:6.2f} ms  headroom {budget_ms / p99:5.1f}x")
+        big = wb.load_motion("deepmimic:dance_a")
+        clips = [wb.load_motion(f"deepmimic:{c}") for c in ("dance_a", "dance_b")]
+        n = 0
+        start = time.perf_counter()
+        for clip in clips + [big]:
+            index = wb.LatentIndex(model, clip, "right_hand", cache=False)
+            n += len(index)
+        rate = n / (time.perf_counter() - start)
+    print(f"index build: {n} windows at {rate:,.0f} windows/s (goal >= 2,000)")
+
+
+if __name__ == "__main__":
+    main()

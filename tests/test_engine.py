@@ -1,0 +1,180 @@
+"""The engine on the shipped model and the bundled dance clips: controls do what the paper says."""
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import workbench as wb
+from workbench.core.quat import quat_angle
+
+
+@pytest.fixture(scope="module")
+def model():
+    return wb.load_model()
+
+
+@pytest.fixture(scope="module")
+def dance_b():
+    return wb.load_motion("deepmimic:dance_b")
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("PUPPETEER_CACHE", str(tmp_path / "cache"))
+
+
+def plain_stream(model, motion, n):
+    return wb.Engine(model, motion).render(n)
+
+
+def test_without_controls_the_dancer_follows_the_recording(model, dance_b):
+    frames = plain_stream(model, dance_b, 120)
+    error = np.linalg.norm(frames.positions - dance_b.positions()[:120], axis=-1).mean()
+    assert error <= 1.5 * model.card["metrics"]["validation"]["position_error_cm"]
+    assert ((frames.rotations[1:] * frames.rotations[:-1]).sum(-1) > 0.9).all(), "a smooth, sign-continuous stream"
+
+
+def test_orientation_control_shows_at_enc_equal_int_and_is_pulled_back_at_int_0(model, dance_b):
+    """An orientation the right shoulder takes in dance_a, held while dance_b plays.
+
+    The shipped model does not make the set orientation exact (see models/README.md): the limit here is
+    what it measurably does, with margins.
+    """
+    joint = dance_b.skeleton.index("right_shoulder")
+    target = wb.load_motion("deepmimic:dance_a").rotations[40, joint]
+    errors = {}
+    for overwrite in (10, 0):
+        engine = wb.Engine(model, dance_b)
+        engine.set_orientation("right_shoulder", quat=target, enc=10, int=overwrite)
+        frames = engine.render(100)
+        errors[overwrite] = np.degrees(quat_angle(frames.rotations[8:, joint], target)).mean()
+    plain = np.degrees(quat_angle(plain_stream(model, dance_b, 100).rotations[8:, joint], target)).mean()
+    assert errors[10] < 0.6 * plain, (errors, plain)
+    assert errors[0] > errors[10] + 15, (errors, plain)
+
+
+def test_position_control_approaches_with_positive_sca_and_leaves_with_negative(model, dance_b):
+    hand = dance_b.skeleton.index("right_hand")
+    target = np.array([40.0, 70.0, 40.0])  # a place the right hand visits in the recording (hand raised)
+    assert np.linalg.norm(dance_b.positions()[:, hand] - target, axis=-1).min() < 15
+    plain = np.linalg.norm(plain_stream(model, dance_b, 120).positions[8:, hand] - target, axis=-1).mean()
+    distance = {}
+    for sca in (1.0, -1.0):
+        engine = wb.Engine(model, dance_b)
+        engine.set_reach("right_hand", target, png=20, sca=sca)
+        distance[sca] = np.linalg.norm(engine.render(120).positions[8:, hand] - target, axis=-1).mean()
+    assert distance[1.0] < 0.8 * plain < 0.8 * distance[-1.0], (distance, plain)
+
+
+def test_two_joints_can_reach_at_once_with_orientation_control_on_a_third(model, dance_b):
+    engine = wb.Engine(model, dance_b)
+    engine.set_reach("right_hand", (-30, 40, 40), png=10, sca=0.8)
+    engine.set_reach("left_hand", (30, 40, -40), png=10, sca=0.8)
+    engine.set_orientation("neck", euler=(0, 30, 0))
+    assert [r.name for r in engine.controls.reaches] == ["right_hand", "left_hand"]
+    frames = engine.render(40)
+    assert np.isfinite(frames.positions).all()
+    engine.clear_reach("right_hand")
+    assert [r.name for r in engine.controls.reaches] == ["left_hand"]
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda e: e.set_orientation("tail", euler=(0, 0, 0)), "no joint 'tail'"),
+    (lambda e: e.set_orientation("right_hand", euler=(0, 0, 0)), "fixed site"),
+    (lambda e: e.set_orientation("right_shoulder", euler=(0, 0, 0), enc=3, int=5), r"int \(5\) must not exceed enc \(3\)"),
+    (lambda e: e.set_orientation("right_shoulder", euler=(0, 0, 0), order="XQZ"), "Euler sequence 'XQZ' not understood"),
+    (lambda e: e.set_orientation("right_shoulder", euler=(0, float("nan"), 0)), "euler must be 3 finite numbers"),
+    (lambda e: e.set_reach("right_hand", (0, float("inf"), 0)), "target .* must be 3 finite numbers"),
+    (lambda e: e.set_reach("right_hand", (0, 0, 0), png=100_000), "png .* from 1 to"),
+    (lambda e: e.set_reach("right_hand", (0, 0, 0), sca=2), "sca must be a number from -1.0 to 1.0"),
+    (lambda e: e.set_playhead(start=50, stop=52), "playhead stop"),
+    (lambda e: e.set_latent_offset([1, 2]), "latent offset must be 32 finite numbers"),
+])
+def test_bad_input_is_refused_and_the_engine_keeps_its_controls(model, dance_b, call, message):
+    engine = wb.Engine(model, dance_b)
+    engine.set_orientation("right_shoulder", euler=(0, 0, -120), enc=4, int=2)
+    engine.step()
+    before = engine.controls
+    with pytest.raises(wb.ControlError, match=message):
+        call(engine)
+    assert engine.controls is before
+    assert len(engine.step()) == 4
+
+
+def test_changes_from_another_thread_are_applied_whole(model, dance_b):
+    engine = wb.Engine(model, dance_b)
+    settings = [("right_shoulder", 3, 3), ("left_shoulder", 7, 0)]
+    stop = threading.Event()
+
+    def twiddle():
+        k = 0
+        while not stop.is_set():
+            joint, enc, overwrite = settings[k % 2]
+            engine.set_orientation(joint, euler=(0, 0, 10 * (k % 2)), enc=enc, int=overwrite)
+            k += 1
+
+    thread = threading.Thread(target=twiddle)
+    thread.start()
+    try:
+        seen = set()
+        for _ in range(150):
+            c = engine.step().controls
+            if c.orientation is not None:
+                seen.add((c.orientation.name, c.enc, c.orientation.overwrite))
+    finally:
+        stop.set()
+        thread.join()
+    assert seen <= set(settings) and len(seen) == 2, seen
+
+
+def test_index_cache_is_reused_and_invalidated_by_model_or_recording(model, dance_b):
+    first = wb.LatentIndex(model, dance_b, "right_hand")
+    assert not first.from_cache and first.path.is_file()
+    again = wb.LatentIndex(model, dance_b, "right_hand")
+    assert again.from_cache and np.array_equal(again.encodings, first.encodings)
+    assert not wb.LatentIndex(model, dance_b.mirrored(), "right_hand").from_cache
+    import copy
+
+    import torch
+
+    changed = copy.deepcopy(model)
+    with torch.no_grad():
+        next(changed.net.parameters())[0, 0] += 0.01
+    assert not wb.LatentIndex(changed, dance_b, "right_hand").from_cache
+    assert len(first) == dance_b.n_frames - 7
+
+
+def test_playhead_range_increment_and_loop(model, dance_b):
+    engine = wb.Engine(model, dance_b)
+    engine.set_playhead(start=10, stop=40, increment=4, loop=True)
+    heads = [engine.step().playhead for _ in range(10)]
+    assert heads[:6] == [10, 14, 18, 22, 26, 30] and heads[6] == 11  # 34 > 32 = last window start: wraps
+    engine.set_playhead(start=10, stop=40, increment=-3, loop=False)
+    heads = [engine.step().playhead for _ in range(20)]
+    assert heads[-1] == 10 and all(a >= b for a, b in zip(heads, heads[1:]))
+
+
+def test_live_clock_runs_at_50_fps_on_its_own_thread(model, dance_b):
+    engine = wb.Engine(model, dance_b)
+    got = []
+    engine.add_listener(lambda index, rot, pos: got.append((index, time.perf_counter())))
+    engine.start()
+    time.sleep(1.0)
+    engine.stop()
+    assert not engine.running
+    indices = [i for i, _ in got]
+    assert indices == list(range(len(indices)))
+    assert 40 <= len(indices) <= 56, len(indices)
+
+
+def test_latent_offset_and_random_walk_change_the_motion(model, dance_b):
+    plain = plain_stream(model, dance_b, 40).positions
+    engine = wb.Engine(model, dance_b, seed=1)
+    engine.set_latent_offset(np.full(32, 0.5))
+    moved = engine.render(40).positions
+    engine.set_latent_offset(None)
+    engine.set_random_walk(0.3)
+    walked = engine.render(40).positions
+    assert np.abs(moved - plain).mean() > 1 and np.isfinite(walked).all()
