@@ -41,7 +41,7 @@ def forward_kinematics_with_rotations(rotations, offsets, parents):
             f"offsets must be (P, 3) with P >= {n_joints} joints and one parent each, "
             f"got offsets {tuple(offsets.shape)} and {len(parents)} parents"
         )
-    plan = _plan(tuple(int(p) for p in parents), n_joints)
+    plan = _plan(tuple(int(p) for p in parents), n_joints, str(rotations.device))
     batch = rotations.shape[:-2]
     pos = rotations.new_zeros(batch + (offsets.shape[0], 3))
     glob = rotations.new_empty(batch + (n_joints, 4))
@@ -60,7 +60,7 @@ def forward_kinematics_with_rotations(rotations, offsets, parents):
 class _Plan:
     """The points grouped by depth in the tree: each level's points, joints and their parents."""
 
-    def __init__(self, parents: tuple, n_joints: int):
+    def __init__(self, parents: tuple, n_joints: int, device: str):
         depth = [0] * len(parents)
         for i in range(1, len(parents)):
             depth[i] = depth[parents[i]] + 1
@@ -68,13 +68,13 @@ class _Plan:
         for d in range(1, max(depth) + 1):
             points = [i for i in range(len(parents)) if depth[i] == d]
             joints = [i for i in points if i < n_joints]
-            self.levels.append((torch.tensor(points), torch.tensor(joints, dtype=torch.long),
-                                torch.tensor([parents[i] for i in points]), torch.tensor([parents[i] for i in joints], dtype=torch.long)))
+            index = [points, joints, [parents[i] for i in points], [parents[i] for i in joints]]
+            self.levels.append(tuple(torch.tensor(i, dtype=torch.long, device=device) for i in index))
 
 
 @functools.lru_cache(maxsize=64)
-def _plan(parents: tuple, n_joints: int) -> _Plan:
-    return _Plan(parents, n_joints)
+def _plan(parents: tuple, n_joints: int, device: str) -> _Plan:
+    return _Plan(parents, n_joints, device)
 
 
 def forward_kinematics(rotations, offsets, parents):

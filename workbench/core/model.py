@@ -29,9 +29,9 @@ class ModelConfig:
     n_joints: int = 13
     seq_len: int = 8
     latent_dim: int = 32
-    hidden: int = 128  # LSTM units per layer
+    hidden: int = 96  # LSTM units per layer
     lstm_layers: int = 1
-    dense: int = 128
+    dense: int = 96
     disc_hidden: int = 128
     # loss weights
     w_rotation: float = 4.0

@@ -50,20 +50,21 @@ class Model:
     def config(self) -> ModelConfig:
         return self.net.config
 
-    def _tensor(self, x):
-        return torch.as_tensor(np.asarray(x), dtype=torch.float32)
-
     @torch.no_grad()
+    def _batched(self, fn, x, batch_size: int) -> np.ndarray:
+        """Run ``fn`` over ``x`` in batches on the device the network is on; NumPy float64 out."""
+        device = next(self.net.parameters()).device
+        x = torch.as_tensor(np.asarray(x), dtype=torch.float32)
+        parts = [fn(x[k : k + batch_size].to(device)).cpu() for k in range(0, max(len(x), 1), batch_size)]
+        return torch.cat(parts).double().numpy()
+
     def encode(self, windows, batch_size: int = 1024) -> np.ndarray:
         """Latents ``(N, D)`` of pose windows ``(N, L, J, 4)``."""
-        x = self._tensor(windows)
-        return torch.cat([self.net.encode(x[k : k + batch_size]) for k in range(0, max(len(x), 1), batch_size)]).double().numpy()
+        return self._batched(self.net.encode, windows, batch_size)
 
-    @torch.no_grad()
     def decode(self, z, batch_size: int = 1024) -> np.ndarray:
         """Unit quaternions ``(N, L, J, 4)`` from latents ``(N, D)``."""
-        z = self._tensor(z)
-        return torch.cat([self.net.decode(z[k : k + batch_size]) for k in range(0, max(len(z), 1), batch_size)]).double().numpy()
+        return self._batched(self.net.decode, z, batch_size)
 
     def positions(self, rotations) -> np.ndarray:
         """FK of rotations ``(..., J, 4)`` on the model's skeleton: ``(..., P, 3)`` cm relative to the root."""

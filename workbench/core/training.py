@@ -75,9 +75,7 @@ def evaluate(model: Model, motion_windows: np.ndarray) -> dict:
         raise WorkbenchError(f"no windows of {model.config.seq_len} frames to evaluate")
     z = model.encode(motion_windows)
     out = model.decode(z)
-    skel = model.skeleton
-    true_pos = model.positions(motion_windows)
-    pos_err = np.linalg.norm(model.positions(out) - true_pos, axis=-1).mean()
+    pos_err = np.linalg.norm(model.positions(out) - model.positions(motion_windows), axis=-1).mean()
     rot_err = np.degrees(quat_angle(out, motion_windows)).mean()
     return {
         "windows": int(len(motion_windows)),
@@ -85,7 +83,6 @@ def evaluate(model: Model, motion_windows: np.ndarray) -> dict:
         "rotation_error_deg": float(rot_err),
         "latent_mean": [round(float(v), 4) for v in z.mean(0)],
         "latent_std": [round(float(v), 4) for v in z.std(0)],
-        "points": len(skel.names),
     }
 
 
