@@ -178,3 +178,19 @@ def test_latent_offset_and_random_walk_change_the_motion(model, dance_b):
     engine.set_random_walk(0.3)
     walked = engine.render(40).positions
     assert np.abs(moved - plain).mean() > 1 and np.isfinite(walked).all()
+
+
+def test_switching_clips_keeps_the_stream_and_the_controls(model, dance_b):
+    engine = wb.Engine(model, dance_b)
+    engine.set_reach("right_hand", (40, 70, 40), png=10, sca=0.5)
+    before = engine.render(20).rotations
+    dance_a = wb.load_motion("deepmimic:dance_a")
+    engine.set_motion(dance_a)
+    after = engine.render(20)
+    assert engine.controls.playhead.stop == dance_a.n_frames and after.playhead == 0
+    assert len(engine.index_for("right_hand")) == dance_a.n_frames - 7
+    step = np.degrees(quat_angle(after.rotations[0], before[-1])).max()
+    assert step < 30, "the stream blends across the switch"
+    with pytest.raises(wb.SkeletonError):
+        engine.set_motion(wb.load_motion("/usr/share/assimp/models/BVH/01_01.bvh"))
+    assert engine.motion is dance_a

@@ -172,3 +172,16 @@ def test_the_shipped_model_meets_its_cards_numbers():
     assert metrics["position_error_cm"] == pytest.approx(expected["position_error_cm"], rel=0.02)
     assert metrics["rotation_error_deg"] == pytest.approx(expected["rotation_error_deg"], rel=0.02)
     assert np.allclose(metrics["latent_mean"], expected["latent_mean"], atol=0.02)
+
+
+def test_joint_swap_gives_one_joint_another_windows_rotations(dance_windows):
+    from workbench.core.training import _swap_joint
+
+    x = dance_windows[:64]
+    out = _swap_joint(x, 1.0, torch.Generator().manual_seed(1))
+    changed = (out != x).any(-1).any(1)  # (B, J): which joints differ
+    assert (changed.sum(1) <= 1).all() and changed.sum() > 40 and not changed[:, 0].any()
+    rows, joints = changed.nonzero(as_tuple=True)
+    for b, j in zip(rows.tolist(), joints.tolist()):
+        assert any(torch.equal(out[b, :, j], x[d, :, j]) for d in range(64)), "taken from another window"
+    assert torch.equal(_swap_joint(x, 0.0, torch.Generator()), x)

@@ -49,7 +49,7 @@ def _train(args) -> int:
         args.motion, args.out,
         ModelConfig(seq_len=args.seq_len, latent_dim=args.latent, hidden=args.hidden, lstm_layers=args.layers, dense=args.hidden),
         TrainConfig(epochs=args.epochs, seed=args.seed, mirror=not args.no_mirror, yaw_augment=args.yaw,
-                    device=args.device, batch_size=args.batch_size, lr=args.lr),
+                    joint_swap=args.joint_swap, device=args.device, batch_size=args.batch_size, lr=args.lr),
         resume=args.resume, command="puppeteer " + " ".join(sys.argv[1:]),
     )
     _print_metrics(model.card["metrics"]["validation"], "validation")
@@ -138,6 +138,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--seed", type=int, default=TrainConfig.seed)
     tr.add_argument("--no-mirror", action="store_true", help="do not add left/right mirrored copies")
     tr.add_argument("--yaw", action="store_true", help="turn each training window about the vertical by a random angle")
+    tr.add_argument("--joint-swap", type=float, default=TrainConfig.joint_swap,
+                    help="share of windows in which one joint's rotations come from another window (0 to 1)")
     tr.add_argument("--device", default="auto", help="cpu, cuda or auto (CUDA when present)")
     tr.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
     tr.set_defaults(run=_train)

@@ -113,6 +113,19 @@ class Engine:
         increment = check_whole("playhead increment", p.increment if increment is None else increment, -span, span)
         return Playhead(start, stop, increment, p.loop if loop is None else bool(loop))
 
+    def set_motion(self, motion: Motion) -> None:
+        """Play another recording (clip) of the model's skeleton; the playhead spans it whole and the
+        stream blends on without a break. Position control is kept and its index rebuilt for the clip."""
+        check_motion_fits(self.model.skeleton, motion)
+        if motion.n_frames < self.seq_len:
+            raise ControlError(f"{motion.source}: {motion.n_frames} frames, fewer than one window of {self.seq_len}")
+        indices = {point: LatentIndex(self.model, motion, index.joint, cache=self.cache) for point, index in self._indices.items()}
+        with self._lock:
+            self.motion, self._indices = motion, indices
+            p = self._controls.playhead
+            self._controls = replace(self._controls, playhead=Playhead(0, motion.n_frames, p.increment if abs(p.increment) <= motion.n_frames else self.hop, p.loop))
+            self._position = 0
+
     def set_iterations(self, enc: int) -> None:
         """Autoencoding passes per step (the paper's enc), with or without orientation control."""
         self._swap(lambda c: {"enc": check_whole("enc", enc, max(c.orientation.overwrite if c.orientation else 1, 1), MAX_ITERATIONS)})
@@ -217,15 +230,15 @@ class Engine:
     def step(self) -> Frames:
         """Compute the next ``hop`` frames of the stream."""
         began = time.perf_counter()
-        with self._lock:
-            c = self._controls
+        with self._lock:  # one consistent snapshot: controls, recording and indices
+            c, motion, indices = self._controls, self.motion, self._indices
         start = self._window_start(c.playhead)
-        window = self.motion.rotations[start : start + self.seq_len]
+        window = motion.rotations[start : start + self.seq_len]
         z = self._latent(c, window).numpy()
         if c.reaches:
-            here = forward_kinematics(window, self.motion.skeleton.offsets, self.motion.skeleton.parents)
+            here = forward_kinematics(window, motion.skeleton.offsets, motion.skeleton.parents)
             for r in c.reaches:
-                index = self._indices[r.point]
+                index = indices[r.point]
                 current = window_positions(here[:, r.point], self.seq_len)[0]
                 z = z + r.sca * (index.mean_encoding(r.target, r.png) - index.mean_encoding(current, r.png))
         if c.latent_offset is not None:
@@ -238,7 +251,7 @@ class Engine:
         with torch.inference_mode():
             sequence = self._net.decode(torch.from_numpy(z).float()[None])[0].double().numpy()
         rotations = self._blender.push(sequence)
-        positions = forward_kinematics(rotations, self.motion.skeleton.offsets, self.motion.skeleton.parents)
+        positions = forward_kinematics(rotations, motion.skeleton.offsets, motion.skeleton.parents)
         self._advance(c.playhead, start)
         ms = (time.perf_counter() - began) * 1e3
         self.step_times_ms.append(ms)

@@ -41,6 +41,7 @@ class TrainConfig:
     val_fraction: float = 0.15
     mirror: bool = True  # add every clip mirrored left/right
     yaw_augment: bool = False  # turn each training window about the vertical by a random angle
+    joint_swap: float = 0.5  # share of windows in which one joint's rotations come from another window
     seed: int = 0
     checkpoint_every: int = 10
     device: str = "auto"  # "cpu", "cuda" or "auto" (CUDA when present)
@@ -55,6 +56,20 @@ def split_by_time(motion: Motion, seq_len: int, val_fraction: float) -> tuple[tu
     if cut < seq_len:
         raise WorkbenchError(f"{motion.source}: {motion.n_frames} frames are too few for windows of {seq_len} on both sides of the split")
     return (0, cut), (cut, motion.n_frames)
+
+
+def _swap_joint(x: torch.Tensor, share: float, generator: torch.Generator) -> torch.Tensor:
+    """In a ``share`` of the windows ``(B, L, J, 4)``, give one random joint (not the root) the rotations it
+    has in another window of the batch: the model learns to keep a joint's orientation in a body context
+    it has not seen with it, which is what joint orientation control asks of it."""
+    b, _, j, _ = x.shape
+    chosen = torch.rand(b, generator=generator) < share
+    joint = torch.randint(1, j, (b,), generator=generator)
+    donor = torch.randint(0, b, (b,), generator=generator)
+    out = x.clone()
+    rows = chosen.nonzero().flatten()
+    out[rows, :, joint[rows]] = x[donor[rows], :, joint[rows]]
+    return out
 
 
 def _yaw_turn(x: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
@@ -186,6 +201,8 @@ def train(
             x = train_x[order[k : k + tc.batch_size]]
             if tc.yaw_augment:
                 x = _yaw_turn(x, generator)
+            if tc.joint_swap > 0:
+                x = _swap_joint(x, tc.joint_swap, generator)
             x = x.to(device)
             loss, parts, z = autoencoder_losses(net, x, offsets, parents)
             opt.zero_grad()
