@@ -164,6 +164,11 @@ def main():
     md.append(grid_table(tdist, "y", ys, "x", xs))
     md.append("\nThe same in the plain stream (cm):\n")
     md.append(grid_table(tbase, "y", ys, "x", xs))
+    corners = [(-60, 60), (60, 60), (-60, -60), (60, -60)]
+    reached = [run(model, motions[:1], s, reach=ReachTarget("right_hand", (x, y, 0), 20, 1.0))[1][0] for x, y in corners]
+    stick_panel(out / "figures" / "targets.png", [plain_motion] + reached,
+                ["no control"] + [f"target ({x}, {y}, 0)" for x, y in corners], skel)
+    md.append("\n![targets](figures/targets.png)\n")
 
     # the paper's findings
     marginal = iter_only[5] < 0.25 * np.mean([deviation[(5, 5)], deviation[(10, 10)]])
