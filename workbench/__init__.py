@@ -7,6 +7,8 @@
 from .core import (
     COMMON_NAMES,
     AdversarialAutoencoder,
+    BankConfig,
+    ModalBank,
     ControlError,
     Engine,
     Frames,

@@ -11,3 +11,4 @@ from .training import TrainConfig, evaluate, train
 from .controls import ControlError
 from .engine import Engine, Frames
 from .index import LatentIndex
+from .instrument import BankConfig, ModalBank

@@ -1,0 +1,207 @@
+"""The digital instrument's modal bank (DESIGN.md §6): coupled resonators on a cylinder around the dancer.
+
+``rings × per_ring`` two-pole resonators sit on a cylinder centred on the dancer's vertical axis. Each
+filter i is ``y[n] = b0·u[n] + 2R·cos(ω)·y[n−1] − R²·y[n−2]`` with pole radius R = 0.001^(1/(T60·fs))
+(a 60 dB decay in T60 seconds) and b0 = gain·(1 − R)·2·sin(ω), which makes the peak gain at resonance
+about ``gain``. Its input is the external excitation plus what its four neighbours (around the ring,
+closed into a loop, and the rings above and below) send it through a limiter:
+``u_i[n] = x_i[n] + Σ_j k·clip(drive·y_j[n−1])/drive``, so feedback stays bounded whatever the settings.
+The filters are mixed to stereo by their angle around the dancer and the mix goes through a final
+limiter, so the output never exceeds ±1. ``clip`` is `soft_clip`, a tanh-like curve that is exactly ±1
+beyond ±3 (twice as fast as tanh here). State below 1e-30 is flushed after each block (denormals
+would make the kernel many times slower).
+
+Defaults derived from the bundled clips (hands and feet, relative to the root, all 20 clips): their
+horizontal distance from the vertical axis is 35 cm at the median, 49 cm at the 75th percentile and
+67 cm at the 90th, so the radius is 50 cm; their height runs from −83 cm (1st percentile) to +76 cm
+(99th), so the rings span −80 … +75 cm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+__all__ = ["BankConfig", "ModalBank", "default_tuning", "reference_render"]
+
+
+def default_tuning(rings: int, per_ring: int) -> np.ndarray:
+    """Frequencies (Hz) ``(rings, per_ring)``: a pentatonic scale rising around each ring and an octave
+    up every two rings, from A2 (110 Hz) at the lowest ring, capped at 5 kHz."""
+    steps = np.array([0, 2, 4, 7, 9])
+    k = np.arange(per_ring)
+    semis = 12 * (k // len(steps)) + steps[k % len(steps)]
+    ring_base = 6.0 * np.arange(rings)[:, None]  # a tritone per ring: every second ring an octave
+    return np.minimum(110.0 * 2 ** ((ring_base + semis[None, :]) / 12), 5000.0)
+
+
+@dataclass
+class BankConfig:
+    """The instrument's geometry and physics; every field may be changed between blocks."""
+
+    rings: int = 10
+    per_ring: int = 10
+    radius_cm: float = 50.0
+    bottom_cm: float = -80.0
+    top_cm: float = 75.0
+    sample_rate: int = 48_000
+    frequencies: np.ndarray | None = None  # (rings, per_ring) Hz; None: default_tuning
+    t60: float = 1.5  # seconds, for every filter unless t60s is given
+    t60s: np.ndarray | None = None
+    gain: float = 1.0
+    coupling_horizontal: float = 0.02
+    coupling_vertical: float = 0.02
+    drive: float = 4.0  # limiter drive in the coupling paths: larger limits earlier
+    master: float = 0.5
+
+    def __post_init__(self):
+        if self.rings < 1 or self.per_ring < 3:
+            raise ValueError(f"need at least 1 ring of 3 filters, got {self.rings} x {self.per_ring}")
+
+
+class ModalBank:
+    """The coupled filter bank with its state; `render` turns excitation blocks into stereo blocks.
+
+    Examples
+    --------
+    >>> bank = ModalBank(BankConfig(rings=2, per_ring=4))
+    >>> x = np.zeros((480, 8)); x[0, 3] = 1.0
+    >>> bank.render(x).shape
+    (480, 2)
+    """
+
+    def __init__(self, config: BankConfig | None = None):
+        self.config = config or BankConfig()
+        self.reset()
+
+    @property
+    def n_filters(self) -> int:
+        return self.config.rings * self.config.per_ring
+
+    def positions(self) -> np.ndarray:
+        """Filter centres ``(F, 3)`` in cm relative to the root, filter ``r * per_ring + k`` at ring r."""
+        c = self.config
+        angle = 2 * np.pi * np.arange(c.per_ring) / c.per_ring
+        heights = np.linspace(c.bottom_cm, c.top_cm, c.rings)
+        x = np.tile(c.radius_cm * np.cos(angle), c.rings)
+        z = np.tile(c.radius_cm * np.sin(angle), c.rings)
+        return np.stack([x, np.repeat(heights, c.per_ring), z], axis=1)
+
+    def coefficients(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``b0, a1, a2`` per filter (a1 = −2R cos ω, a2 = R²), frequencies capped below Nyquist."""
+        c = self.config
+        freq = (default_tuning(c.rings, c.per_ring) if c.frequencies is None else np.asarray(c.frequencies, float)).reshape(-1)
+        if freq.shape != (self.n_filters,):
+            raise ValueError(f"frequencies must be ({c.rings}, {c.per_ring}), got {np.shape(c.frequencies)}")
+        freq = np.clip(freq, 1.0, 0.45 * c.sample_rate)
+        t60 = np.full(self.n_filters, c.t60) if c.t60s is None else np.asarray(c.t60s, float).reshape(-1)
+        t60 = np.clip(t60, 1e-3, 60.0)
+        omega = 2 * np.pi * freq / c.sample_rate
+        radius = 0.001 ** (1.0 / (t60 * c.sample_rate))
+        return c.gain * (1 - radius) * 2 * np.sin(omega), -2 * radius * np.cos(omega), radius**2
+
+    def pan(self) -> np.ndarray:
+        """Equal-power stereo gains ``(F, 2)`` from each filter's angle around the dancer (+Z is right)."""
+        c = self.config
+        side = np.tile(np.sin(2 * np.pi * np.arange(c.per_ring) / c.per_ring), c.rings)  # -1 left .. +1 right
+        p = (side + 1) * np.pi / 4
+        return np.stack([np.cos(p), np.sin(p)], axis=1) / np.sqrt(c.rings * c.per_ring / 2)
+
+    def neighbours(self) -> tuple[np.ndarray, np.ndarray]:
+        """Indices ``(F, 4)`` of each filter's left, right, lower and upper neighbour (rings closed into
+        loops, the ends of the cylinder open), and ``(F, 2)`` weights that are 0 where there is none."""
+        c = self.config
+        r, k = np.divmod(np.arange(self.n_filters), c.per_ring)
+        below, above = np.maximum(r - 1, 0), np.minimum(r + 1, c.rings - 1)
+        index = np.stack([r * c.per_ring + (k - 1) % c.per_ring, r * c.per_ring + (k + 1) % c.per_ring,
+                          below * c.per_ring + k, above * c.per_ring + k], axis=1)
+        return index.astype(np.int64), np.stack([r > 0, r < c.rings - 1], axis=1).astype(np.float64)
+
+    def reset(self) -> None:
+        """Silence: all filter state to zero."""
+        self.state = np.zeros((2, self.n_filters))  # y[n-1], y[n-2]
+
+    def render(self, excitation: np.ndarray) -> np.ndarray:
+        """Run a block: ``excitation (n, F)`` in, stereo ``(n, 2)`` in [−1, 1] out; the state carries on."""
+        c = self.config
+        x = np.ascontiguousarray(excitation, dtype=np.float64)
+        if x.ndim != 2 or x.shape[1] != self.n_filters:
+            raise ValueError(f"excitation must be (samples, {self.n_filters}), got {x.shape}")
+        x = np.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0)
+        if self.state.shape != (2, self.n_filters):
+            self.reset()
+        b0, a1, a2 = self.coefficients()
+        out = np.empty((len(x), 2))
+        neighbours, vertical = self.neighbours()
+        _kernel(x, b0, a1, a2, self.state, self.pan(), neighbours, vertical,
+                float(c.coupling_horizontal), float(c.coupling_vertical), max(float(c.drive), 1e-6), float(c.master), out)
+        self.state[np.abs(self.state) < 1e-30] = 0.0
+        return out
+
+
+@numba.njit(cache=True)
+def soft_clip(v):
+    """tanh's Padé approximation v(27 + v²)/(27 + 9v²), exactly ±1 beyond ±3: bounded, smooth, cheap."""
+    if v >= 3.0:
+        return 1.0
+    if v <= -3.0:
+        return -1.0
+    v2 = v * v
+    return min(max(v * (27.0 + v2) / (27.0 + 9.0 * v2), -1.0), 1.0)  # rounding can pass 1 near ±3
+
+
+def _soft_clip_array(v):
+    """`soft_clip` for NumPy arrays, for the reference."""
+    v = np.clip(v, -3.0, 3.0)
+    return np.clip(v * (27.0 + v * v) / (27.0 + 9.0 * v * v), -1.0, 1.0)
+
+
+def _kernel_python(x, b0, a1, a2, state, pan, neighbours, vertical, kh, kv, drive, master, out):
+    """The physics, one sample at a time (compiled by numba); see the module docstring.
+
+    ``neighbours (F, 4)``: left, right, below, above; ``vertical (F, 2)``: 1 where below/above exist."""
+    n_filters = b0.shape[0]
+    y1 = state[0]
+    y2 = state[1]
+    sent = np.empty(n_filters)
+    inv_drive = 1.0 / drive
+    for n in range(x.shape[0]):
+        for i in range(n_filters):
+            sent[i] = soft_clip(drive * y1[i]) * inv_drive
+        left = 0.0
+        right = 0.0
+        for i in range(n_filters):
+            u = (x[n, i] + kh * (sent[neighbours[i, 0]] + sent[neighbours[i, 1]])
+                 + kv * (vertical[i, 0] * sent[neighbours[i, 2]] + vertical[i, 1] * sent[neighbours[i, 3]]))
+            y = b0[i] * u - a1[i] * y1[i] - a2[i] * y2[i]
+            y2[i] = y1[i]
+            y1[i] = y
+            left += pan[i, 0] * y
+            right += pan[i, 1] * y
+        out[n, 0] = soft_clip(master * left)
+        out[n, 1] = soft_clip(master * right)
+
+
+_kernel = numba.njit(cache=True)(_kernel_python)
+
+
+def reference_render(bank: ModalBank, excitation: np.ndarray) -> np.ndarray:
+    """The same physics in plain NumPy, vectorised over filters, one sample per step: the simple
+    reference the compiled kernel is tested and timed against. Leaves ``bank``'s state untouched."""
+    c = bank.config
+    b0, a1, a2 = bank.coefficients()
+    pan = bank.pan()
+    y1, y2 = bank.state[0].copy(), bank.state[1].copy()
+    grid = (c.rings, c.per_ring)
+    out = np.empty((len(excitation), 2))
+    for n in range(len(excitation)):
+        sent = (_soft_clip_array(c.drive * y1) / c.drive).reshape(grid)
+        u = c.coupling_horizontal * (np.roll(sent, 1, axis=1) + np.roll(sent, -1, axis=1))
+        u[1:] += c.coupling_vertical * sent[:-1]
+        u[:-1] += c.coupling_vertical * sent[1:]
+        y = b0 * (excitation[n] + u.reshape(-1)) - a1 * y1 - a2 * y2
+        y2, y1 = y1, y
+        out[n] = _soft_clip_array(c.master * (y @ pan))
+    return out
