@@ -12,3 +12,4 @@ from .controls import ControlError
 from .engine import Engine, Frames
 from .index import LatentIndex
 from .instrument import BankConfig, ModalBank
+from .excitation import Event, Exciter, ExciterConfig

@@ -1,0 +1,71 @@
+"""Joints near filters strike them: which filters, when, how strongly, and with what signal."""
+
+import numpy as np
+import pytest
+
+from workbench.core.excitation import Exciter, ExciterConfig
+from workbench.core.instrument import ModalBank
+
+FS, FPS = 48_000, 50.0
+PER_FRAME = int(FS / FPS)
+
+
+@pytest.fixture()
+def filters():
+    return ModalBank().positions()
+
+
+def path_past(filters, index, frames=20, miss_cm=10.0):
+    """One joint moving on a straight line that passes ``miss_cm`` from filter ``index`` halfway."""
+    centre = filters[index]
+    outward = np.array([centre[0], 0, centre[2]]) / np.hypot(centre[0], centre[2])
+    along = np.cross(outward, [0, 1, 0])
+    t = np.linspace(-60, 60, frames)
+    return (centre + outward * miss_cm + t[:, None] * along)[:, None, :]
+
+
+def test_a_scripted_path_strikes_exactly_the_filters_it_passes_near(filters):
+    exciter = Exciter(filters, ExciterConfig(radius_cm=25.0), FS, FPS)
+    path = path_past(filters, 54)
+    out = exciter.render(path)
+    near = np.linalg.norm(filters[:, None] - path[:, 0][None], axis=-1).min(1) < 25.0
+    assert sorted({e.filter for e in exciter.events}) == np.flatnonzero(near).tolist()
+    assert 54 in {e.filter for e in exciter.events} and len(exciter.events) == near.sum()
+    assert set(np.flatnonzero(np.abs(out).sum(0)).tolist()) == set(np.flatnonzero(near).tolist())
+    hit = next(e for e in exciter.events if e.filter == 54)
+    assert out[hit.sample, 54] == pytest.approx(hit.strength) and 0 < hit.strength <= 1
+    assert hit.sample % PER_FRAME == 0
+
+
+def test_staying_near_strikes_once_and_leaving_and_returning_strikes_again(filters):
+    exciter = Exciter(filters, ExciterConfig(radius_cm=10.0), FS, FPS)
+    at, away = filters[7][None], filters[7][None] + [0, 0, 200]
+    exciter.render(np.stack([at, at, at, away, away, at]))
+    assert [e.filter for e in exciter.events] == [7, 7]
+    assert [e.sample // PER_FRAME for e in exciter.events] == [0, 5]
+
+
+def test_impulse_chains_span_blocks(filters):
+    exciter = Exciter(filters, ExciterConfig(kind="chain", chain_rate=10.0, chain_count=4, radius_cm=10.0), FS, FPS)
+    at = filters[12][None]
+    blocks = [exciter.render(np.stack([at] * 5)) for _ in range(4)]  # 0.1 s each; impulses every 0.1 s
+    hits = np.concatenate(blocks)[:, 12].nonzero()[0]
+    assert hits.tolist() == [0, 4800, 9600, 14400]
+
+
+def test_pink_noise_follows_the_envelope(filters):
+    exciter = Exciter(filters, ExciterConfig(kind="noise", attack=0.01, release=0.05, radius_cm=10.0), FS, FPS)
+    at, away = filters[3][None], filters[3][None] + [0, 0, 200]
+    out = exciter.render(np.stack([at] * 10 + [away] * 15))[:, 3]
+    loud = np.sqrt((out[PER_FRAME * 3 : PER_FRAME * 10] ** 2).mean())
+    later = np.sqrt((out[PER_FRAME * 20 :] ** 2).mean())
+    assert loud > 0.005 and later < 0.01 * loud
+    spectrum = np.abs(np.fft.rfft(out[: PER_FRAME * 10])) ** 2
+    freqs = np.fft.rfftfreq(PER_FRAME * 10, 1 / FS)
+    low, high = spectrum[(freqs > 100) & (freqs < 1000)].mean(), spectrum[(freqs > 5000) & (freqs < 10000)].mean()
+    assert low > 3 * high, "pink: more energy low than high"
+
+
+def test_unknown_kind_is_named():
+    with pytest.raises(ValueError, match="excitation kind must be one of impulse, chain, noise, got 'laser'"):
+        ExciterConfig(kind="laser")

@@ -1,0 +1,128 @@
+"""How the dancer plays the instrument (DESIGN.md §6): joints near a filter excite it.
+
+Each video frame (50 fps) the exciting joints' positions (cm, relative to the root) are compared with
+the filters' centres. Within ``radius_cm`` a filter's strength is ``(1 − d / radius)^curve`` (the
+nearest joint counts). A filter that a joint has just come near is *struck*: an impulse, a chain of
+impulses (``chain_count`` at ``chain_rate`` Hz), or pink noise whose envelope rises with ``attack`` while
+a joint stays near and falls with ``release`` after it leaves. Every strike is kept as an `Event` so
+that a view can light the filter up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.signal import lfilter
+
+__all__ = ["ExciterConfig", "Exciter", "Event", "KINDS"]
+
+KINDS = ("impulse", "chain", "noise")
+# a third-order pink (1/f) noise filter, as in Faust's no.pink_filter
+_PINK_B = np.array([0.049922035, -0.095993537, 0.050612699, -0.004408786])
+_PINK_A = np.array([1.0, -2.494956002, 2.017265875, -0.522189400])
+
+
+@dataclass
+class ExciterConfig:
+    joints: tuple[str, ...] = ("right_hand", "left_hand", "right_foot", "left_foot")
+    radius_cm: float = 25.0
+    curve: float = 1.0  # exponent of the distance → strength curve
+    kind: str = "impulse"
+    amplitude: float = 1.0
+    chain_rate: float = 20.0  # Hz
+    chain_count: int = 4
+    attack: float = 0.02  # s
+    release: float = 0.3  # s
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ValueError(f"excitation kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
+
+
+@dataclass(frozen=True)
+class Event:
+    """A strike: ``filter`` index, ``sample`` (since the exciter started), ``strength`` in (0, 1]."""
+
+    filter: int
+    sample: int
+    strength: float
+
+
+@dataclass
+class Exciter:
+    """Turns joint positions per frame into per-filter excitation signals, block by block."""
+
+    filter_positions: np.ndarray  # (F, 3) cm
+    config: ExciterConfig = field(default_factory=ExciterConfig)
+    sample_rate: int = 48_000
+    fps: float = 50.0
+    seed: int = 0
+
+    def __post_init__(self):
+        n = len(self.filter_positions)
+        self._near = np.zeros(n, dtype=bool)
+        self._envelope = np.zeros(n)
+        self._pending: list[tuple[int, int, float]] = []  # chain impulses still to come: (filter, sample, amp)
+        self._pink_state = np.zeros((len(_PINK_A) - 1, n))
+        self._rng = np.random.default_rng(self.seed)
+        self.clock = 0  # samples rendered so far
+        self.events: list[Event] = []
+
+    def strengths(self, points: np.ndarray) -> np.ndarray:
+        """Strength ``(F,)`` of each filter for joint positions ``points (K, 3)``."""
+        c = self.config
+        d = np.linalg.norm(self.filter_positions[:, None] - np.asarray(points)[None], axis=-1).min(axis=1)
+        return np.where(d < c.radius_cm, np.clip(1 - d / c.radius_cm, 0, 1) ** c.curve, 0.0)
+
+    def render(self, points_per_frame: np.ndarray) -> np.ndarray:
+        """Excitation ``(frames · fs / fps, F)`` for exciting-joint positions ``(frames, K, 3)``."""
+        c = self.config
+        frames = np.asarray(points_per_frame, dtype=np.float64)
+        per_frame = int(round(self.sample_rate / self.fps))
+        n_filters = len(self.filter_positions)
+        out = np.zeros((len(frames) * per_frame, n_filters))
+        target = np.zeros((len(frames), n_filters))
+        for f, points in enumerate(frames):
+            strength = self.strengths(points) if np.isfinite(points).all() else np.zeros(n_filters)
+            start = f * per_frame
+            struck = np.flatnonzero((strength > 0) & ~self._near)
+            for i in struck:
+                self.events.append(Event(int(i), self.clock + start, float(strength[i])))
+                if c.kind == "impulse":
+                    out[start, i] += c.amplitude * strength[i]
+                elif c.kind == "chain":
+                    step = int(round(self.sample_rate / max(c.chain_rate, 1e-3)))
+                    self._pending += [(int(i), self.clock + start + k * step, c.amplitude * strength[i]) for k in range(c.chain_count)]
+            self._near = strength > 0
+            target[f] = strength
+        if self._pending:
+            end = self.clock + len(out)
+            for i, sample, amp in [p for p in self._pending if p[1] < end]:
+                out[sample - self.clock, i] += amp
+            self._pending = [p for p in self._pending if p[1] >= end]
+        if c.kind == "noise":
+            out += c.amplitude * self._noise(len(out), n_filters) * self._follow(target, per_frame)
+        self.clock += len(out)
+        return out
+
+    def _noise(self, n, n_filters):
+        white = self._rng.standard_normal((n, n_filters))
+        pink, self._pink_state = lfilter(_PINK_B, _PINK_A, white, axis=0, zi=self._pink_state)
+        return pink
+
+    def _follow(self, target, per_frame):
+        """The envelope ``(frames · per_frame, F)``: a one-pole follower of each frame's strength, rising
+        with attack and falling with release (closed form within a frame, where the strength is constant)."""
+        c = self.config
+        up = np.exp(-1.0 / (max(c.attack, 1e-4) * self.sample_rate))
+        down = np.exp(-1.0 / (max(c.release, 1e-4) * self.sample_rate))
+        steps = np.arange(1, per_frame + 1)[:, None]
+        env = np.empty((len(target) * per_frame, target.shape[1]))
+        e = self._envelope
+        for f, goal in enumerate(target):
+            keep = np.where(goal > e, up, down)
+            env[f * per_frame : (f + 1) * per_frame] = goal + (e - goal) * keep ** steps
+            e = env[(f + 1) * per_frame - 1]
+        self._envelope = e.copy()
+        return env
