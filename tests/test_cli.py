@@ -89,3 +89,18 @@ def test_perform_writes_a_bvh_and_the_metrics(tmp_path):
 def test_perform_refuses_bad_controls_in_one_line(tmp_path):
     run = puppeteer("perform", "--orient", "right_shoulder", "--enc", "2", "--int", "4", "--out", str(tmp_path / "x"))
     assert run.returncode == 2 and "int (4) must not exceed enc (2)" in run.stderr and "Traceback" not in run.stderr
+
+
+def test_perform_with_the_instrument_writes_audio(tmp_path):
+    import json
+
+    from scipy.io import wavfile
+
+    out = tmp_path / "show"
+    run = puppeteer("perform", "--motion", "deepmimic:dance_b", "--seconds", "2", "--instrument", "--out", str(out))
+    assert run.returncode == 0, run.stderr
+    rate, audio = wavfile.read(out / "audio.wav")
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert rate == 48_000 and audio.shape == (2 * 48_000, 2)
+    assert metrics["excitations"] > 0 and metrics["filters_excited"] > 0 and metrics["audio_rtf"] > 0
+    assert 0 < metrics["peak"] <= 1.0 and abs(float(abs(audio).max()) - metrics["peak"]) < 1e-6

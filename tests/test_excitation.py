@@ -33,7 +33,7 @@ def test_a_scripted_path_strikes_exactly_the_filters_it_passes_near(filters):
     assert 54 in {e.filter for e in exciter.events} and len(exciter.events) == near.sum()
     assert set(np.flatnonzero(np.abs(out).sum(0)).tolist()) == set(np.flatnonzero(near).tolist())
     hit = next(e for e in exciter.events if e.filter == 54)
-    assert out[hit.sample, 54] == pytest.approx(hit.strength) and 0 < hit.strength <= 1
+    assert out[hit.sample, 54] == pytest.approx(10000.0 * hit.strength) and 0 < hit.strength <= 1
     assert hit.sample % PER_FRAME == 0
 
 
@@ -59,7 +59,7 @@ def test_pink_noise_follows_the_envelope(filters):
     out = exciter.render(np.stack([at] * 10 + [away] * 15))[:, 3]
     loud = np.sqrt((out[PER_FRAME * 3 : PER_FRAME * 10] ** 2).mean())
     later = np.sqrt((out[PER_FRAME * 20 :] ** 2).mean())
-    assert loud > 0.005 and later < 0.01 * loud
+    assert loud > 0.1 and later < 0.01 * loud
     spectrum = np.abs(np.fft.rfft(out[: PER_FRAME * 10])) ** 2
     freqs = np.fft.rfftfreq(PER_FRAME * 10, 1 / FS)
     low, high = spectrum[(freqs > 100) & (freqs < 1000)].mean(), spectrum[(freqs > 5000) & (freqs < 10000)].mean()

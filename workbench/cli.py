@@ -8,10 +8,13 @@ import sys
 import json
 from pathlib import Path
 
+import numpy as np
 import torch
+from scipy.io import wavfile
 
 from .core import deepmimic
 from .core.errors import WorkbenchError
+from .core.instrument import play
 from .core.model import ModelConfig
 from .core.model_file import check_motion_fits, load_model
 from .core.motion import load_motion, save_bvh, windows
@@ -92,13 +95,19 @@ def _perform(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     save_bvh(generated, out / "motion.bvh")
+    written = [out / "motion.bvh", out / "metrics.json"]
+    if args.instrument:
+        audio, stats = play(generated.positions(), generated.skeleton)
+        wavfile.write(out / "audio.wav", 48_000, audio.astype(np.float32))
+        metrics.update(stats)
+        written.append(out / "audio.wav")
     metrics.update(model=str(model.path), motion=motion.source,
                    orient=vars(orient) if orient else None, reach=vars(reach) if reach else None)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
     for key, value in metrics.items():
-        if isinstance(value, float):
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
             print(f"{key:32s} {value:10.3f}")
-    print(f"wrote {out / 'motion.bvh'} and {out / 'metrics.json'}")
+    print("wrote " + ", ".join(str(p) for p in written))
     return 0
 
 
@@ -164,6 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
     pf.add_argument("--target", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "Z"), help="cm, relative to the root")
     pf.add_argument("--png", type=int, default=20, help="nearest windows averaged")
     pf.add_argument("--sca", type=float, default=1.0, help="scale of the latent difference, -1 to 1")
+    pf.add_argument("--instrument", action="store_true", help="also write audio.wav: the instrument played by the dancer")
     pf.add_argument("--out", required=True, help="directory to write motion.bvh and metrics.json")
     pf.set_defaults(run=_perform)
     return parser

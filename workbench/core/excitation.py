@@ -30,6 +30,8 @@ class ExciterConfig:
     curve: float = 1.0  # exponent of the distance → strength curve
     kind: str = "impulse"
     amplitude: float = 1.0
+    strike_gain: float = 10000.0  # impulses and chains: a resonator of unit peak gain rings at 2(1 − R) per unit
+    noise_level: float = 300.0  # pink noise: a narrow resonance passes little of it
     chain_rate: float = 20.0  # Hz
     chain_count: int = 4
     attack: float = 0.02  # s
@@ -90,10 +92,11 @@ class Exciter:
             for i in struck:
                 self.events.append(Event(int(i), self.clock + start, float(strength[i])))
                 if c.kind == "impulse":
-                    out[start, i] += c.amplitude * strength[i]
+                    out[start, i] += c.amplitude * c.strike_gain * strength[i]
                 elif c.kind == "chain":
                     step = int(round(self.sample_rate / max(c.chain_rate, 1e-3)))
-                    self._pending += [(int(i), self.clock + start + k * step, c.amplitude * strength[i]) for k in range(c.chain_count)]
+                    amp = c.amplitude * c.strike_gain * strength[i]
+                    self._pending += [(int(i), self.clock + start + k * step, amp) for k in range(c.chain_count)]
             self._near = strength > 0
             target[f] = strength
         if self._pending:
@@ -102,7 +105,7 @@ class Exciter:
                 out[sample - self.clock, i] += amp
             self._pending = [p for p in self._pending if p[1] >= end]
         if c.kind == "noise":
-            out += c.amplitude * self._noise(len(out), n_filters) * self._follow(target, per_frame)
+            out += c.amplitude * c.noise_level * self._noise(len(out), n_filters) * self._follow(target, per_frame)
         self.clock += len(out)
         return out
 

@@ -3,7 +3,9 @@
 ``rings × per_ring`` two-pole resonators sit on a cylinder centred on the dancer's vertical axis. Each
 filter i is ``y[n] = b0·u[n] + 2R·cos(ω)·y[n−1] − R²·y[n−2]`` with pole radius R = 0.001^(1/(T60·fs))
 (a 60 dB decay in T60 seconds) and b0 = gain·(1 − R)·2·sin(ω), which makes the peak gain at resonance
-about ``gain``. Its input is the external excitation plus what its four neighbours (around the ring,
+about ``gain``; that keeps the coupled network's loop gain small, so it rings down instead of
+self-oscillating at the default coupling. (A unit impulse then rings with an amplitude of only 2(1 − R),
+which is why the exciter scales its strikes by ``strike_gain``.) Its input is the external excitation plus what its four neighbours (around the ring,
 closed into a loop, and the rings above and below) send it through a limiter:
 ``u_i[n] = x_i[n] + Σ_j k·clip(drive·y_j[n−1])/drive``, so feedback stays bounded whatever the settings.
 The filters are mixed to stereo by their angle around the dancer and the mix goes through a final
@@ -205,3 +207,43 @@ def reference_render(bank: ModalBank, excitation: np.ndarray) -> np.ndarray:
         y2, y1 = y1, y
         out[n] = _soft_clip_array(c.master * (y @ pan))
     return out
+
+
+class Instrument:
+    """The bank and the exciter together, played by a skeleton's joints frame by frame."""
+
+    def __init__(self, skeleton, bank: BankConfig | None = None, excitation=None, fps: float = 50.0):
+        from .excitation import Exciter, ExciterConfig
+
+        self.bank = ModalBank(bank)
+        self.exciter = Exciter(self.bank.positions(), excitation or ExciterConfig(), self.bank.config.sample_rate, fps)
+        self.points = [skeleton.index(name) for name in self.exciter.config.joints]
+
+    def render(self, positions: np.ndarray) -> np.ndarray:
+        """Stereo audio for point positions ``(frames, P, 3)`` (cm, relative to the root)."""
+        return self.bank.render(self.exciter.render(np.asarray(positions)[:, self.points]))
+
+
+def play(positions: np.ndarray, skeleton, bank: BankConfig | None = None, excitation=None,
+         fps: float = 50.0, block_frames: int = 4) -> tuple[np.ndarray, dict]:
+    """Render the instrument played by a whole motion's positions; return ``(audio (n, 2), stats)``.
+
+    ``stats``: ``audio_rtf`` (seconds of audio per second of wall time), ``excitations`` (strikes),
+    ``peak`` (largest absolute sample) and ``filters_excited`` (distinct filters struck).
+    """
+    import time
+
+    instrument = Instrument(skeleton, bank, excitation, fps)
+    instrument.bank.render(np.zeros((1, instrument.bank.n_filters)))  # compile / load the kernel first
+    instrument.bank.reset()
+    began = time.perf_counter()
+    blocks = [instrument.render(positions[k : k + block_frames]) for k in range(0, len(positions), block_frames)]
+    audio = np.concatenate(blocks) if blocks else np.zeros((0, 2))
+    wall = time.perf_counter() - began
+    events = instrument.exciter.events
+    return audio, {
+        "audio_rtf": float(len(audio) / instrument.bank.config.sample_rate / max(wall, 1e-9)),
+        "excitations": len(events),
+        "peak": float(np.abs(audio).max()) if len(audio) else 0.0,
+        "filters_excited": len({e.filter for e in events}),
+    }
