@@ -104,17 +104,22 @@ class Exciter:
             for i, sample, amp in [p for p in self._pending if p[1] < end]:
                 out[sample - self.clock, i] += amp
             self._pending = [p for p in self._pending if p[1] >= end]
-        if c.kind == "noise":
-            out += c.amplitude * c.noise_level * self._noise(len(out), n_filters) * self._follow(target, per_frame)
+        if c.kind == "noise":  # only where a joint is near or a release is still sounding
+            active = np.flatnonzero(target.any(axis=0) | (self._envelope > 1e-9))
+            if len(active):
+                envelope = self._follow(target[:, active], per_frame, active)
+                out[:, active] += c.amplitude * c.noise_level * self._noise(len(out), active) * envelope
+            else:
+                self._envelope[:] = 0.0
         self.clock += len(out)
         return out
 
-    def _noise(self, n, n_filters):
-        white = self._rng.standard_normal((n, n_filters))
-        pink, self._pink_state = lfilter(_PINK_B, _PINK_A, white, axis=0, zi=self._pink_state)
+    def _noise(self, n, active):
+        white = self._rng.standard_normal((n, len(active)))
+        pink, self._pink_state[:, active] = lfilter(_PINK_B, _PINK_A, white, axis=0, zi=self._pink_state[:, active])
         return pink
 
-    def _follow(self, target, per_frame):
+    def _follow(self, target, per_frame, active):
         """The envelope ``(frames · per_frame, F)``: a one-pole follower of each frame's strength, rising
         with attack and falling with release (closed form within a frame, where the strength is constant)."""
         c = self.config
@@ -122,10 +127,10 @@ class Exciter:
         down = np.exp(-1.0 / (max(c.release, 1e-4) * self.sample_rate))
         steps = np.arange(1, per_frame + 1)[:, None]
         env = np.empty((len(target) * per_frame, target.shape[1]))
-        e = self._envelope
+        e = self._envelope[active]
         for f, goal in enumerate(target):
             keep = np.where(goal > e, up, down)
             env[f * per_frame : (f + 1) * per_frame] = goal + (e - goal) * keep ** steps
             e = env[(f + 1) * per_frame - 1]
-        self._envelope = e.copy()
+        self._envelope[active] = e
         return env
