@@ -218,6 +218,8 @@ class Instrument:
         self.bank = ModalBank(bank)
         self.exciter = Exciter(self.bank.positions(), excitation or ExciterConfig(), self.bank.config.sample_rate, fps)
         self.points = [skeleton.index(name) for name in self.exciter.config.joints]
+        self.bank.render(np.zeros((1, self.bank.n_filters)))  # compile (or load) the kernel now, not on frame one
+        self.bank.reset()
 
     def render(self, positions: np.ndarray) -> np.ndarray:
         """Stereo audio for point positions ``(frames, P, 3)`` (cm, relative to the root)."""
@@ -234,8 +236,6 @@ def play(positions: np.ndarray, skeleton, bank: BankConfig | None = None, excita
     import time
 
     instrument = Instrument(skeleton, bank, excitation, fps)
-    instrument.bank.render(np.zeros((1, instrument.bank.n_filters)))  # compile / load the kernel first
-    instrument.bank.reset()
     began = time.perf_counter()
     blocks = [instrument.render(positions[k : k + block_frames]) for k in range(0, len(positions), block_frames)]
     audio = np.concatenate(blocks) if blocks else np.zeros((0, 2))

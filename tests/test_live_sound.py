@@ -1,0 +1,54 @@
+"""Live sound driven by the engine's clock, with the sound card's pace played by a thread."""
+
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import workbench as wb
+from workbench.core.instrument import Instrument
+from workbench.devices.audio import AudioError, LiveSound
+
+
+@pytest.fixture()
+def engine(tmp_path, monkeypatch):
+    monkeypatch.setenv("PUPPETEER_CACHE", str(tmp_path))
+    return wb.Engine(wb.load_model(), wb.load_motion("deepmimic:dance_b"))
+
+
+def test_the_engine_clock_feeds_the_sound_card_without_underruns(engine):
+    sound = LiveSound(engine, Instrument(engine.motion.skeleton), block=256, max_latency=0.2)
+    engine.add_listener(sound.on_frame)
+    engine.start()
+    time.sleep(0.1)  # the first frames arrive
+    played, stop = [], threading.Event()
+
+    def card():  # a sound card pulling 256 frames every 5.3 ms
+        period, deadline = 256 / 48_000, time.perf_counter()
+        while not stop.is_set():
+            out = np.empty((256, 2), dtype=np.float32)
+            sound.fill(out)
+            played.append(out)
+            deadline += period
+            time.sleep(max(0.0, deadline - time.perf_counter()))
+
+    thread = threading.Thread(target=card)
+    thread.start()
+    time.sleep(1.5)
+    stop.set()
+    thread.join()
+    engine.stop()
+    audio = np.concatenate(played)
+    assert sound.underruns <= 3, sound.underruns
+    assert np.isfinite(audio).all() and np.abs(audio).max() <= 1.0 and np.abs(audio).max() > 0
+    assert sound._buffered <= 0.2 * 48_000 + 960
+
+
+def test_missing_sound_library_is_a_clear_error(engine, monkeypatch):
+    monkeypatch.setitem(sys.modules, "sounddevice", None)  # as if not installed
+    sound = LiveSound(engine, Instrument(engine.motion.skeleton))
+    with pytest.raises(AudioError, match=r"\[audio\] extra"):
+        sound.start()
+    assert not engine.running and engine._listeners == []
