@@ -4,7 +4,8 @@ per-sample reference in the same run.
     python benchmarks/instrument_speed.py [--seconds S]
 
 Real-time factor = seconds of audio rendered per second of wall time (48 kHz stereo, 100 filters,
-coupling on, every filter excited by noise). Goal: >= 10x.
+coupling on): the bank alone with every filter fed noise, against the NumPy reference; then the whole
+instrument (exciter + bank) played by the dance_b recording, for each excitation kind. Goal: >= 10x.
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ import time
 
 import numpy as np
 
-from workbench.core.instrument import BankConfig, ModalBank, reference_render
+import workbench as wb
+from workbench.core.excitation import KINDS, ExciterConfig
+from workbench.core.instrument import BankConfig, ModalBank, play, reference_render
 
 
 def main():
@@ -40,6 +43,12 @@ def main():
     print(f"numba kernel:          real-time factor {rtf:6.1f}x ({args.seconds:g} s of audio in {kernel_s:.2f} s)")
     print(f"NumPy per-sample ref.: real-time factor {ref_rtf:6.1f}x ({ref_samples / fs:g} s of audio in {ref_s:.2f} s)")
     print(f"ratio: {rtf / ref_rtf:.1f}x (goal: kernel >= 10x real time)")
+    motion = wb.load_motion("deepmimic:dance_b")
+    positions = np.concatenate([motion.positions()] * 2)  # 5 s
+    for kind in KINDS:
+        _, stats = play(positions, motion.skeleton, excitation=ExciterConfig(kind=kind))
+        print(f"instrument played by dance_b, {kind:7s}: real-time factor {stats['audio_rtf']:6.1f}x "
+              f"({stats['excitations']} strikes on {stats['filters_excited']} filters, peak {stats['peak']:.2f})")
 
 
 if __name__ == "__main__":

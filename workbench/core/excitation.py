@@ -115,7 +115,7 @@ class Exciter:
         return out
 
     def _noise(self, n, active):
-        white = self._rng.standard_normal((n, len(active)))
+        white = self._rng.standard_normal((n, len(active)), dtype=np.float32)
         pink, self._pink_state[:, active] = lfilter(_PINK_B, _PINK_A, white, axis=0, zi=self._pink_state[:, active])
         return pink
 
@@ -123,14 +123,13 @@ class Exciter:
         """The envelope ``(frames · per_frame, F)``: a one-pole follower of each frame's strength, rising
         with attack and falling with release (closed form within a frame, where the strength is constant)."""
         c = self.config
-        up = np.exp(-1.0 / (max(c.attack, 1e-4) * self.sample_rate))
-        down = np.exp(-1.0 / (max(c.release, 1e-4) * self.sample_rate))
-        steps = np.arange(1, per_frame + 1)[:, None]
+        steps = np.arange(1, per_frame + 1)
+        rise = np.exp(-steps / (max(c.attack, 1e-4) * self.sample_rate))[:, None]  # what is left of the gap
+        fall = np.exp(-steps / (max(c.release, 1e-4) * self.sample_rate))[:, None]
         env = np.empty((len(target) * per_frame, target.shape[1]))
         e = self._envelope[active]
         for f, goal in enumerate(target):
-            keep = np.where(goal > e, up, down)
-            env[f * per_frame : (f + 1) * per_frame] = goal + (e - goal) * keep ** steps
+            env[f * per_frame : (f + 1) * per_frame] = goal + (e - goal) * np.where(goal > e, rise, fall)
             e = env[(f + 1) * per_frame - 1]
         self._envelope[active] = e
         return env

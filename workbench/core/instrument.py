@@ -131,7 +131,8 @@ class ModalBank:
         x = np.ascontiguousarray(excitation, dtype=np.float64)
         if x.ndim != 2 or x.shape[1] != self.n_filters:
             raise ValueError(f"excitation must be (samples, {self.n_filters}), got {x.shape}")
-        x = np.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0)
+        if not np.isfinite(x).all():  # a bad sample is silence, never a NaN in the filters' state
+            x = np.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0)
         if self.state.shape != (2, self.n_filters):
             self.reset()
         b0, a1, a2 = self.coefficients()
