@@ -11,6 +11,7 @@ from .core import (
     Event,
     Exciter,
     ExciterConfig,
+    Instrument,
     ModalBank,
     ControlError,
     Engine,

@@ -11,5 +11,5 @@ from .training import TrainConfig, evaluate, train
 from .controls import ControlError
 from .engine import Engine, Frames
 from .index import LatentIndex
-from .instrument import BankConfig, ModalBank
+from .instrument import BankConfig, Instrument, ModalBank, play
 from .excitation import Event, Exciter, ExciterConfig
