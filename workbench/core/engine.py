@@ -68,11 +68,10 @@ class Engine:
     WALK_DECAY = 0.98
 
     def __init__(self, model: Model, motion: Motion, hop: int = 4, seed: int = 0, cache: bool = True):
-        check_motion_fits(model.skeleton, motion)
-        self.model, self.motion, self.hop, self.cache = model, motion, hop, cache
+        self.model, self.hop, self.cache = model, hop, cache
         self.seq_len = model.config.seq_len
-        if motion.n_frames < self.seq_len:
-            raise ControlError(f"{motion.source}: {motion.n_frames} frames, fewer than one window of {self.seq_len}")
+        self._check_motion(motion)
+        self.motion = motion
         self._lock = threading.Lock()
         self._controls = Controls(Playhead(0, motion.n_frames, hop, True))
         self._indices: dict[int, LatentIndex] = {}
@@ -116,15 +115,18 @@ class Engine:
     def set_motion(self, motion: Motion) -> None:
         """Play another recording (clip) of the model's skeleton; the playhead spans it whole and the
         stream blends on without a break. Position control is kept and its index rebuilt for the clip."""
-        check_motion_fits(self.model.skeleton, motion)
-        if motion.n_frames < self.seq_len:
-            raise ControlError(f"{motion.source}: {motion.n_frames} frames, fewer than one window of {self.seq_len}")
+        self._check_motion(motion)
         indices = {point: LatentIndex(self.model, motion, index.joint, cache=self.cache) for point, index in self._indices.items()}
         with self._lock:
             self.motion, self._indices = motion, indices
             p = self._controls.playhead
             self._controls = replace(self._controls, playhead=Playhead(0, motion.n_frames, p.increment if abs(p.increment) <= motion.n_frames else self.hop, p.loop))
             self._position = 0
+
+    def _check_motion(self, motion: Motion) -> None:
+        check_motion_fits(self.model.skeleton, motion)
+        if motion.n_frames < self.seq_len:
+            raise ControlError(f"{motion.source}: {motion.n_frames} frames, fewer than one window of {self.seq_len}")
 
     def set_iterations(self, enc: int) -> None:
         """Autoencoding passes per step (the paper's enc), with or without orientation control."""
@@ -216,11 +218,10 @@ class Engine:
     def _latent(self, c: Controls, window: np.ndarray) -> torch.Tensor:
         x = torch.from_numpy(window).float()[None]
         o = c.orientation
-        if o is not None:
-            q = torch.from_numpy(o.quat).float()
-            x[:, :, o.joint] = q
+        q = torch.from_numpy(o.quat).float() if o is not None else None
         for i in range(c.enc):
-            if o is not None and i < o.overwrite:
+            # set before the first pass always, again before each of the first int passes (DESIGN.md §4)
+            if o is not None and i < max(o.overwrite, 1):
                 x[:, :, o.joint] = q
             z = self._net.encode(x)
             if i < c.enc - 1:

@@ -21,10 +21,13 @@ horizontal distance from the vertical axis is 35 cm at the median, 49 cm at the 
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numba
 import numpy as np
+
+from .excitation import Exciter, ExciterConfig
 
 __all__ = ["BankConfig", "ModalBank", "default_tuning", "reference_render"]
 
@@ -214,8 +217,6 @@ class Instrument:
     """The bank and the exciter together, played by a skeleton's joints frame by frame."""
 
     def __init__(self, skeleton, bank: BankConfig | None = None, excitation=None, fps: float = 50.0):
-        from .excitation import Exciter, ExciterConfig
-
         self.bank = ModalBank(bank)
         self.exciter = Exciter(self.bank.positions(), excitation or ExciterConfig(), self.bank.config.sample_rate, fps)
         self.points = [skeleton.index(name) for name in self.exciter.config.joints]
@@ -234,8 +235,6 @@ def play(positions: np.ndarray, skeleton, bank: BankConfig | None = None, excita
     ``stats``: ``audio_rtf`` (seconds of audio per second of wall time), ``excitations`` (strikes),
     ``peak`` (largest absolute sample) and ``filters_excited`` (distinct filters struck).
     """
-    import time
-
     instrument = Instrument(skeleton, bank, excitation, fps)
     began = time.perf_counter()
     blocks = [instrument.render(positions[k : k + block_frames]) for k in range(0, len(positions), block_frames)]

@@ -19,7 +19,6 @@ from scipy.spatial.transform import Rotation
 __all__ = [
     "quat_mul",
     "quat_conj",
-    "quat_normalize",
     "quat_rotate",
     "quat_from_axis_angle",
     "quat_slerp_shortest",
@@ -73,16 +72,6 @@ def quat_conj(q):
     """Conjugate (the inverse of a unit quaternion), ``(..., 4)``."""
     _check_last(q, 4, "q")
     return q * q.new_tensor([1.0, -1.0, -1.0, -1.0])
-
-
-@_numpy_or_torch
-def quat_normalize(q, eps: float = 1e-12):
-    """Scale to unit length, ``(..., 4)``; a zero quaternion becomes the identity."""
-    _check_last(q, 4, "q")
-    norm = q.norm(dim=-1, keepdim=True)
-    identity = torch.zeros_like(q)
-    identity[..., 0] = 1.0
-    return torch.where(norm > eps, q / norm.clamp_min(eps), identity)
 
 
 @_numpy_or_torch
