@@ -85,6 +85,9 @@ class Engine:
         self._live: threading.Thread | None = None
         self._stop = threading.Event()
         self._listeners: list = []
+        self._watchers: list = []
+        #: the recording frame the latest step's window started at
+        self.playhead_frame = 0
         self.last_listener_error: Exception | None = None
 
     # ---- controls: each setter validates first, then swaps the whole Controls under the lock ----
@@ -96,7 +99,24 @@ class Engine:
         """Replace the controls by ``update(current)`` (a dict of changes), read and written under the lock,
         so that checks across fields (int ≤ enc) and edits of the reach list hold against other threads."""
         with self._lock:
-            self._controls = replace(self._controls, **update(self._controls))
+            self._controls = controls = replace(self._controls, **update(self._controls))
+        self._tell_watchers(controls)
+
+    def watch(self, callback) -> None:
+        """Call ``callback(controls)`` after every change of the controls, from whichever thread made it,
+        so that every view of a control (widget, OSC, sensor panel) shows what the engine really uses."""
+        self._watchers.append(callback)
+
+    def unwatch(self, callback) -> None:
+        if callback in self._watchers:
+            self._watchers.remove(callback)
+
+    def _tell_watchers(self, controls) -> None:
+        for callback in list(self._watchers):
+            try:
+                callback(controls)
+            except Exception as exc:  # a broken view must not break the control that was set
+                self.last_listener_error = exc
 
     def set_playhead(self, start=None, stop=None, increment=None, loop=None) -> None:
         """Read frames ``[start, stop)`` of the recording, moving ``increment`` frames per step."""
@@ -120,23 +140,38 @@ class Engine:
         with self._lock:
             self.motion, self._indices = motion, indices
             p = self._controls.playhead
-            self._controls = replace(self._controls, playhead=Playhead(0, motion.n_frames, p.increment if abs(p.increment) <= motion.n_frames else self.hop, p.loop))
+            self._controls = controls = replace(self._controls, playhead=Playhead(0, motion.n_frames, p.increment if abs(p.increment) <= motion.n_frames else self.hop, p.loop))
             self._position = 0
+        self._tell_watchers(controls)
 
     def _check_motion(self, motion: Motion) -> None:
         check_motion_fits(self.model.skeleton, motion)
         if motion.n_frames < self.seq_len:
             raise ControlError(f"{motion.source}: {motion.n_frames} frames, fewer than one window of {self.seq_len}")
 
-    def set_iterations(self, enc: int) -> None:
-        """Autoencoding passes per step (the paper's enc), with or without orientation control."""
-        self._swap(lambda c: {"enc": check_whole("enc", enc, max(c.orientation.overwrite if c.orientation else 1, 1), MAX_ITERATIONS)})
+    def set_iterations(self, enc: int | None = None, int: int | None = None) -> None:
+        """Autoencoding passes per step (the paper's enc, with or without orientation control) and, while
+        a joint is oriented, its overwrite passes (int); either may be left as it is."""
+        given_enc, given_int = enc, int
+
+        def update(c):
+            enc = c.enc if given_enc is None else check_whole("enc", given_enc, 1, MAX_ITERATIONS)
+            o = c.orientation
+            overwrite = o.overwrite if o is not None and given_int is None else given_int
+            if overwrite is not None:
+                overwrite = check_whole("int", overwrite, 0, MAX_ITERATIONS)
+                if overwrite > enc:
+                    raise ControlError(f"int ({overwrite}) must not exceed enc ({enc})")
+            return {"enc": enc, "orientation": o if o is None else replace(o, overwrite=overwrite)}
+
+        self._swap(update)
 
     def set_orientation(self, joint: str, euler=None, order: str = "XYZ", quat=None, enc: int | None = None, int: int | None = None) -> None:
         """Hold ``joint``'s local orientation (Euler degrees in ``order``, or a quaternion); DESIGN.md §4.
 
         The joint is overwritten in the input window, the window autoencoded ``enc`` times, and the joint
-        overwritten again before each of the first ``int`` passes (0 ≤ int ≤ enc).
+        overwritten again before each of the first ``int`` passes (0 ≤ int ≤ enc). Left out, ``enc`` stays
+        as it is and ``int`` stays as it is while a joint is already oriented, else it is ``enc``.
         """
         index = self._joint(joint, joint_only=True)
         q = orientation_quat(euler, order, quat)
@@ -144,7 +179,8 @@ class Engine:
 
         def update(c):
             enc = check_whole("enc", c.enc if given_enc is None else given_enc, 1, MAX_ITERATIONS)
-            overwrite = check_whole("int", enc if given_int is None else given_int, 0, MAX_ITERATIONS)
+            kept = enc if c.orientation is None else min(c.orientation.overwrite, enc)
+            overwrite = check_whole("int", kept if given_int is None else given_int, 0, MAX_ITERATIONS)
             if overwrite > enc:
                 raise ControlError(f"int ({overwrite}) must not exceed enc ({enc})")
             return {"enc": enc, "orientation": Orientation(index, joint, q, overwrite)}
@@ -254,6 +290,7 @@ class Engine:
         rotations = self._blender.push(sequence)
         positions = forward_kinematics(rotations, motion.skeleton.offsets, motion.skeleton.parents)
         self._advance(c.playhead, start)
+        self.playhead_frame = start
         ms = (time.perf_counter() - began) * 1e3
         self.step_times_ms.append(ms)
         frames = Frames(self._emitted, rotations, positions, start, c, ms)

@@ -27,9 +27,26 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .excitation import Exciter, ExciterConfig
+from .controls import ControlError
+from .errors import SkeletonError
+from .excitation import KINDS, Exciter, ExciterConfig
 
-__all__ = ["BankConfig", "ModalBank", "default_tuning", "reference_render"]
+__all__ = ["BankConfig", "Instrument", "ModalBank", "PARAMETERS", "default_tuning", "play", "reference_render"]
+
+#: the instrument's playable parameters (MIDI, widgets, OSC): (config, field, low, high, curve);
+#: "exp" for those heard in ratios
+PARAMETERS = {
+    "coupling_horizontal": ("bank", "coupling_horizontal", 0.0, 0.2, "linear"),
+    "coupling_vertical": ("bank", "coupling_vertical", 0.0, 0.2, "linear"),
+    "drive": ("bank", "drive", 0.5, 20.0, "exp"),
+    "t60": ("bank", "t60", 0.05, 5.0, "exp"),
+    "gain": ("bank", "gain", 0.0, 4.0, "linear"),
+    "master": ("bank", "master", 0.0, 2.0, "linear"),
+    "radius_cm": ("exciter", "radius_cm", 5.0, 60.0, "linear"),
+    "attack": ("exciter", "attack", 0.001, 1.0, "exp"),
+    "release": ("exciter", "release", 0.01, 3.0, "exp"),
+    "chain_rate": ("exciter", "chain_rate", 1.0, 50.0, "exp"),
+}
 
 
 def default_tuning(rings: int, per_ring: int) -> np.ndarray:
@@ -217,11 +234,39 @@ class Instrument:
     """The bank and the exciter together, played by a skeleton's joints frame by frame."""
 
     def __init__(self, skeleton, bank: BankConfig | None = None, excitation=None, fps: float = 50.0):
+        self.skeleton = skeleton
         self.bank = ModalBank(bank)
         self.exciter = Exciter(self.bank.positions(), excitation or ExciterConfig(), self.bank.config.sample_rate, fps)
-        self.points = [skeleton.index(name) for name in self.exciter.config.joints]
+        self.set_joints(self.exciter.config.joints)
         self.bank.render(np.zeros((1, self.bank.n_filters)))  # compile (or load) the kernel now, not on frame one
         self.bank.reset()
+
+    def set_joints(self, names) -> None:
+        """Which joints (or sites) excite the filters, by name (common names work)."""
+        try:
+            points = [self.skeleton.index(name) for name in names]
+        except SkeletonError as exc:
+            raise ControlError(str(exc)) from None
+        self.exciter.config.joints, self.points = tuple(names), points
+
+    def set_parameter(self, name: str, value: float) -> None:
+        """Set one of `PARAMETERS`, clamped to its range; takes effect at the next block."""
+        if name not in PARAMETERS:
+            raise ControlError(f"unknown instrument parameter {name!r}; parameters: {', '.join(PARAMETERS)}")
+        owner, field, low, high, _ = PARAMETERS[name]
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            number = float("nan")
+        if not np.isfinite(number):
+            raise ControlError(f"instrument parameter {name} must be a finite number, got {value!r}")
+        setattr(getattr(self, owner).config, field, min(max(number, low), high))
+
+    def set_kind(self, kind: str) -> None:
+        """The excitation: one of `KINDS` (impulse, chain, noise)."""
+        if kind not in KINDS:
+            raise ControlError(f"excitation kind must be one of {', '.join(KINDS)}, got {kind!r}")
+        self.exciter.config.kind = kind
 
     def render(self, positions: np.ndarray) -> np.ndarray:
         """Stereo audio for point positions ``(frames, P, 3)`` (cm, relative to the root)."""

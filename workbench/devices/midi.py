@@ -17,27 +17,13 @@ from pathlib import Path
 
 from ..core.errors import WorkbenchError
 from ..core.excitation import KINDS
+from ..core.instrument import PARAMETERS
 
 __all__ = ["MidiError", "PARAMETERS", "Binding", "MidiMapping", "open_input"]
 
 
 class MidiError(WorkbenchError):
     """A MIDI library, port or mapping file that cannot be used."""
-
-
-#: instrument parameters MIDI can play: (object, field, low, high, curve); "exp" for scales heard in ratios
-PARAMETERS = {
-    "coupling_horizontal": ("bank", "coupling_horizontal", 0.0, 0.2, "linear"),
-    "coupling_vertical": ("bank", "coupling_vertical", 0.0, 0.2, "linear"),
-    "drive": ("bank", "drive", 0.5, 20.0, "exp"),
-    "t60": ("bank", "t60", 0.05, 5.0, "exp"),
-    "gain": ("bank", "gain", 0.0, 4.0, "linear"),
-    "master": ("bank", "master", 0.0, 2.0, "linear"),
-    "radius_cm": ("exciter", "radius_cm", 5.0, 60.0, "linear"),
-    "attack": ("exciter", "attack", 0.001, 1.0, "exp"),
-    "release": ("exciter", "release", 0.01, 3.0, "exp"),
-    "chain_rate": ("exciter", "chain_rate", 1.0, 50.0, "exp"),
-}
 
 
 @dataclass
@@ -101,11 +87,10 @@ class MidiMapping:
                     self.learning = None
                 for binding in self.bindings:
                     if binding.control == message.control and binding.channel in (None, message.channel):
-                        owner, name = PARAMETERS[binding.parameter][:2]
-                        setattr(getattr(instrument, owner).config, name, binding.value(message.value))
+                        instrument.set_parameter(binding.parameter, binding.value(message.value))
                         return binding.parameter
             elif kind == "note_on" and getattr(message, "velocity", 0) > 0 and message.note in self.notes:
-                instrument.exciter.config.kind = self.notes[message.note]
+                instrument.set_kind(self.notes[message.note])
                 return "kind"
         return None
 

@@ -1,0 +1,138 @@
+// Live sound in the browser (anywidget front end of workbench.widgets.audio.BrowserSound).
+//
+// The kernel sends custom messages {seq, channels} with one binary buffer of interleaved int16 PCM.
+// An AudioWorklet plays them from a fixed-size ring (the jitter buffer): it waits until `prebuffer`
+// seconds are queued, plays, and counts an underrun whenever it runs dry while playing; when more than
+// `max_buffer` seconds are queued the oldest samples are dropped, so latency and memory stay bounded.
+// The browser's autoplay rule wants a user gesture before sound: hence the Start button.
+
+const WORKLET = `
+class Jitter extends AudioWorkletProcessor {
+  constructor(options) {
+    super();
+    const o = options.processorOptions;
+    this.capacity = Math.ceil(o.maxBuffer * sampleRate) + 128;
+    this.ring = [new Float32Array(this.capacity), new Float32Array(this.capacity)];
+    this.read = 0; this.fill = 0;
+    this.prebuffer = Math.ceil(o.prebuffer * sampleRate);
+    this.limit = Math.ceil(o.maxBuffer * sampleRate);
+    this.playing = false; this.underruns = 0; this.dropped = 0; this.played = 0; this.blocks = 0;
+    this.port.onmessage = (e) => this.push(e.data);
+  }
+  push(chunk) {
+    const n = chunk.length / 2;
+    for (let i = 0; i < n; i++) {
+      const w = (this.read + this.fill) % this.capacity;
+      this.ring[0][w] = chunk[2 * i]; this.ring[1][w] = chunk[2 * i + 1];
+      if (this.fill < this.capacity) this.fill++; else this.read = (this.read + 1) % this.capacity;
+    }
+    if (this.fill > this.limit) {
+      const drop = this.fill - this.limit;
+      this.read = (this.read + drop) % this.capacity; this.fill -= drop; this.dropped += drop;
+    }
+  }
+  process(inputs, outputs) {
+    const out = outputs[0], n = out[0].length;
+    if (!this.playing && this.fill >= this.prebuffer) this.playing = true;
+    if (this.playing) {
+      const k = Math.min(n, this.fill);
+      for (let i = 0; i < k; i++) {
+        const r = (this.read + i) % this.capacity;
+        out[0][i] = this.ring[0][r]; if (out[1]) out[1][i] = this.ring[1][r];
+      }
+      for (let i = k; i < n; i++) { out[0][i] = 0; if (out[1]) out[1][i] = 0; }
+      this.read = (this.read + k) % this.capacity; this.fill -= k; this.played += k;
+      if (k < n) { this.underruns++; this.playing = false; }
+    } else {
+      out[0].fill(0); if (out[1]) out[1].fill(0);
+    }
+    if (++this.blocks % 64 === 0) this.report();
+    return true;
+  }
+  report() {
+    this.port.postMessage({ fill: this.fill / sampleRate, underruns: this.underruns, dropped: this.dropped,
+                            played: this.played / sampleRate, playing: this.playing });
+  }
+}
+registerProcessor("workbench-jitter", Jitter);
+`;
+
+function render({ model, el }) {
+  const root = document.createElement("div");
+  root.className = "workbench-sound";
+  root.style.cssText = "display:flex;gap:8px;align-items:center;font:12px sans-serif";
+  const button = document.createElement("button");
+  button.className = "workbench-sound-start";
+  button.textContent = "▶ Start sound";
+  const status = document.createElement("span");
+  status.className = "workbench-sound-status";
+  status.textContent = "sound off (the browser needs a click to play sound)";
+  root.append(button, status);
+  el.append(root);
+
+  const stats = { state: "stopped", received: 0, lost: 0, underruns: 0, dropped: 0, fill: 0, played: 0, lastSeq: -1 };
+  (window.__workbench_sounds = window.__workbench_sounds || []).push(stats);
+  let context = null, node = null;
+
+  const onMessage = (msg, buffers) => {
+    if (!node || !msg || msg.type !== "pcm") return;
+    if (stats.lastSeq >= 0 && msg.seq > stats.lastSeq + 1) stats.lost += msg.seq - stats.lastSeq - 1;
+    stats.lastSeq = msg.seq;
+    const view = buffers[0];
+    const pcm = new Int16Array(view.buffer.slice(view.byteOffset, view.byteOffset + view.byteLength));
+    const chunk = new Float32Array(pcm.length);
+    for (let i = 0; i < pcm.length; i++) chunk[i] = pcm[i] / 32768;
+    node.port.postMessage(chunk, [chunk.buffer]);
+    stats.received++;
+  };
+  model.on("msg:custom", onMessage);
+
+  const start = async () => {
+    button.disabled = true;
+    context = new AudioContext({ sampleRate: model.get("sample_rate"), latencyHint: "interactive" });
+    const url = URL.createObjectURL(new Blob([WORKLET], { type: "application/javascript" }));
+    await context.audioWorklet.addModule(url);
+    URL.revokeObjectURL(url);
+    node = new AudioWorkletNode(context, "workbench-jitter", {
+      numberOfInputs: 0, outputChannelCount: [2],
+      processorOptions: { prebuffer: model.get("prebuffer"), maxBuffer: model.get("max_buffer") },
+    });
+    node.port.onmessage = (e) => {
+      Object.assign(stats, e.data);
+      status.textContent = `${stats.playing ? "playing" : "buffering"} · ${(stats.fill * 1000).toFixed(0)} ms buffered · ` +
+        `${stats.underruns} underruns · ${context.sampleRate} Hz`;
+      root.dataset.underruns = String(stats.underruns);
+    };
+    node.connect(context.destination);
+    await context.resume();
+    stats.state = context.state;
+    stats.sampleRate = context.sampleRate;
+    button.textContent = "■ Stop sound";
+    button.disabled = false;
+    model.set("listeners", model.get("listeners") + 1);
+    model.save_changes();
+  };
+  const stop = async () => {
+    node.disconnect();
+    await context.close();
+    context = node = null;
+    stats.state = "stopped";
+    button.textContent = "▶ Start sound";
+    status.textContent = "sound off";
+    model.set("listeners", Math.max(0, model.get("listeners") - 1));
+    model.save_changes();
+  };
+  button.addEventListener("click", () => (node ? stop() : start()).catch((err) => {
+    status.textContent = `sound failed: ${err}`;
+    button.disabled = false;
+  }));
+
+  return () => {
+    model.off("msg:custom", onMessage);
+    if (node) stop();
+    const all = window.__workbench_sounds;
+    all.splice(all.indexOf(stats), 1);
+  };
+}
+
+export default { render };
