@@ -1,9 +1,10 @@
-// Live sound in the browser (anywidget front end of workbench.widgets.audio.BrowserSound).
+// Live sound in the browser (anywidget front end of workbench.widgets.sound.BrowserSound).
 //
-// The kernel sends custom messages {seq, channels} with one binary buffer of interleaved int16 PCM.
-// An AudioWorklet plays them from a fixed-size ring (the jitter buffer): it waits until `prebuffer`
-// seconds are queued, plays, and counts an underrun whenever it runs dry while playing; when more than
-// `max_buffer` seconds are queued the oldest samples are dropped, so latency and memory stay bounded.
+// The kernel sends custom messages {type: "pcm", seq} with one binary buffer of interleaved stereo int16
+// PCM. An AudioWorklet plays them from a fixed-size ring (the jitter buffer): it waits until `prebuffer`
+// seconds are queued, plays, and counts an underrun whenever it runs dry while playing (and then waits
+// for a cushion half as long again); when more than `max_buffer` seconds are queued the oldest samples
+// are dropped, so latency and memory stay bounded.
 // The browser's autoplay rule wants a user gesture before sound: hence the Start button.
 
 const WORKLET = `
@@ -42,7 +43,10 @@ class Jitter extends AudioWorkletProcessor {
       }
       for (let i = k; i < n; i++) { out[0][i] = 0; if (out[1]) out[1][i] = 0; }
       this.read = (this.read + k) % this.capacity; this.fill -= k; this.played += k;
-      if (k < n) { this.underruns++; this.playing = false; }
+      if (k < n) { // ran dry: count it, and wait for a longer cushion next time
+        this.underruns++; this.playing = false;
+        this.prebuffer = Math.min(this.prebuffer * 1.5, this.limit / 2);
+      }
     } else {
       out[0].fill(0); if (out[1]) out[1].fill(0);
     }

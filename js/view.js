@@ -176,6 +176,7 @@ function render({ model, el }) {
     if (due) {
       apply(due);
       stats.last = due.index;
+      stats.pose = due.dancer; // the positions drawn last, for tests and benchmarks
       stats.drawn++;
       renderer.render(scene, camera);
     }

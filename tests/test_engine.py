@@ -122,7 +122,7 @@ def test_changes_from_another_thread_are_applied_whole(model, dance_b):
         for _ in range(150):
             c = engine.step().controls
             if c.orientation is not None:
-                seen.add((c.orientation.name, c.enc, c.orientation.overwrite))
+                seen.add((c.orientation.name, c.enc, c.int))
     finally:
         stop.set()
         thread.join()

@@ -45,3 +45,11 @@ from .core import (
 from .core import quat
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name):
+    # the widgets load ipywidgets and anywidget: only when asked for, so the core and the command stay light
+    if name == "Workbench":
+        from .widgets import Workbench
+        return Workbench
+    raise AttributeError(f"module 'workbench' has no attribute {name!r}")

@@ -22,6 +22,27 @@ from .core.perform import Orient, ReachTarget, perform
 from .core.training import TrainConfig, evaluate, train
 
 
+APP_NOTEBOOK = Path(__file__).parent / "app.ipynb"
+
+
+def _app(args) -> int:
+    """Serve the workbench as a Voila page (extra [app]); loopback unless --ip says otherwise."""
+    try:
+        from voila.app import Voila
+    except ImportError:
+        raise SystemExit("puppeteer app needs Voila: pip install 'puppeteering-workbench[app]'") from None
+    argv = [str(APP_NOTEBOOK), f"--Voila.ip={args.ip}", f"--port={args.port}", "--show_tracebacks=True"]
+    if args.no_browser:
+        argv.append("--no-browser")
+    if args.token is not None:
+        argv.append(f"--token={args.token}")
+    if args.ip not in ("127.0.0.1", "localhost", "::1"):
+        print(f"puppeteer app: serving on {args.ip}: anyone who can reach it and has the token can run the workbench's kernel",
+              file=sys.stderr)
+    Voila.launch_instance(argv=argv)
+    return 0
+
+
 def _info(args) -> int:
     if args.list:
         for name, path in deepmimic.bundled_clips().items():
@@ -176,6 +197,13 @@ def build_parser() -> argparse.ArgumentParser:
     pf.add_argument("--instrument", action="store_true", help="also write audio.wav: the instrument played by the dancer")
     pf.add_argument("--out", required=True, help="directory to write motion.bvh and metrics.json")
     pf.set_defaults(run=_perform)
+
+    ap = sub.add_parser("app", help="open the workbench in the browser (a Voila page; needs the [app] extra)")
+    ap.add_argument("--port", type=int, default=8866)
+    ap.add_argument("--ip", default="127.0.0.1", help="address to listen on (default: this computer only)")
+    ap.add_argument("--token", default=None, help="access token (default: a random one, printed in the page's address)")
+    ap.add_argument("--no-browser", action="store_true", help="do not open a browser; just print the address")
+    ap.set_defaults(run=_app)
     return parser
 
 

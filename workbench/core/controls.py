@@ -69,7 +69,6 @@ class Orientation:
     joint: int
     name: str
     quat: np.ndarray
-    overwrite: int  # the paper's int: passes before which the joint is overwritten again
 
 
 @dataclass(frozen=True)
@@ -99,7 +98,13 @@ class Controls:
 
     playhead: Playhead
     enc: int = 1  # autoencoding passes per step
+    overwrite: int | None = None  # the paper's int: passes before which a held joint is set again; None: enc
     orientation: Orientation | None = None
     reaches: tuple[Reach, ...] = ()
     latent_offset: np.ndarray | None = None
     random_walk: float = 0.0  # step size of the latent random walk, 0: off
+
+    @property
+    def int(self) -> int:
+        """The int in effect: ``overwrite``, or enc when it was never set."""
+        return self.enc if self.overwrite is None else self.overwrite

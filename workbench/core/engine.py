@@ -66,6 +66,9 @@ class Engine:
 
     #: the mean-reversion of the latent random walk per step, so that it wanders but stays near the prior
     WALK_DECAY = 0.98
+    #: after a stall shorter than this the live clock catches up (sound buffers downstream stay whole);
+    #: after a longer one it starts again from now
+    CATCH_UP_S = 0.5
 
     def __init__(self, model: Model, motion: Motion, hop: int = 4, seed: int = 0, cache: bool = True):
         self.model, self.hop, self.cache = model, hop, cache
@@ -150,42 +153,28 @@ class Engine:
             raise ControlError(f"{motion.source}: {motion.n_frames} frames, fewer than one window of {self.seq_len}")
 
     def set_iterations(self, enc: int | None = None, int: int | None = None) -> None:
-        """Autoencoding passes per step (the paper's enc, with or without orientation control) and, while
-        a joint is oriented, its overwrite passes (int); either may be left as it is."""
-        given_enc, given_int = enc, int
+        """Autoencoding passes per step (the paper's enc, with or without orientation control) and how many
+        of them set the held joint again (int, 0 ≤ int ≤ enc; kept while no joint is held); either may be
+        left as it is."""
+        self._swap(lambda c: self._iterations(c, enc, int))
 
-        def update(c):
-            enc = c.enc if given_enc is None else check_whole("enc", given_enc, 1, MAX_ITERATIONS)
-            o = c.orientation
-            overwrite = o.overwrite if o is not None and given_int is None else given_int
-            if overwrite is not None:
-                overwrite = check_whole("int", overwrite, 0, MAX_ITERATIONS)
-                if overwrite > enc:
-                    raise ControlError(f"int ({overwrite}) must not exceed enc ({enc})")
-            return {"enc": enc, "orientation": o if o is None else replace(o, overwrite=overwrite)}
-
-        self._swap(update)
+    def _iterations(self, c: Controls, enc, overwrite) -> dict:
+        enc = c.enc if enc is None else check_whole("enc", enc, 1, MAX_ITERATIONS)
+        overwrite = c.overwrite if overwrite is None else check_whole("int", overwrite, 0, MAX_ITERATIONS)
+        if overwrite is not None and overwrite > enc:
+            raise ControlError(f"int ({overwrite}) must not exceed enc ({enc})")
+        return {"enc": enc, "overwrite": overwrite}
 
     def set_orientation(self, joint: str, euler=None, order: str = "XYZ", quat=None, enc: int | None = None, int: int | None = None) -> None:
         """Hold ``joint``'s local orientation (Euler degrees in ``order``, or a quaternion); DESIGN.md §4.
 
         The joint is overwritten in the input window, the window autoencoded ``enc`` times, and the joint
-        overwritten again before each of the first ``int`` passes (0 ≤ int ≤ enc). Left out, ``enc`` stays
-        as it is and ``int`` stays as it is while a joint is already oriented, else it is ``enc``.
+        overwritten again before each of the first ``int`` passes (0 ≤ int ≤ enc). Left out, enc and int
+        stay as they are (int is enc until it is set).
         """
         index = self._joint(joint, joint_only=True)
         q = orientation_quat(euler, order, quat)
-        given_enc, given_int = enc, int
-
-        def update(c):
-            enc = check_whole("enc", c.enc if given_enc is None else given_enc, 1, MAX_ITERATIONS)
-            kept = enc if c.orientation is None else min(c.orientation.overwrite, enc)
-            overwrite = check_whole("int", kept if given_int is None else given_int, 0, MAX_ITERATIONS)
-            if overwrite > enc:
-                raise ControlError(f"int ({overwrite}) must not exceed enc ({enc})")
-            return {"enc": enc, "orientation": Orientation(index, joint, q, overwrite)}
-
-        self._swap(update)
+        self._swap(lambda c: {**self._iterations(c, enc, int), "orientation": Orientation(index, joint, q)})
 
     def clear_orientation(self) -> None:
         self._swap(lambda c: {"orientation": None})
@@ -257,7 +246,7 @@ class Engine:
         q = torch.from_numpy(o.quat).float() if o is not None else None
         for i in range(c.enc):
             # set before the first pass always, again before each of the first int passes (DESIGN.md §4)
-            if o is not None and i < max(o.overwrite, 1):
+            if o is not None and i < max(c.int, 1):
                 x[:, :, o.joint] = q
             z = self._net.encode(x)
             if i < c.enc - 1:
@@ -348,7 +337,7 @@ class Engine:
                     self.last_listener_error = exc
             deadline += period
             late = time.perf_counter() - deadline
-            if late > 5 * period:  # fell far behind (a stall): start the clock again from now
+            if late > self.CATCH_UP_S:  # fell far behind (a long stall): start the clock again from now
                 deadline = time.perf_counter()
             else:
                 self._stop.wait(max(0.0, -late))

@@ -1,0 +1,15 @@
+"""Jupyter widgets over the engine and the instrument: thin views that observe the core and call it."""
+
+from .euler_sliders import EulerSliders
+from .instrument_controls import InstrumentControls
+from .iterations import IterationControls
+from .joint_selector import JointSelector
+from .playhead import PlayheadControls
+from .reach_controls import ReachControls
+from .sound import BrowserSound, rendered_audio
+from .target_pad import TargetPad
+from .view import DancerView
+from .app import Workbench
+
+__all__ = ["BrowserSound", "DancerView", "EulerSliders", "InstrumentControls", "IterationControls", "JointSelector",
+           "PlayheadControls", "ReachControls", "TargetPad", "Workbench", "rendered_audio"]

@@ -31,7 +31,7 @@ class BrowserSound(anywidget.AnyWidget):
 
     _esm = STATIC / "audio.js"
     sample_rate = traitlets.Int(48_000).tag(sync=True)
-    prebuffer = traitlets.Float(0.12).tag(sync=True)  # s queued before playing starts (and after an underrun)
+    prebuffer = traitlets.Float(0.2).tag(sync=True)  # s queued before playing starts (and after an underrun)
     max_buffer = traitlets.Float(0.5).tag(sync=True)  # s: more is dropped, oldest first
     listeners = traitlets.Int(0).tag(sync=True)  # pages playing now
 

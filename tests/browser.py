@@ -1,0 +1,82 @@
+"""A real Voila server running `puppeteer app`, and headless Chromium (Debian's) driven by Playwright.
+
+Shared by the browser tests and `benchmarks/browser_rate.py`. Jupyter's and Chromium's folders point at
+a temporary directory so that nothing leaks into the user's home.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+CHROMIUM = "/usr/bin/chromium"
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync", "--no-first-run"]
+#: console errors that are not ours: Voila's page asks a CDN for FontAwesome, unreachable here
+FOREIGN = ("ERR_NAME_NOT_RESOLVED",)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def isolated_env(home: Path) -> dict:
+    names = ["JUPYTER_CONFIG_DIR", "JUPYTER_DATA_DIR", "JUPYTER_RUNTIME_DIR", "IPYTHONDIR", "XDG_CONFIG_HOME", "XDG_CACHE_HOME"]
+    env = dict(os.environ, **{name: str(home / name.lower()) for name in names})
+    env.pop("JUPYTER_PATH", None)
+    return env
+
+
+@contextmanager
+def app_server(home: Path, timeout: float = 90.0):
+    """Start ``puppeteer app`` on a free loopback port; yield the workbench page's URL."""
+    port, token = free_port(), "workbench-test-token"
+    log = open(home / "voila.log", "w")
+    server = subprocess.Popen([sys.executable, "-m", "workbench.cli", "app", "--port", str(port), "--token", token, "--no-browser"],
+                              env=isolated_env(home), stdout=log, stderr=subprocess.STDOUT)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=2).close()
+                break
+            except OSError:
+                if server.poll() is not None or time.monotonic() > deadline:
+                    raise RuntimeError(f"puppeteer app did not start: {(home / 'voila.log').read_text()[-3000:]}") from None
+                time.sleep(0.5)
+        yield f"{base}/?token={token}"
+    finally:
+        server.terminate()
+        try:
+            server.wait(10)
+        except subprocess.TimeoutExpired:
+            server.kill()
+        log.close()
+
+
+@contextmanager
+def chromium_page(home: Path, extra_flags=()):
+    """A fresh headless Chromium page; ``page.problems`` collects console errors and page errors."""
+    from playwright.sync_api import sync_playwright
+
+    if not shutil.which(CHROMIUM):
+        raise RuntimeError(f"{CHROMIUM} is missing: apt-get install chromium")
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=[*FLAGS, *extra_flags])
+        try:
+            page = browser.new_page(viewport={"width": 1400, "height": 900})
+            page.problems = []
+            page.on("console", lambda m: m.type == "error" and not any(f in m.text for f in FOREIGN) and page.problems.append(m.text))
+            page.on("pageerror", lambda e: page.problems.append(str(e)))
+            yield page
+        finally:
+            browser.close()

@@ -1,0 +1,111 @@
+"""The workbench in a real browser: `puppeteer app` (Voila) in headless Chromium, driven by Playwright.
+
+One page for the module, the tests in order: before any click there is no sound, the 3D canvas shows
+the dancer, sound plays gapless for a minute while the view draws ≥ 45 distinct frames per second,
+moving a slider in the page changes the pose drawn, and the page logged no errors of ours.
+"""
+
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from browser import CHROMIUM, app_server, chromium_page
+
+if not shutil.which(CHROMIUM):
+    if os.environ.get("WORKBENCH_REQUIRE_BROWSER"):
+        pytest.fail(f"{CHROMIUM} is missing and WORKBENCH_REQUIRE_BROWSER is set", pytrace=False)
+    pytest.skip(f"{CHROMIUM} is missing (apt-get install chromium)", allow_module_level=True)
+
+
+@pytest.fixture(scope="module")
+def page(tmp_path_factory):
+    home = tmp_path_factory.mktemp("browser")
+    with app_server(home) as url, chromium_page(home) as page:
+        page.goto(url)
+        page.wait_for_selector(".workbench-view canvas", timeout=120_000)
+        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 50", timeout=60_000)
+        yield page
+
+
+def view_stats(page):
+    return page.evaluate("({...window.__workbench_views[0], pose: Array.from(window.__workbench_views[0].pose)})")
+
+
+def sound_stats(page):
+    return page.evaluate("({...window.__workbench_sounds[0]})")
+
+
+def test_sound_waits_for_a_click(page):
+    button = page.locator(".workbench-sound-start")
+    assert button.is_visible() and "Start" in button.inner_text()
+    assert sound_stats(page)["state"] == "stopped"  # no AudioContext before the user asks for sound
+
+
+def test_canvas_shows_the_dancer(page):
+    shot = page.locator(".workbench-view canvas").screenshot()
+    import io
+
+    from PIL import Image
+
+    pixels = np.asarray(Image.open(io.BytesIO(shot)).convert("L"), dtype=float)
+    dark = (pixels < 80).mean()  # the stick figure's lines and joints are near black on a light floor
+    assert 0.0005 < dark < 0.2, dark
+    assert pixels.std() > 10
+
+
+def test_a_minute_of_sound_without_underruns_while_the_view_keeps_up(page):
+    page.locator(".workbench-sound-start").click()  # a real click: the gesture the autoplay rule wants
+    page.wait_for_function("window.__workbench_sounds[0].playing === true", timeout=20_000)
+    page.wait_for_timeout(1000)
+    first_second = sound_stats(page)
+    heap_start = page.evaluate("performance.memory.usedJSHeapSize")
+    drawn_start = view_stats(page)["drawn"]
+    page.wait_for_timeout(10_000)
+    drawn = view_stats(page)["drawn"] - drawn_start
+    assert drawn >= 450, f"{drawn} distinct frames drawn in 10 s"
+    page.wait_for_timeout(49_000)
+    end = sound_stats(page)
+    assert end["state"] == "running" and end["sampleRate"] >= 44_100
+    assert end["underruns"] == first_second["underruns"], end
+    assert end["lost"] == 0, end  # every chunk's sequence number arrived
+    assert end["played"] > 55.0, end
+    assert end["fill"] <= 0.5, end  # the jitter buffer stays bounded
+    growth = (page.evaluate("performance.memory.usedJSHeapSize") - heap_start) / 2**20
+    assert growth < 40, f"JS heap grew {growth:.1f} MB in a minute"
+
+
+def elbow_direction(page, seconds=4.5):
+    """The mean direction from the right shoulder (point 3) to the right elbow (point 4), as drawn, over
+    three loops of the playhead through dance_a (1.5 s each), so that the dance itself averages out."""
+    directions = []
+    for _ in range(int(seconds * 10)):
+        p = np.asarray(view_stats(page)["pose"]).reshape(-1, 3)
+        d = p[4] - p[3]
+        directions.append(d / np.linalg.norm(d))
+        page.wait_for_timeout(100)
+    mean = np.mean(directions, axis=0)
+    return mean / np.linalg.norm(mean)
+
+
+def test_moving_a_slider_changes_the_pose_drawn(page):
+    page.get_by_text("hold joint orientation").click()
+    page.wait_for_timeout(1000)
+    before = elbow_direction(page)
+    slider = page.locator(".widget-hslider", has=page.locator(".widget-label", has_text="Z °"))
+    track, handle = slider.locator(".noUi-target").bounding_box(), slider.locator(".noUi-handle").bounding_box()
+    page.mouse.move(handle["x"] + handle["width"] / 2, handle["y"] + handle["height"] / 2)
+    page.mouse.down()
+    page.mouse.move(track["x"] + track["width"] / 6, handle["y"] + handle["height"] / 2, steps=10)  # to −120°
+    page.mouse.up()
+    readout = slider.locator(".widget-readout").inner_text().replace("\u2212", "-")  # a typographic minus
+    assert -135 <= float(readout) <= -105, readout
+    page.wait_for_timeout(1000)
+    after = elbow_direction(page)
+    turned = np.degrees(np.arccos(np.clip(before @ after, -1, 1)))
+    assert turned > 30, f"the upper arm turned only {turned:.1f}° on average"
+
+
+def test_the_page_logged_no_errors_of_ours(page):
+    assert page.problems == []

@@ -1,0 +1,79 @@
+"""Euler sliders for joint orientation control (DESIGN.md §4): degrees, the sequence shown beside them."""
+
+from __future__ import annotations
+
+import ipywidgets as widgets
+import numpy as np
+
+from ..core.quat import quat_to_euler
+from .common import Status
+from .joint_selector import JointSelector
+
+__all__ = ["EulerSliders"]
+
+
+class EulerSliders(widgets.VBox):
+    """Hold a joint at the orientation of three Euler angles (intrinsic ``order``); Reset returns to 0.
+
+    The checkbox switches the control on and off. When the engine's orientation is set elsewhere (OSC,
+    the sensor), the sliders move to show it.
+    """
+
+    def __init__(self, engine, order: str = "XYZ", joint: str = "right_shoulder", **kwargs):
+        self.engine, self.order = engine, order
+        self.active = widgets.Checkbox(value=False, description="hold joint orientation", indent=False)
+        self.joint = JointSelector(engine.motion.skeleton, joint, joints_only=True)
+        self.sliders = [widgets.FloatSlider(value=0.0, min=-180.0, max=180.0, step=1.0, description=f"{axis} °",
+                                            continuous_update=True, readout_format=".0f") for axis in order]
+        self.reset = widgets.Button(description="reset", tooltip="all angles to 0°", layout=widgets.Layout(width="70px"))
+        self.status = Status()
+        self._showing = False
+        super().__init__([widgets.HBox([self.active, self.joint]), widgets.HTML(f"sequence <b>{order}</b> (intrinsic), degrees"),
+                          *self.sliders, self.reset, self.status], **kwargs)
+        for w in (self.active, self.joint, *self.sliders):
+            w.observe(self._apply, "value")
+        self.reset.on_click(self._reset)
+        engine.watch(self._show)
+
+    @property
+    def euler(self) -> tuple[float, float, float]:
+        return tuple(s.value for s in self.sliders)
+
+    def _apply(self, change=None) -> None:
+        if self._showing:
+            return
+        self._showing = True  # what the engine tells its watchers now is this change itself
+        try:
+            if self.active.value:
+                self.status.run(self.engine.set_orientation, self.joint.value, euler=self.euler, order=self.order)
+            elif self.engine.controls.orientation is not None:
+                self.engine.clear_orientation()
+        finally:
+            self._showing = False
+
+    def _reset(self, button=None) -> None:
+        self._showing = True
+        try:
+            for s in self.sliders:
+                s.value = 0.0
+        finally:
+            self._showing = False
+        self._apply()
+
+    def _show(self, controls) -> None:
+        """Engine watcher: show an orientation that was set elsewhere (OSC, the sensor, code)."""
+        if self._showing:
+            return
+        o = controls.orientation
+        self._showing = True
+        try:
+            self.active.value = o is not None
+            if o is not None:
+                if o.name in [v for _, v in self.joint.options]:
+                    self.joint.value = o.name
+                angles = np.atleast_1d(quat_to_euler(o.quat, self.order)).reshape(-1)
+                for s, a in zip(self.sliders, angles):
+                    if abs(s.value - a) > 0.5:
+                        s.value = float(np.round(a))
+        finally:
+            self._showing = False
