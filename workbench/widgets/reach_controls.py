@@ -32,7 +32,7 @@ class ReachControls(widgets.VBox):
         self._showing = False
         super().__init__([widgets.HBox([self.active, self.joint]), widgets.HTML("target: x forward, y up (pad), z (slider), cm from the root"),
                           self.pad, self.z, self.png, self.sca, self.status], **kwargs)
-        self._show_cloud()
+        self._show_recording()
         self.joint.observe(self._on_joint, "value")
         for w in (self.active, self.z, self.png, self.sca):
             w.observe(self._apply, "value")
@@ -43,14 +43,21 @@ class ReachControls(widgets.VBox):
     def target(self) -> tuple[float, float, float]:
         return (self.pad.x, self.pad.y, self.z.value)
 
-    def _show_cloud(self) -> None:
+    def _show_recording(self) -> None:
+        """The joint's path through the recording on the pad; png up to the recording's windows."""
         motion = self.engine.motion
         point = motion.skeleton.index(self.joint.value)
         self.pad.show_reach(motion.positions()[:, point])
+        self.png.max = max(1, min(50, motion.n_frames - self.engine.seq_len + 1))
 
     def _on_joint(self, change) -> None:
-        self.engine.clear_reach(change["old"])
-        self._show_cloud()
+        """Let the previous joint go and take hold of the new one."""
+        self._showing = True
+        try:
+            self.engine.clear_reach(change["old"])
+            self._show_recording()
+        finally:
+            self._showing = False
         self._apply()
 
     def _apply(self, change=None) -> None:

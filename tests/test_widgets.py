@@ -1,0 +1,194 @@
+"""The widget components headless: each is a view over one piece of engine or instrument state — it
+sets that state when moved and shows it when it was set elsewhere. (The browser tests drive the same
+components in a real page.)"""
+
+import numpy as np
+import pytest
+
+import workbench as wb
+from workbench.core.quat import quat_rotate
+from workbench.widgets import (BrowserSound, DancerView, EulerSliders, InstrumentControls, IterationControls, JointSelector,
+                               PlayheadControls, ReachControls, Workbench)
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("PUPPETEER_CACHE", str(tmp_path / "cache"))
+
+
+@pytest.fixture(scope="module")
+def model():
+    return wb.load_model()
+
+
+@pytest.fixture
+def engine(model, dance_a):
+    return wb.Engine(model, dance_a)
+
+
+def unpack(data: bytes, n_points: int, n_filters: int, ghost: bool, targets: int):
+    """Read one frame the way js/view.js does."""
+    a = np.frombuffer(data, np.float32)
+    header, at = a[:5], 5
+    assert list(header[1:]) == [n_points, ghost, targets, n_filters]
+
+    def take(n):
+        nonlocal at
+        at += n
+        return a[at - n : at]
+
+    out = {"index": header[0], "dancer": take(3 * n_points).reshape(-1, 3)}
+    out["ghost"] = take(3 * n_points).reshape(-1, 3) if ghost else None
+    out["box"], out["targets"], out["levels"] = take(8), take(3 * targets).reshape(-1, 3), take(n_filters)
+    assert at == len(a)
+    return out
+
+
+def test_the_view_packs_pose_box_targets_and_lit_filters(engine, dance_a):
+    instrument = wb.Instrument(dance_a.skeleton)
+    view = DancerView(engine, instrument)
+    engine.set_orientation("right_shoulder", euler=(0, 0, -120))
+    engine.set_reach("right_hand", (40, 10, 50))
+    frames = engine.step()
+    positions = frames.positions[0].copy()
+    hand = dance_a.skeleton.index("right_hand")
+    near = int(np.argmin(np.linalg.norm(instrument.bank.positions() - positions[hand], axis=1)))
+    positions[hand] = instrument.bank.positions()[near]  # the hand right on a filter lights it fully
+    f = unpack(view.pack(7, frames.rotations[0], positions), len(positions), instrument.bank.n_filters, True, 1)
+    assert f["index"] == 7
+    np.testing.assert_allclose(f["dancer"], positions, atol=1e-4)
+    np.testing.assert_allclose(f["targets"][0], (40, 10, 50))
+    assert f["levels"][near] == pytest.approx(1.0) and f["levels"].max() <= 1.0
+    np.testing.assert_allclose(f["ghost"], dance_a.positions()[engine.playhead_frame], atol=1e-4)
+    # the box lies along the held joint's bone: its +X turned by its rotation points shoulder → elbow
+    shoulder, elbow = dance_a.skeleton.index("right_shoulder"), dance_a.skeleton.index("right_elbow")
+    bone = positions[elbow] - positions[shoulder]
+    along = quat_rotate(f["box"][3:7].astype(float), np.array([1.0, 0.0, 0.0]))
+    np.testing.assert_allclose(along, bone / np.linalg.norm(bone), atol=1e-4)
+    assert f["box"][7] == pytest.approx(np.linalg.norm(bone), rel=1e-4)
+    engine.clear_orientation()
+    assert np.isnan(unpack(view.pack(8, frames.rotations[0], positions), len(positions), 100, True, 1)["box"]).all()
+
+
+def test_the_view_sends_frames_in_chunks_on_the_engine_clock(engine):
+    view = DancerView(engine, ghost=False, chunk_frames=4)
+    sent = []
+    view.observe(lambda change: sent.append(change["new"]), "frames")
+    for k, (rot, pos) in enumerate(zip(engine.motion.rotations[:8], engine.motion.positions()[:8])):
+        view.on_frame(k, rot, pos)
+    assert len(sent) == 2
+    size = len(sent[0]) // 4
+    assert [np.frombuffer(chunk, np.float32)[0] for chunk in sent for chunk in [chunk[i * size:(i + 1) * size] for i in range(4)]] == list(range(8))
+    view.close()
+    assert view.on_frame not in engine._listeners
+
+
+class RecordingSound(BrowserSound):
+    """BrowserSound with its messages kept instead of sent to a front end (no kernel in this test)."""
+
+    def send(self, content, buffers=None):
+        self.messages = getattr(self, "messages", []) + [(content, buffers)]
+
+
+def test_browser_sound_streams_the_instrument_in_numbered_int16_chunks(engine, dance_a):
+    sound = RecordingSound(engine, wb.Instrument(dance_a.skeleton), chunk_frames=4)
+    positions = dance_a.positions()
+    for k in range(8):
+        sound.on_frame(k, None, positions[k])
+    assert not hasattr(sound, "messages"), "nothing is rendered or sent before a page presses Start"
+    sound.listeners = 1
+    for k in range(8):
+        sound.on_frame(k, None, positions[k])
+    assert [m[0]["seq"] for m in sound.messages] == [0, 1]
+    pcm = np.concatenate([np.frombuffer(b[0], np.int16) for _, b in sound.messages]).reshape(-1, 2)
+    expected = wb.Instrument(dance_a.skeleton).render(positions[:8])
+    assert pcm.shape == expected.shape == (8 * 960, 2)
+    np.testing.assert_allclose(pcm / 32767, expected, atol=1 / 32767)
+
+
+def test_joint_selector_offers_common_names_first(dance_a):
+    choose = JointSelector(dance_a.skeleton, "right_hand")
+    values = [v for _, v in choose.options]
+    assert values[: len(dance_a.skeleton.aliases)] == list(dance_a.skeleton.aliases) and choose.value == "right_hand"
+    joints = [v for _, v in JointSelector(dance_a.skeleton, joints_only=True).options]
+    assert "right_hand" not in joints and "right_wrist" not in joints  # a fixed site cannot be oriented
+
+
+def test_euler_sliders_hold_the_joint_and_show_what_was_set_elsewhere(engine):
+    sliders = EulerSliders(engine)
+    sliders.sliders[2].value = -120
+    assert engine.controls.orientation is None  # not before the control is switched on
+    sliders.active.value = True
+    np.testing.assert_allclose(engine.controls.orientation.quat, wb.quat.quat_from_euler((0, 0, -120), "XYZ"), atol=1e-9)
+    engine.set_orientation("left_shoulder", euler=(10, 20, 30))  # e.g. from OSC
+    assert sliders.joint.value == "left_shoulder" and [s.value for s in sliders.sliders] == [10, 20, 30]
+    sliders.reset.click()
+    np.testing.assert_allclose(engine.controls.orientation.quat, [1, 0, 0, 0], atol=1e-9)
+    sliders.active.value = False
+    assert engine.controls.orientation is None
+
+
+def test_int_never_passes_enc(engine):
+    iterations = IterationControls(engine)
+    iterations.enc.value = 8
+    iterations.int.value = 6
+    assert (engine.controls.enc, engine.controls.int) == (8, 6)
+    iterations.enc.value = 3
+    assert iterations.int.value == 3 and (engine.controls.enc, engine.controls.int) == (3, 3)
+    engine.set_iterations(enc=10, int=2)
+    assert (iterations.enc.value, iterations.int.value, iterations.int.max) == (10, 2, 10)
+
+
+def test_reach_controls_set_the_target_and_show_the_reachable_range(engine, dance_a):
+    reach = ReachControls(engine, joint="left_hand")
+    hand = dance_a.positions()[:, dance_a.skeleton.index("left_hand")]
+    cloud = np.asarray(reach.pad.cloud).reshape(-1, 2)
+    assert cloud[:, 0].min() == pytest.approx(hand[:, 0].min(), abs=0.1) and cloud[:, 1].max() == pytest.approx(hand[:, 1].max(), abs=0.1)
+    reach.active.value = True
+    reach.pad.x, reach.pad.y, reach.z.value, reach.png.value = 30, 40, -40, 10
+    (r,) = engine.controls.reaches
+    assert r.name == "left_hand" and tuple(r.target) == (30, 40, -40) and r.png == 10
+    reach.png.value = 10_000  # the slider stops at the recording's windows (74 in dance_a), or 50
+    assert engine.controls.reaches[0].png == reach.png.max == 50
+    engine.set_reach("left_hand", (5, 6, 7), png=3)  # e.g. from OSC
+    assert (reach.pad.x, reach.pad.y, reach.z.value, reach.png.value) == (5, 6, 7, 3)
+    reach.joint.value = "right_hand"  # the panel moves to another joint: the left hand is let go
+    assert [r.name for r in engine.controls.reaches] == ["right_hand"]
+    reach.active.value = False
+    assert engine.controls.reaches == ()
+
+
+def test_playhead_controls_refuse_a_range_shorter_than_a_window_and_switch_clips(engine):
+    playhead = PlayheadControls(engine)
+    playhead.range.value = (10, 60)
+    assert (engine.controls.playhead.start, engine.controls.playhead.stop) == (10, 60)
+    playhead.range.value = (10, 12)
+    assert "playhead stop" in playhead.status.value and engine.controls.playhead.stop == 60
+    playhead.clip.value = "deepmimic:dance_b"
+    assert engine.motion.source == "deepmimic:dance_b" and playhead.range.value == (0, engine.motion.n_frames)
+    playhead.increment.value = 0
+    assert engine.controls.playhead.increment == 0
+
+
+def test_instrument_controls_play_the_parameter_table(dance_a):
+    instrument = wb.Instrument(dance_a.skeleton)
+    controls = InstrumentControls(instrument)
+    controls.sliders["t60"].value = 3.0
+    controls.sliders["coupling_horizontal"].value = 0.1
+    assert instrument.bank.config.t60 == pytest.approx(3.0) and instrument.bank.config.coupling_horizontal == pytest.approx(0.1)
+    controls.kind.value = "noise"
+    assert instrument.exciter.config.kind == "noise"
+    controls.joints.value = ("head",)
+    assert instrument.points == [dance_a.skeleton.index("head")]
+
+
+def test_the_workbench_runs_one_clock_for_view_and_sound_and_stops_it():
+    bench = Workbench()
+    try:
+        assert bench.engine.running and bench.playhead.play.value
+        assert bench.view.on_frame in bench.engine._listeners and bench.sound.on_frame in bench.engine._listeners
+        bench.playhead.play.value = False
+        assert not bench.engine.running
+    finally:
+        bench.close()
+    assert not bench.engine.running
