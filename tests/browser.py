@@ -30,6 +30,8 @@ def free_port() -> int:
 
 def isolated_env(home: Path) -> dict:
     names = ["JUPYTER_CONFIG_DIR", "JUPYTER_DATA_DIR", "JUPYTER_RUNTIME_DIR", "IPYTHONDIR", "XDG_CONFIG_HOME", "XDG_CACHE_HOME"]
+    for name in names:
+        (home / name.lower()).mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, **{name: str(home / name.lower()) for name in names})
     env.pop("JUPYTER_PATH", None)
     return env

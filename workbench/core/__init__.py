@@ -10,6 +10,7 @@ from .model_file import Model, check_motion_fits, load_model, save_model
 from .training import TrainConfig, evaluate, train
 from .controls import ControlError
 from .engine import Engine, Frames
+from .perform import Orient, ReachTarget, perform
 from .index import LatentIndex
 from .instrument import BankConfig, Instrument, ModalBank, play
 from .excitation import Event, Exciter, ExciterConfig

@@ -237,7 +237,10 @@ class Instrument:
         self.skeleton = skeleton
         self.bank = ModalBank(bank)
         self.exciter = Exciter(self.bank.positions(), excitation or ExciterConfig(), self.bank.config.sample_rate, fps)
-        self.set_joints(self.exciter.config.joints)
+        joints = self.exciter.config.joints
+        if excitation is None:  # the default hands and feet, those this skeleton has; else its extremities
+            joints = tuple(j for j in joints if j in skeleton.aliases or j in skeleton.names) or skeleton.site_names or skeleton.names[-1:]
+        self.set_joints(joints)
         self.bank.render(np.zeros((1, self.bank.n_filters)))  # compile (or load) the kernel now, not on frame one
         self.bank.reset()
 

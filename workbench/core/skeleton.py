@@ -22,7 +22,7 @@ COMMON_NAMES = ("root", "right_shoulder", "right_hand", "left_hand", "right_foot
 # initial: CMU and Mixamo call the upper-arm joint "RightArm", Xsens "RightUpperArm", OptiTrack "RUArm".
 _CANDIDATES = {
     "shoulder": ("{s}arm", "{s}upperarm", "{c}uarm", "{c}humerus", "{s}humerus", "{c}shoulder", "{s}shoulder"),
-    "hand": ("{s}hand", "{s}wrist", "{c}hand", "{c}wrist", "{s}wristend", "{s}forearmend"),
+    "hand": ("{s}hand", "{s}wrist", "{c}hand", "{c}wrist", "{s}wristend", "{s}forearmend", "{s}elbowend"),
     "foot": ("{s}foot", "{s}ankle", "{c}foot", "{c}ankle", "{s}ankleend"),
     "head": ("head", "headend", "neckend", "neck1", "neck"),
 }
