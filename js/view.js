@@ -115,7 +115,7 @@ function render({ model, el }) {
   setLevels(new Float32Array(nFilters));
   scene.add(lights);
 
-  const stats = { received: 0, drawn: 0, late: 0, last: -1, started: performance.now() };
+  const stats = { received: 0, drawn: 0, skipped: 0, last: -1, started: performance.now() };
   (window.__workbench_views = window.__workbench_views || []).push(stats);
   const queue = [];
   const delay = model.get("delay_ms");
@@ -170,7 +170,7 @@ function render({ model, el }) {
     const now = performance.now();
     let due = null;
     while (queue.length && anchor.time + (queue[0].index - anchor.index) * FRAME_MS <= now) {
-      if (due) stats.late++;
+      if (due) stats.skipped++; // two frames due within one animation frame: the older is not drawn
       due = queue.shift();
     }
     if (due) {
