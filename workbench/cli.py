@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
-
 import json
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +40,53 @@ def _app(args) -> int:
         print(f"puppeteer app: serving on {args.ip}: anyone who can reach it and has the token can run the workbench's kernel",
               file=sys.stderr)
     Voila.launch_instance(argv=argv)
+    return 0
+
+
+def _sensor(args) -> int:
+    """Connect to a sensor and print what it says: what a user runs to check the wiring before a show."""
+    from .core.sensor_mapping import SensorMapping
+    from .devices.sensor import Sensor
+
+    mapping = SensorMapping()
+    sensor = Sensor(args.port, protocol=args.protocol, baud=args.baud).start()
+    began, shown, status = time.monotonic(), None, None
+    try:
+        while time.monotonic() - began < args.seconds:
+            if sensor.status != status:
+                status = sensor.status
+                print(f"status: {status}{' (' + sensor.detail + ')' if sensor.detail else ''}", flush=True)
+                if status == "connected":
+                    chip = f", chip id 0x{sensor.chip_id:02X}" if sensor.active_protocol == "uart" else ""
+                    print(f"protocol: {sensor.active_protocol}{chip}", flush=True)
+            reading = sensor.latest
+            if reading is not None and reading is not shown:
+                shown = reading
+                q, (h, r, p) = reading.quat, reading.heading_roll_pitch
+                aim = mapping.aim(q)
+                cal = "sys/gyr/acc/mag " + "/".join(map(str, reading.calibration)) if reading.calibration else "no calibration levels"
+                print(f"{reading.time - began:7.3f} s  q {q[0]:+.4f} {q[1]:+.4f} {q[2]:+.4f} {q[3]:+.4f}  "
+                      f"heading {h:6.1f} roll {r:6.1f} pitch {p:6.1f}  {cal}  filter {aim.filter} (ring {aim.ring})", flush=True)
+            time.sleep(0.002)
+    finally:
+        sensor.stop()
+    wall = time.monotonic() - began
+    print(f"summary: {sensor.readings} readings in {wall:.1f} s ({sensor.readings / wall:.1f} Hz), "
+          f"{sensor.retried} bus over-runs retried, {sensor.bad} bad lines, {sensor.reconnects} reconnects")
+    return 0 if sensor.readings else 1
+
+
+def _sensor_sim(args) -> int:
+    """Run a simulated BNO055 on a pseudo-terminal until the time is up (or Ctrl-C)."""
+    from .devices.bno055_sim import Bno055Simulator, sweep
+
+    with Bno055Simulator(sweep(period=args.period), protocol=args.protocol, text_format=args.format) as sim:
+        print(f"simulated BNO055 ({args.protocol}) on {sim.port}", flush=True)
+        print(f"try: puppeteer sensor --port {sim.port}", flush=True)
+        try:
+            time.sleep(args.seconds if args.seconds is not None else 10**9)
+        except KeyboardInterrupt:
+            pass
     return 0
 
 
@@ -197,6 +244,20 @@ def build_parser() -> argparse.ArgumentParser:
     pf.add_argument("--instrument", action="store_true", help="also write audio.wav: the instrument played by the dancer")
     pf.add_argument("--out", required=True, help="directory to write motion.bvh and metrics.json")
     pf.set_defaults(run=_perform)
+
+    se = sub.add_parser("sensor", help="connect to a BNO055 and print its readings (check the wiring before a show)")
+    se.add_argument("--port", required=True, help="the serial port (/dev/ttyUSB0, COM3, or the simulator's)")
+    se.add_argument("--protocol", choices=("uart", "text", "auto"), default="auto")
+    se.add_argument("--baud", type=int, default=115200)
+    se.add_argument("--seconds", type=float, default=10.0)
+    se.set_defaults(run=_sensor)
+
+    ss = sub.add_parser("sensor-sim", help="a simulated BNO055 on a pseudo-terminal, for trying the live chain")
+    ss.add_argument("--protocol", choices=("uart", "text"), default="uart")
+    ss.add_argument("--format", choices=("xyz", "orientation", "quaternion"), default="xyz", help="text lines' format")
+    ss.add_argument("--period", type=float, default=8.0, help="seconds for one turn of the simulated wearer")
+    ss.add_argument("--seconds", type=float, default=None, help="stop after this long (default: until Ctrl-C)")
+    ss.set_defaults(run=_sensor_sim)
 
     ap = sub.add_parser("app", help="open the workbench in the browser (a Voila page; needs the [app] extra)")
     ap.add_argument("--port", type=int, default=8866)
