@@ -8,7 +8,7 @@ import pytest
 import workbench as wb
 from workbench.core.quat import quat_rotate
 from workbench.widgets import (BrowserSound, DancerView, EulerSliders, InstrumentControls, IterationControls, JointSelector,
-                               PlayheadControls, ReachControls, Workbench)
+                               PlayheadControls, ReachControls, SensorPanel, Workbench)
 
 
 @pytest.fixture(autouse=True)
@@ -192,3 +192,32 @@ def test_the_workbench_runs_one_clock_for_view_and_sound_and_stops_it():
     finally:
         bench.close()
     assert not bench.engine.running
+
+
+def wait_for(condition, timeout=5.0):
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not condition():
+        time.sleep(0.02)
+    return condition()
+
+
+def test_sensor_panel_connects_to_the_simulator_and_drives_the_target(engine):
+    pytest.importorskip("serial")
+    panel = SensorPanel(engine)
+    assert panel.port.value == "simulator (no hardware)"
+    panel.drives.value = True
+    panel.connect.value = True
+    try:
+        assert wait_for(lambda: panel.sensor.status == "connected" and engine.controls.reaches != ()), panel.status.value
+        panel.refresh()
+        assert "connected" in panel.state.value and "filter" in panel.orientation.value
+        assert all(0 <= bar.value <= 3 for bar in panel.calibration)
+        (reach,) = engine.controls.reaches
+        assert reach.name == "right_hand" and tuple(reach.target) == panel.driver.aim.target
+        panel.drives.value = False
+        assert engine.controls.reaches == ()
+    finally:
+        panel.connect.value = False
+    assert panel.sensor is None and panel.state.value == "not connected"

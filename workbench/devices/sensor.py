@@ -34,9 +34,9 @@ def _serial():
 
 def list_ports() -> list[str]:
     """Serial ports on this computer (pyserial's list_ports)."""
-    from serial.tools import list_ports as lp  # noqa: PLC0415 (needs the [sensor] extra)
-
     _serial()
+    from serial.tools import list_ports as lp
+
     return [p.device for p in lp.comports()]
 
 

@@ -6,10 +6,11 @@ from .iterations import IterationControls
 from .joint_selector import JointSelector
 from .playhead import PlayheadControls
 from .reach_controls import ReachControls
+from .sensor_panel import SensorPanel
 from .sound import BrowserSound, rendered_audio
 from .target_pad import TargetPad
 from .view import DancerView
 from .app import Workbench
 
 __all__ = ["BrowserSound", "DancerView", "EulerSliders", "InstrumentControls", "IterationControls", "JointSelector",
-           "PlayheadControls", "ReachControls", "TargetPad", "Workbench", "rendered_audio"]
+           "PlayheadControls", "ReachControls", "SensorPanel", "TargetPad", "Workbench", "rendered_audio"]

@@ -8,11 +8,13 @@ from ..core.engine import Engine
 from ..core.instrument import Instrument
 from ..core.model_file import load_model
 from ..core.motion import load_motion
+from ..core.sensor_mapping import SensorMapping
 from .euler_sliders import EulerSliders
 from .instrument_controls import InstrumentControls
 from .iterations import IterationControls
 from .playhead import PlayheadControls
 from .reach_controls import ReachControls
+from .sensor_panel import SensorPanel
 from .sound import BrowserSound
 from .view import DancerView
 
@@ -25,7 +27,7 @@ class Workbench(widgets.HBox):
     One engine clock (a thread, 50 fps) drives the motion, the view and the sound, so the kernel stays
     free and the controls can be moved while the dancer moves. Every part is an attribute and can also
     be used on its own: ``engine``, ``instrument``, ``view``, ``sound``, ``playhead``, ``orientation``,
-    ``iterations``, ``reach``, ``instrument_controls``.
+    ``iterations``, ``reach``, ``instrument_controls``, ``sensor``.
 
     Examples
     --------
@@ -48,9 +50,11 @@ class Workbench(widgets.HBox):
         self.iterations = IterationControls(self.engine)
         self.reach = ReachControls(self.engine)
         self.instrument_controls = InstrumentControls(self.instrument)
+        self.sensor = SensorPanel(self.engine, mapping=SensorMapping(self.instrument.bank.config))
         panels = widgets.Accordion(children=[self.playhead, widgets.VBox([self.orientation, self.iterations]), self.reach,
-                                             self.instrument_controls],
-                                   titles=("recording", "joint orientation", "joint position", "instrument"), selected_index=1)
+                                             self.instrument_controls, self.sensor],
+                                   titles=("recording", "joint orientation", "joint position", "instrument", "live sensor"),
+                                   selected_index=1)
         super().__init__([widgets.VBox([self.view, self.sound]), panels], **kwargs)
         if start:
             self.engine.start()
@@ -58,6 +62,6 @@ class Workbench(widgets.HBox):
 
     def close(self):
         self.engine.stop()
-        for part in (self.view, self.sound):
+        for part in (self.view, self.sound, self.sensor):
             part.close()
         super().close()
