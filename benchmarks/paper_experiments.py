@@ -45,24 +45,14 @@ def grid_table(values, row_label, rows, col_label, cols, fmt="{:.1f}"):
 
 
 def stick_panel(path, motions, titles, skeleton, frame=40):
-    """Side and front views of one frame of each motion, as the paper's figures show the dancer."""
-    import matplotlib
+    """Front views of one frame of each motion, as the paper's figures show the dancer."""
+    from workbench.core.animation import draw_stick, pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(motions), figsize=(2.2 * len(motions), 3.2), squeeze=False)
     for ax, motion, title in zip(axes[0], motions, titles):
-        pos = motion.positions()[min(frame, motion.n_frames - 1)]
-        for i, p in enumerate(skeleton.parents[1:], start=1):
-            ax.plot([pos[p, 2], pos[i, 2]], [pos[p, 1], pos[i, 1]], "-", color="0.2", lw=2)
-        hand = skeleton.index("right_hand")
-        ax.plot(pos[hand, 2], pos[hand, 1], "o", color="tab:red", ms=5)
+        draw_stick(ax, motion.positions()[min(frame, motion.n_frames - 1)], skeleton)
         ax.set_title(title, fontsize=8)
-        ax.set_xlim(-100, 100)
-        ax.set_ylim(-100, 110)
-        ax.set_aspect("equal")
-        ax.axis("off")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

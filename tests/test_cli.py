@@ -3,6 +3,7 @@
 import shutil
 import subprocess
 
+import numpy as np
 import pytest
 
 
@@ -103,4 +104,5 @@ def test_perform_with_the_instrument_writes_audio(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert rate == 48_000 and audio.shape == (2 * 48_000, 2)
     assert metrics["excitations"] > 0 and metrics["filters_excited"] > 0 and metrics["audio_rtf"] > 0
-    assert 0 < metrics["peak"] <= 1.0 and abs(float(abs(audio).max()) - metrics["peak"]) < 1e-6
+    assert audio.dtype == np.int16  # 16-bit PCM: what every reader opens
+    assert 0 < metrics["peak"] <= 1.0 and abs(float(abs(audio).max()) / 32767 - metrics["peak"]) < 1e-4

@@ -10,15 +10,15 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from scipy.io import wavfile
 
 from .core import deepmimic
 from .core.errors import WorkbenchError
-from .core.instrument import play
+from .core.instrument import play, save_wav
 from .core.model import ModelConfig
 from .core.model_file import check_motion_fits, load_model
 from .core.motion import load_motion, save_bvh, windows
-from .core.perform import Orient, ReachTarget, perform
+from .core.perform import Orient, ReachTarget, perform, stream_motion
+from .core.session import load_session, replay
 from .core.training import TrainConfig, evaluate, train
 
 
@@ -151,31 +151,115 @@ def _eval(args) -> int:
 
 def _perform(args) -> int:
     torch.set_num_threads(1)  # the step times reported are for one thread
-    model = load_model(args.model)
-    motion = load_motion(args.motion)
-    check_motion_fits(model.skeleton, motion)
     orient = reach = None
-    if args.orient:
-        orient = Orient(args.orient, tuple(args.euler), args.enc, args.enc if args.int is None else args.int, args.order)
-    if args.reach:
-        reach = ReachTarget(args.reach, tuple(args.target), args.png, args.sca)
-    generated, metrics = perform(model, motion, args.seconds, _frame_range(args.frames, motion.n_frames), orient, reach)
+    if args.session:
+        session = load_session(args.session)
+        model = load_model(args.model or session["model"])
+        frames, engine = replay(session, model)
+        motion = load_motion(session["timeline"][0]["motion"])
+        generated = stream_motion(frames, motion, engine.hop)
+        times = np.array(engine.step_times_ms)
+        metrics = {"frames": len(frames), "step_ms_p50": float(np.percentile(times, 50)),
+                   "step_ms_p99": float(np.percentile(times, 99)), "session": str(args.session)}
+    else:
+        model = load_model(args.model)
+        motion = load_motion(args.motion)
+        check_motion_fits(model.skeleton, motion)
+        if args.orient:
+            orient = Orient(args.orient, tuple(args.euler), args.enc, args.enc if args.int is None else args.int, args.order)
+        if args.reach:
+            reach = ReachTarget(args.reach, tuple(args.target), args.png, args.sca)
+        generated, metrics = perform(model, motion, args.seconds, _frame_range(args.frames, motion.n_frames), orient, reach)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     save_bvh(generated, out / "motion.bvh")
     written = [out / "motion.bvh", out / "metrics.json"]
     if args.instrument:
         audio, stats = play(generated.positions(), generated.skeleton)
-        wavfile.write(out / "audio.wav", 48_000, audio.astype(np.float32))
+        save_wav(audio, out / "audio.wav")
         metrics.update(stats)
         written.append(out / "audio.wav")
     metrics.update(model=str(model.path), motion=motion.source,
                    orient=vars(orient) if orient else None, reach=vars(reach) if reach else None)
+    for suffix, wanted in ((".gif", args.gif), (".mp4", args.mp4)):
+        if wanted:
+            from .core.animation import save_animation
+
+            written.append(save_animation(generated.positions(), generated.skeleton, out / f"motion{suffix}"))
+    if args.osc:
+        metrics["osc_frames_sent"] = _stream_osc(generated, _host_port(args.osc, "--osc"))
     (out / "metrics.json").write_text(json.dumps(metrics, indent=1) + "\n")
     for key, value in metrics.items():
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             print(f"{key:32s} {value:10.3f}")
     print("wrote " + ", ".join(str(p) for p in written))
+    return 0
+
+
+def _host_port(text: str, option: str) -> tuple[str, int]:
+    host, _, port = text.rpartition(":")
+    try:
+        return host or "127.0.0.1", int(port)
+    except ValueError:
+        raise WorkbenchError(f"{option} {text!r}: expected HOST:PORT, for example 127.0.0.1:9004") from None
+
+
+def _stream_osc(motion, send) -> int:
+    """Play a rendered performance out over OSC at 50 frames a second, paced by the clock."""
+    from .devices.osc import OscSender
+
+    sender = OscSender(send)
+    began = time.perf_counter()
+    try:
+        for k, (rotations, positions) in enumerate(zip(motion.rotations, motion.positions())):
+            time.sleep(max(0.0, began + k / motion.fps - time.perf_counter()))
+            sender.send_frame(k, rotations, positions, motion.skeleton)
+    finally:
+        sender.close()
+    return sender.sent // 3
+
+
+def _serve(args) -> int:
+    """The engine live at 50 fps with OSC in and out, and the instrument on the sound card if it can."""
+    from .core.engine import Engine
+    from .core.instrument import Instrument
+    from .devices.osc import OscBridge
+
+    torch.set_num_threads(1)
+    motion = load_motion(args.motion)
+    engine = Engine(load_model(args.model), motion)
+    instrument = Instrument(motion.skeleton)
+    bridge = OscBridge(engine, instrument, send=_host_port(args.osc_send, "--osc-send"),
+                       listen=_host_port(args.osc_listen, "--osc-listen")).start()
+    sound = None
+    if not args.no_sound:
+        from .devices.audio import AudioError, LiveSound
+
+        try:
+            sound = LiveSound(engine, instrument)
+            sound.start()
+        except AudioError as exc:
+            sound = None
+            print(f"puppeteer serve: no sound ({exc}); the instrument still plays for OSC", file=sys.stderr)
+    if sound is None:  # the instrument still runs, so that its strikes go out over OSC
+        engine.add_listener(lambda index, rotations, positions: instrument.render(positions[None]))
+    engine.start()
+    print(f"serving: OSC in on {bridge.listen_on[0]}:{bridge.listen_on[1]}, out to {args.osc_send}; "
+          f"sound {'on the sound card' if sound else 'off'}; Ctrl-C stops", flush=True)
+    began = time.monotonic()
+    try:
+        while args.seconds is None or time.monotonic() - began < args.seconds:
+            time.sleep(min(5.0, args.seconds or 5.0))
+            print(f"{time.monotonic() - began:7.1f} s  frames {engine._emitted}  OSC sent {bridge.sent} "
+                  f"received {bridge.received} applied {bridge.applied} refused {bridge.rejected + bridge.unknown + bridge.malformed}",
+                  flush=True)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        engine.stop()
+        if sound is not None:
+            sound.stop()
+        bridge.stop()
     return 0
 
 
@@ -241,7 +325,11 @@ def build_parser() -> argparse.ArgumentParser:
     pf.add_argument("--target", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "Z"), help="cm, relative to the root")
     pf.add_argument("--png", type=int, default=20, help="nearest windows averaged")
     pf.add_argument("--sca", type=float, default=1.0, help="scale of the latent difference, -1 to 1")
+    pf.add_argument("--session", help="replay this session file (its model, recordings and control timeline)")
     pf.add_argument("--instrument", action="store_true", help="also write audio.wav: the instrument played by the dancer")
+    pf.add_argument("--gif", action="store_true", help="also write motion.gif, the stick figure animated")
+    pf.add_argument("--mp4", action="store_true", help="also write motion.mp4 (needs ffmpeg)")
+    pf.add_argument("--osc", metavar="HOST:PORT", help="then play the performance out over OSC at 50 fps")
     pf.add_argument("--out", required=True, help="directory to write motion.bvh and metrics.json")
     pf.set_defaults(run=_perform)
 
@@ -258,6 +346,15 @@ def build_parser() -> argparse.ArgumentParser:
     ss.add_argument("--period", type=float, default=8.0, help="seconds for one turn of the simulated wearer")
     ss.add_argument("--seconds", type=float, default=None, help="stop after this long (default: until Ctrl-C)")
     ss.set_defaults(run=_sensor_sim)
+
+    sv = sub.add_parser("serve", help="run the dancer live at 50 fps with OSC in and out, without Jupyter")
+    sv.add_argument("--model", default=None, help="a model directory (default: the shipped model)")
+    sv.add_argument("--motion", default="deepmimic:dance_a")
+    sv.add_argument("--osc-listen", default="127.0.0.1:9002", help="HOST:PORT for control messages (default: this computer only)")
+    sv.add_argument("--osc-send", default="127.0.0.1:9004", help="HOST:PORT to send the frames to")
+    sv.add_argument("--seconds", type=float, default=None, help="stop after this long (default: until Ctrl-C)")
+    sv.add_argument("--no-sound", action="store_true", help="do not open the sound card")
+    sv.set_defaults(run=_serve)
 
     ap = sub.add_parser("app", help="open the workbench in the browser (a Voila page; needs the [app] extra)")
     ap.add_argument("--port", type=int, default=8866)

@@ -108,3 +108,15 @@ class Controls:
     def int(self) -> int:
         """The int in effect: ``overwrite``, or enc when it was never set."""
         return self.enc if self.overwrite is None else self.overwrite
+
+    def to_dict(self) -> dict:
+        """Plain JSON-able values (OSC's /workbench/controls, session files); `Engine.apply` reads them back."""
+        p, o = self.playhead, self.orientation
+        return {
+            "playhead": {"start": p.start, "stop": p.stop, "increment": p.increment, "loop": p.loop},
+            "enc": self.enc, "int": self.overwrite,
+            "orientation": None if o is None else {"joint": o.name, "quat": [float(v) for v in o.quat]},
+            "reaches": [{"joint": r.name, "target": [float(v) for v in r.target], "png": r.png, "sca": r.sca} for r in self.reaches],
+            "latent_offset": None if self.latent_offset is None else [float(v) for v in self.latent_offset],
+            "random_walk": self.random_walk,
+        }

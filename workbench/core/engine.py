@@ -50,6 +50,13 @@ class Frames:
     def __len__(self):
         return len(self.rotations)
 
+    @classmethod
+    def join(cls, steps: list["Frames"], n_frames: int | None = None) -> "Frames":
+        """Several steps' frames as one (the first ``n_frames`` of them)."""
+        return cls(steps[0].first, np.concatenate([s.rotations for s in steps])[:n_frames],
+                   np.concatenate([s.positions for s in steps])[:n_frames], steps[0].playhead,
+                   steps[-1].controls, float(sum(s.step_ms for s in steps)))
+
 
 class Engine:
     """The dancer: a model, a recording, controls, and the blended output stream.
@@ -71,7 +78,7 @@ class Engine:
     CATCH_UP_S = 0.5
 
     def __init__(self, model: Model, motion: Motion, hop: int = 4, seed: int = 0, cache: bool = True):
-        self.model, self.hop, self.cache = model, hop, cache
+        self.model, self.hop, self.cache, self.seed = model, hop, cache, seed
         self.seq_len = model.config.seq_len
         self._check_motion(motion)
         self.motion = motion
@@ -89,6 +96,7 @@ class Engine:
         self._stop = threading.Event()
         self._listeners: list = []
         self._watchers: list = []
+        self._step_listeners: list = []
         #: the recording frame the latest step's window started at
         self.playhead_frame = 0
         self.last_listener_error: Exception | None = None
@@ -217,6 +225,31 @@ class Engine:
         step = check_number("random walk step", step, 0.0, 10.0)
         self._swap(lambda c: {"random_walk": step})
 
+    def apply(self, state: dict) -> None:
+        """Set every control from `Controls.to_dict` values (a session file's), each through its setter so
+        that bad values are refused with the usual errors; applied whole, never half."""
+        try:
+            p, o = state["playhead"], state["orientation"]
+            with self._lock:
+                current = self._controls
+            playhead = self._playhead(current.playhead, p["start"], p["stop"], p["increment"], p["loop"])
+            changes = {**self._iterations(current, state["enc"], state["int"]), "playhead": playhead}
+            if o is not None:
+                changes["orientation"] = Orientation(self._joint(o["joint"], joint_only=True), o["joint"], orientation_quat(None, "XYZ", o["quat"]))
+            else:
+                changes["orientation"] = None
+            reaches = []
+            for r in state["reaches"]:
+                index = self.index_for(r["joint"])
+                reaches.append(Reach(self._joint(r["joint"]), r["joint"], check_vector("target (x, y, z) cm", r["target"], 3),
+                                     check_whole("png", r["png"], 1, len(index)), check_number("sca", r["sca"], -1.0, 1.0)))
+            offset = state["latent_offset"]
+            changes.update(reaches=tuple(reaches), random_walk=check_number("random walk step", state["random_walk"], 0.0, 10.0),
+                           latent_offset=None if offset is None else check_vector("latent offset", offset, self.model.config.latent_dim))
+        except (KeyError, TypeError) as exc:
+            raise ControlError(f"not a controls record: {exc!r} missing or of the wrong type") from None
+        self._swap(lambda c: changes)
+
     def _joint(self, name: str, joint_only: bool = False) -> int:
         try:
             return self.motion.skeleton.index(name, joint_only=joint_only)
@@ -284,14 +317,16 @@ class Engine:
         self.step_times_ms.append(ms)
         frames = Frames(self._emitted, rotations, positions, start, c, ms)
         self._emitted += len(rotations)
+        for callback in list(self._step_listeners):
+            try:
+                callback(frames, motion)
+            except Exception as exc:  # a broken recorder must not stop the dancer
+                self.last_listener_error = exc
         return frames
 
     def render(self, n_frames: int) -> Frames:
         """Run as fast as possible and return the next ``n_frames`` frames of the stream together."""
-        steps = [self.step() for _ in range(-(-n_frames // self.hop))]
-        return Frames(steps[0].first, np.concatenate([s.rotations for s in steps])[:n_frames],
-                      np.concatenate([s.positions for s in steps])[:n_frames], steps[0].playhead,
-                      steps[-1].controls, float(sum(s.step_ms for s in steps)))
+        return Frames.join([self.step() for _ in range(-(-n_frames // self.hop))], n_frames)
 
     # ---- live: a 50 fps clock on a thread ----
     def add_listener(self, callback) -> None:
@@ -301,6 +336,14 @@ class Engine:
     def remove_listener(self, callback) -> None:
         if callback in self._listeners:
             self._listeners.remove(callback)
+
+    def add_step_listener(self, callback) -> None:
+        """Call ``callback(frames, motion)`` after every step (live or offline), on the stepping thread."""
+        self._step_listeners.append(callback)
+
+    def remove_step_listener(self, callback) -> None:
+        if callback in self._step_listeners:
+            self._step_listeners.remove(callback)
 
     @property
     def running(self) -> bool:
@@ -321,20 +364,25 @@ class Engine:
             self._live.join(timeout=2.0)
         self._live = None
 
+    @staticmethod
+    def _frames_of(frames: Frames):
+        return ((frames.first + k, frames.rotations[k], frames.positions[k]) for k in range(len(frames)))
+
     def _run_live(self) -> None:
         period = 1.0 / FPS
         pending: deque = deque()
         deadline = time.perf_counter()
         while not self._stop.is_set():
             if not pending:
-                frames = self.step()
-                pending.extend((frames.first + k, frames.rotations[k], frames.positions[k]) for k in range(len(frames)))
+                pending.extend(self._frames_of(self.step()))
             index, rot, pos = pending.popleft()
             for callback in list(self._listeners):
                 try:
                     callback(index, rot, pos)
                 except Exception as exc:  # a broken view must not stop the dancer
                     self.last_listener_error = exc
+            if not pending:  # the next step now, in this frame's spare time, so that the next frame leaves on time
+                pending.extend(self._frames_of(self.step()))
             deadline += period
             late = time.perf_counter() - deadline
             if late > self.CATCH_UP_S:  # fell far behind (a long stall): start the clock again from now

@@ -26,12 +26,14 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
+from scipy.io import wavfile
 
 from .controls import ControlError
 from .errors import SkeletonError
 from .excitation import KINDS, Exciter, ExciterConfig
 
-__all__ = ["BankConfig", "Instrument", "ModalBank", "PARAMETERS", "default_tuning", "play", "reference_render"]
+__all__ = ["BankConfig", "Instrument", "ModalBank", "PARAMETERS", "default_tuning", "pcm16", "play", "reference_render",
+           "save_wav"]
 
 #: the instrument's playable parameters (MIDI, widgets, OSC): (config, field, low, high, curve);
 #: "exp" for those heard in ratios
@@ -274,6 +276,16 @@ class Instrument:
     def render(self, positions: np.ndarray) -> np.ndarray:
         """Stereo audio for point positions ``(frames, P, 3)`` (cm, relative to the root)."""
         return self.bank.render(self.exciter.render(np.asarray(positions)[:, self.points]))
+
+
+def pcm16(audio: np.ndarray) -> np.ndarray:
+    """Audio in [−1, 1] as 16-bit PCM samples (the WAV that every reader and DAW opens)."""
+    return np.round(np.clip(np.asarray(audio), -1.0, 1.0) * 32767).astype(np.int16)
+
+
+def save_wav(audio: np.ndarray, path, sample_rate: int = 48_000) -> None:
+    """Write ``audio (n, 2)`` as a 16-bit stereo WAV file (``path`` may be a file object)."""
+    wavfile.write(path, sample_rate, pcm16(audio))
 
 
 def play(positions: np.ndarray, skeleton, bank: BankConfig | None = None, excitation=None,

@@ -15,15 +15,10 @@ import anywidget
 import ipywidgets as widgets
 import numpy as np
 import traitlets
-from scipy.io import wavfile
-
+from ..core.instrument import pcm16, save_wav
 from .common import STATIC
 
 __all__ = ["BrowserSound", "rendered_audio"]
-
-
-def _int16(audio: np.ndarray) -> np.ndarray:
-    return np.round(np.clip(audio, -1.0, 1.0) * 32767).astype(np.int16)
 
 
 class BrowserSound(anywidget.AnyWidget):
@@ -52,7 +47,7 @@ class BrowserSound(anywidget.AnyWidget):
         self.peak = max(self.peak, float(np.abs(audio).max()))
         self._pending.append(audio)
         if len(self._pending) >= self.chunk_frames:
-            pcm = _int16(np.concatenate(self._pending))
+            pcm = pcm16(np.concatenate(self._pending))
             self._pending.clear()
             self.send({"type": "pcm", "seq": self.sequence}, [pcm.tobytes()])
             self.sequence += 1
@@ -65,5 +60,5 @@ class BrowserSound(anywidget.AnyWidget):
 def rendered_audio(audio: np.ndarray, sample_rate: int = 48_000) -> widgets.Audio:
     """A player for a whole rendered performance (``audio (n, 2)`` in [−1, 1]), as a WAV file."""
     buffer = io.BytesIO()
-    wavfile.write(buffer, sample_rate, _int16(np.asarray(audio)))
+    save_wav(audio, buffer, sample_rate)
     return widgets.Audio(value=buffer.getvalue(), format="wav", autoplay=False, loop=False)

@@ -1,0 +1,93 @@
+"""Session files: the timeline of a performance's controls, so that it can be replayed.
+
+A `SessionRecorder` listens to an engine's steps and notes, at each step whose controls or recording
+differ from the previous step's, the step number, the controls (`Controls.to_dict`) and the recording's
+source. `replay` runs a fresh engine with the same model, recording, hop and seed, applying each entry
+before its step: the same frames come out, bit for bit.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .engine import Engine, Frames
+from .errors import WorkbenchError
+from .model_file import Model, load_model
+from .motion import load_motion
+
+__all__ = ["SessionError", "SessionRecorder", "load_session", "replay"]
+
+FORMAT = "puppeteering-workbench session"
+
+
+class SessionError(WorkbenchError):
+    """A session file that cannot be read or replayed; names the file and the field."""
+
+
+class SessionRecorder:
+    """Records ``engine``'s control timeline from its first step (attach it before stepping; detach with
+    `stop`). Replaying needs the engine's random walk to start where this one's did: from its seed."""
+
+    def __init__(self, engine: Engine):
+        self.engine = engine
+        self.timeline: list[dict] = []
+        self.steps = 0
+        self._last = (None, None)
+        engine.add_step_listener(self.on_step)
+
+    def on_step(self, frames: Frames, motion) -> None:
+        if (frames.controls, motion.source) != self._last:
+            self._last = (frames.controls, motion.source)
+            self.timeline.append({"step": self.steps, "motion": motion.source, "controls": frames.controls.to_dict()})
+        self.steps += 1
+
+    def stop(self) -> None:
+        self.engine.remove_step_listener(self.on_step)
+
+    def to_dict(self) -> dict:
+        return {"format": FORMAT, "version": 1, "model": str(self.engine.model.path), "hop": self.engine.hop,
+                "seed": self.engine.seed, "steps": self.steps, "timeline": self.timeline}
+
+    def save(self, path) -> None:
+        Path(path).write_text(json.dumps(self.to_dict(), indent=1) + "\n")
+
+
+def load_session(path) -> dict:
+    """Read and check a session file; `SessionError` names what is wrong."""
+    try:
+        session = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise SessionError(f"{path}: not a readable session file ({exc})") from None
+    if not isinstance(session, dict) or session.get("format") != FORMAT:
+        raise SessionError(f"{path}: not a {FORMAT} file (field 'format')")
+    for field, kind in (("model", str), ("hop", int), ("seed", int), ("steps", int), ("timeline", list)):
+        if not isinstance(session.get(field), kind):
+            raise SessionError(f"{path}: field {field!r} missing or not a {kind.__name__}")
+    if not session["timeline"] or session["timeline"][0].get("step") != 0:
+        raise SessionError(f"{path}: the timeline must start at step 0")
+    session["path"] = str(path)
+    return session
+
+
+def replay(session: dict, model: Model | None = None) -> tuple[Frames, Engine]:
+    """Run the session's steps again; returns all the frames it made, together, and the engine."""
+    where = session.get("path", "session")
+    model = model or load_model(session["model"])
+    entries = {e["step"]: e for e in session["timeline"]}
+    first = session["timeline"][0]
+    engine = Engine(model, load_motion(first["motion"]), hop=session["hop"], seed=session["seed"])
+    steps = []
+    for k in range(session["steps"]):
+        entry = entries.get(k)
+        if entry is not None:
+            try:
+                if entry["motion"] != engine.motion.source:
+                    engine.set_motion(load_motion(entry["motion"]))
+                engine.apply(entry["controls"])
+            except (KeyError, TypeError) as exc:
+                raise SessionError(f"{where}: timeline entry at step {k}: {exc!r}") from None
+            except WorkbenchError as exc:
+                raise SessionError(f"{where}: timeline entry at step {k}: {exc}") from None
+        steps.append(engine.step())
+    return Frames.join(steps), engine

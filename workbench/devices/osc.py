@@ -1,0 +1,333 @@
+"""OSC in and out (extra ``[osc]``: python-osc): the workbench among Max/MSP, Pure Data, TouchDesigner,
+Unity and Blender.
+
+**Out** (default 127.0.0.1:9004), every frame the engine emits (50 fps), in the address scheme of the
+public "AI-Toolbox" tools so that their Max patches receive our dancer:
+``/mocap/0/joint/pos_world`` all points' x y z (cm, relative to the root, world axes: +Y up, +X the
+dancer's forward, +Z its right) and ``/mocap/0/joint/rot_world`` all points' w x y z (world rotations,
+unit quaternions; a site has its parent's). Also ``/workbench/frame`` (the stream's frame index),
+``/workbench/instrument/strike`` (filter, strength) for each excitation, and ``/workbench/controls``
+(the engine's controls as JSON) whenever they change.
+
+**In** (default 127.0.0.1:9002, loopback unless asked otherwise): every control, as `ADDRESSES` lists
+(``docs/osc.md``, written by ``python -m workbench.devices.osc > docs/osc.md``). A
+malformed packet, a wrong argument type, a value the engine refuses or an unknown address is logged
+and counted, and never stops the server.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import socket
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.errors import WorkbenchError
+from ..core.fk import forward_kinematics_with_rotations
+from ..core.instrument import PARAMETERS
+from ..core.motion import load_motion
+
+__all__ = ["ADDRESSES", "OscBridge", "OscError", "OscSender", "address_table", "document", "world_rotations"]
+
+log = logging.getLogger("workbench.osc")
+DEFAULT_SEND = ("127.0.0.1", 9004)
+DEFAULT_LISTEN = ("127.0.0.1", 9002)
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+
+class OscError(WorkbenchError):
+    """OSC that cannot start (python-osc missing, a port in use) or a message that cannot be applied."""
+
+
+def _osc():
+    try:
+        from pythonosc import osc_message_builder, osc_packet
+    except ImportError:
+        raise OscError("OSC needs the [osc] extra: pip install 'puppeteering-workbench[osc]'") from None
+    return osc_message_builder, osc_packet
+
+
+@dataclass(frozen=True)
+class Address:
+    """An inbound address: ``args`` the OSC types it takes (s string, i int, f float; ``*`` any number of
+    the type before it), what it does, and how (``apply(bridge, *args)``)."""
+
+    path: str
+    args: str
+    doc: str
+    apply: object
+
+
+def _reach_params(bridge, joint):
+    current = [r for r in bridge.engine.controls.reaches if r.name == joint]
+    return (current[0].png, current[0].sca) if current else (20, 1.0)
+
+
+def _orientation_joint(bridge):
+    o = bridge.engine.controls.orientation
+    return o.name if o is not None else bridge.orientation_joint
+
+
+ADDRESSES = [
+    Address("/workbench/playhead/clip", "s", "play this recording: a bundled name (deepmimic:dance_b) or a file",
+            lambda b, source: b.engine.set_motion(load_motion(source))),
+    Address("/workbench/playhead/range", "ii", "read frames [start, stop) of the recording",
+            lambda b, start, stop: b.engine.set_playhead(start=start, stop=stop)),
+    Address("/workbench/playhead/increment", "i", "frames the playhead moves per step (0 holds it)",
+            lambda b, n: b.engine.set_playhead(increment=n)),
+    Address("/workbench/playhead/loop", "i", "1 loops the frame range, 0 stops at its end",
+            lambda b, on: b.engine.set_playhead(loop=bool(on))),
+    Address("/workbench/orientation", "sfff", "hold a joint at Euler angles (degrees, intrinsic XYZ)",
+            lambda b, joint, x, y, z: b.engine.set_orientation(joint, euler=(x, y, z))),
+    Address("/workbench/orientation/euler", "fff", "new Euler angles for the held joint (degrees, XYZ)",
+            lambda b, x, y, z: b.engine.set_orientation(_orientation_joint(b), euler=(x, y, z))),
+    Address("/workbench/orientation/iterations", "ii", "enc and int: autoencoding passes, and how many set the joint again",
+            lambda b, enc, overwrite: b.engine.set_iterations(enc, overwrite)),
+    Address("/workbench/orientation/off", "", "let the held joint go", lambda b: b.engine.clear_orientation()),
+    Address("/workbench/reach", "sfffif", "pull a joint toward x y z (cm from the root) with png neighbours and scale sca",
+            lambda b, joint, x, y, z, png, sca: b.engine.set_reach(joint, (x, y, z), png=png, sca=sca)),
+    Address("/workbench/reach/target", "sfff", "a new target for a joint (its png and sca kept; new: 20 and 1)",
+            lambda b, joint, x, y, z: b.engine.set_reach(joint, (x, y, z), *_reach_params(b, joint))),
+    Address("/workbench/reach/off", "s", "let one joint go", lambda b, joint: b.engine.clear_reach(joint)),
+    Address("/workbench/reach/all_off", "", "let every reaching joint go", lambda b: b.engine.clear_reach()),
+    Address("/workbench/latent/offset", "f*", "add this vector to every encoding (as many floats as latent dimensions; none: off)",
+            lambda b, *v: b.engine.set_latent_offset(list(v) if v else None)),
+    Address("/workbench/latent/walk", "f", "latent random walk step size (0: off)", lambda b, step: b.engine.set_random_walk(step)),
+    *[Address(f"/workbench/instrument/{name}", "f", f"instrument {name}, {low:g} to {high:g}",
+              lambda b, v, name=name: b.require_instrument().set_parameter(name, v))
+      for name, (_, _, low, high, _) in PARAMETERS.items()],
+    Address("/workbench/instrument/kind", "s", "excitation: impulse, chain or noise", lambda b, kind: b.require_instrument().set_kind(kind)),
+    Address("/workbench/instrument/joints", "s*", "the joints that excite the filters, by name",
+            lambda b, *names: b.require_instrument().set_joints(names)),
+    Address("/workbench/sensor/drive", "i", "1: the live sensor drives its joint's target; 0: it does not",
+            lambda b, on: b.set_sensor_drive(bool(on))),
+]
+_BY_PATH = {a.path: a for a in ADDRESSES}
+
+
+def address_table() -> str:
+    """The inbound addresses as a Markdown table (docs/osc.md is this, written by ``python -m workbench.devices.osc``)."""
+    rows = ["| address | arguments | what it does |", "|---|---|---|"]
+    rows += [f"| `{a.path}` | {' '.join(a.args.rstrip('*')) + (' …' if a.args.endswith('*') else '') or '—'} | {a.doc} |"
+             for a in ADDRESSES]
+    return "\n".join(rows)
+
+
+def _convert(types: str, args: tuple) -> tuple:
+    """Check and convert arguments against ``types``; ints pass for floats, nothing else is coerced."""
+    if types.endswith("*"):
+        kind = types[0]
+        types = kind * len(args)
+    if len(args) != len(types):
+        raise OscError(f"expected {len(types)} arguments ({types or 'none'}), got {len(args)}")
+    out = []
+    for kind, value in zip(types, args):
+        if kind == "s" and isinstance(value, str):
+            out.append(value)
+        elif kind == "i" and isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+            out.append(int(value))
+        elif kind == "f" and isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
+            out.append(float(value))
+        else:
+            raise OscError(f"argument {value!r} is not of type {kind}")
+    return tuple(out)
+
+
+def _message(address: str, values) -> bytes:
+    builder_module, _ = _osc()
+    builder = builder_module.OscMessageBuilder(address=address)
+    for v in values:
+        if isinstance(v, str):
+            builder.add_arg(v, "s")
+        elif isinstance(v, (int, np.integer)):
+            builder.add_arg(int(v), "i")
+        else:
+            builder.add_arg(float(v), "f")
+    return builder.build().dgram
+
+
+def world_rotations(rotations: np.ndarray, skeleton) -> np.ndarray:
+    """World rotations ``(P, 4)`` of every point of one pose (sites take their parent's)."""
+    _, world = forward_kinematics_with_rotations(rotations[None], skeleton.offsets, skeleton.parents)
+    world = np.asarray(world)[0]
+    if len(world) < len(skeleton.parents):  # the sites ride on their parents
+        world = np.concatenate([world, world[list(skeleton.parents[len(world):])]])
+    return world
+
+
+class OscSender:
+    """Sends OSC messages to ``HOST, PORT``; counts what went out and what could not."""
+
+    def __init__(self, send=DEFAULT_SEND):
+        _osc()
+        self.send_to = tuple(send)
+        self.sent = self.send_errors = 0
+        self.last_problem = ""
+        self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+
+    def send(self, address: str, values) -> None:
+        try:
+            self._socket.sendto(_message(address, values), self.send_to)
+            self.sent += 1
+        except OSError as exc:  # nobody listening (ICMP refused) or the network went away: count, carry on
+            self.send_errors += 1
+            self.last_problem = f"send {address}: {exc}"
+
+    def send_frame(self, index: int, rotations: np.ndarray, positions: np.ndarray, skeleton) -> None:
+        """One frame in the AI-Toolbox scheme, then its index."""
+        self.send("/mocap/0/joint/pos_world", np.asarray(positions, np.float32).reshape(-1))
+        self.send("/mocap/0/joint/rot_world", world_rotations(rotations, skeleton).astype(np.float32).reshape(-1))
+        self.send("/workbench/frame", [int(index)])
+
+    def close(self) -> None:
+        self._socket.close()
+
+
+class OscBridge:
+    """Sends the engine's frames (and the instrument's strikes, and control changes) and applies controls
+    it receives. ``sensor_driver``: a `SensorDriver` that ``/workbench/sensor/drive`` switches."""
+
+    def __init__(self, engine, instrument=None, sensor_driver=None, send=DEFAULT_SEND, listen=DEFAULT_LISTEN,
+                 orientation_joint: str = "right_shoulder"):
+        _osc()
+        self.engine, self.instrument, self.sensor_driver = engine, instrument, sensor_driver
+        self.send_to, self.listen_on, self.orientation_joint = send, listen, orientation_joint
+        self.sender: OscSender | None = None
+        self.received = self.applied = self.malformed = self.unknown = self.rejected = 0
+        self.last_problem = ""
+        self._strikes_seen = 0
+        self._in = None
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+
+    # ---- life cycle ----
+    def start(self) -> "OscBridge":
+        if self.listen_on is not None:
+            host = self.listen_on[0]
+            if host not in LOOPBACK:
+                log.warning("OSC listening on %s: anyone on that network can steer the workbench", host)
+            self._in = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            try:
+                self._in.bind(tuple(self.listen_on))
+            except OSError as exc:
+                self._in.close()
+                raise OscError(f"cannot listen for OSC on {self.listen_on[0]}:{self.listen_on[1]} ({exc})") from None
+            self._in.settimeout(0.1)
+            self.listen_on = self._in.getsockname()
+            self._stop.clear()
+            self._thread = threading.Thread(target=self._receive, name="workbench-osc-in", daemon=True)
+            self._thread.start()
+        if self.send_to is not None:
+            self.sender = OscSender(self.send_to)
+            self.engine.add_listener(self.on_frame)
+            self.engine.watch(self.on_controls)
+        return self
+
+    def stop(self) -> None:
+        self.engine.remove_listener(self.on_frame)
+        self.engine.unwatch(self.on_controls)
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        if self._in is not None:
+            self._in.close()
+        if self.sender is not None:
+            self.sender.close()
+        self._in = self._thread = None
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
+
+    # ---- out ----
+    def on_frame(self, index, rotations, positions) -> None:
+        """Engine listener: one frame out."""
+        self.sender.send_frame(index, rotations, positions, self.engine.motion.skeleton)
+        if self.instrument is not None:
+            events = self.instrument.exciter.events
+            for event in events[self._strikes_seen :]:
+                self.sender.send("/workbench/instrument/strike", [event.filter, event.strength])
+            self._strikes_seen = len(events)
+
+    def on_controls(self, controls) -> None:
+        """Engine watcher: the controls as JSON, whenever they change."""
+        self.sender.send("/workbench/controls", [json.dumps(controls.to_dict())])
+
+    # ---- in ----
+    @property
+    def sent(self) -> int:
+        return self.sender.sent if self.sender is not None else 0
+
+    def require_instrument(self):
+        if self.instrument is None:
+            raise OscError("no instrument is attached to this OSC bridge")
+        return self.instrument
+
+    def set_sensor_drive(self, on: bool) -> None:
+        if self.sensor_driver is None:
+            raise OscError("no live sensor is attached to this OSC bridge")
+        if on and not self.sensor_driver.active:
+            self.sensor_driver.start()
+        elif not on and self.sensor_driver.active:
+            self.sensor_driver.stop()
+
+    def handle(self, address: str, args: tuple) -> bool:
+        """Apply one message; False (logged and counted) if it could not be."""
+        target = _BY_PATH.get(address)
+        if target is None:
+            self.unknown += 1
+            self._problem(f"unknown OSC address {address!r}")
+            return False
+        try:
+            target.apply(self, *_convert(target.args, tuple(args)))
+        except (WorkbenchError, ValueError, TypeError) as exc:
+            self.rejected += 1
+            self._problem(f"{address}: {exc}")
+            return False
+        self.applied += 1
+        return True
+
+    def handle_packet(self, data: bytes) -> None:
+        """Parse one datagram (a message or a bundle) and apply what it holds."""
+        _, osc_packet = _osc()
+        try:
+            messages = [m.message for m in osc_packet.OscPacket(data).messages]
+        except Exception as exc:  # ParseError, and whatever else odd bytes make the parser raise
+            self.malformed += 1
+            self._problem(f"malformed OSC packet of {len(data)} bytes ({exc})")
+            return
+        for message in messages:
+            self.handle(message.address, tuple(message.params))
+
+    def _problem(self, text: str) -> None:
+        self.last_problem = text
+        log.warning(text)
+
+    def _receive(self) -> None:
+        while not self._stop.is_set():
+            try:
+                data, _ = self._in.recvfrom(65536)
+            except socket.timeout:
+                continue
+            except OSError:
+                break
+            self.received += 1
+            try:
+                self.handle_packet(data)
+            except Exception as exc:  # never let one packet end the server
+                self.rejected += 1
+                self._problem(f"OSC packet failed: {exc}")
+
+
+def document() -> str:
+    """docs/osc.md: this module's description and the address table (``python -m workbench.devices.osc``)."""
+    return f"# OSC\n\n{__doc__.strip()}\n\n## Addresses in\n\n{address_table()}\n"
+
+
+if __name__ == "__main__":
+    print(document(), end="")
