@@ -1,0 +1,80 @@
+"""OSC frames delivered per second at 50 fps with the instrument on, and how evenly they leave.
+
+    python benchmarks/osc_rate.py [--seconds S]
+
+The engine runs live (its 50 fps clock) with the instrument rendering every frame and an `OscBridge`
+sending each frame to a receiver on loopback, which timestamps every ``/workbench/frame`` message.
+Printed: frames per second received, frames dropped (gaps in the frame indices), and the jitter, the
+difference between consecutive arrivals and the 20 ms frame period, as p50 / p99 / max. Goal (60 s): no
+frame dropped, jitter p99 ≤ 5 ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import socket
+import sys
+import tempfile
+import threading
+import time
+
+import numpy as np
+import torch
+from pythonosc import osc_packet
+
+import workbench as wb
+from workbench.devices.osc import OscBridge
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=60.0)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    os.environ.setdefault("PUPPETEER_CACHE", tempfile.mkdtemp())
+    receiver = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    receiver.bind(("127.0.0.1", 0))
+    receiver.settimeout(0.2)
+    arrivals: list[tuple[float, int]] = []
+    done = threading.Event()
+
+    def receive():
+        while not done.is_set():
+            try:
+                data = receiver.recv(65536)
+            except socket.timeout:
+                continue
+            now = time.perf_counter()
+            for m in osc_packet.OscPacket(data).messages:
+                if m.message.address == "/workbench/frame":
+                    arrivals.append((now, m.message.params[0]))
+
+    thread = threading.Thread(target=receive, daemon=True)
+    thread.start()
+    motion = wb.load_motion("deepmimic:dance_b")
+    engine = wb.Engine(wb.load_model(), motion)
+    instrument = wb.Instrument(motion.skeleton)
+    engine.add_listener(lambda index, rotations, positions: instrument.render(positions[None]))
+    engine.set_reach("right_hand", (30.0, 20.0, 40.0))  # position control on, so the steps do real work
+    with OscBridge(engine, instrument, send=receiver.getsockname(), listen=None) as bridge:
+        engine.start()
+        time.sleep(args.seconds)
+        engine.stop()
+    time.sleep(0.3)
+    done.set()
+    thread.join()
+    times = np.array([t for t, _ in arrivals])
+    indices = np.array([i for _, i in arrivals])
+    expected = indices.max() - indices.min() + 1
+    jitter = np.abs(np.diff(times) * 1e3 - 20.0)
+    print(f"seconds           {times[-1] - times[0]:.1f}")
+    print(f"frames received   {len(indices)} ({len(indices) / (times[-1] - times[0]):.2f} per second)")
+    print(f"frames dropped    {expected - len(np.unique(indices))}   (goal 0; OSC messages sent {bridge.sent}, send errors {bridge.sender.send_errors})")
+    print(f"strikes sent      {len(instrument.exciter.events)}")
+    print(f"jitter            p50 {np.percentile(jitter, 50):.2f} ms, p99 {np.percentile(jitter, 99):.2f} ms, max {jitter.max():.2f} ms   (goal p99 <= 5)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
