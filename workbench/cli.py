@@ -250,7 +250,7 @@ def _serve(args) -> int:
     try:
         while args.seconds is None or time.monotonic() - began < args.seconds:
             time.sleep(min(5.0, args.seconds or 5.0))
-            print(f"{time.monotonic() - began:7.1f} s  frames {engine._emitted}  OSC sent {bridge.sent} "
+            print(f"{time.monotonic() - began:7.1f} s  frames {engine.steps * engine.hop}  OSC sent {bridge.sent} "
                   f"received {bridge.received} applied {bridge.applied} refused {bridge.rejected + bridge.unknown + bridge.malformed}",
                   flush=True)
     except KeyboardInterrupt:

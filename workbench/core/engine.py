@@ -9,6 +9,7 @@ thread (a widget, the sensor, OSC, MIDI) takes effect at the next step and is ne
 
 from __future__ import annotations
 
+import gc
 import threading
 import time
 from collections import deque
@@ -92,6 +93,9 @@ class Engine:
         self._rng = np.random.default_rng(seed)
         self._net = model.net.eval()
         self.step_times_ms: deque[float] = deque(maxlen=10_000)
+        self.steps = 0
+        self.max_step_ms = 0.0
+        self.late_frames = 0  # live frames that left more than one 20 ms slot after their time
         self._live: threading.Thread | None = None
         self._stop = threading.Event()
         self._listeners: list = []
@@ -315,6 +319,8 @@ class Engine:
         self.playhead_frame = start
         ms = (time.perf_counter() - began) * 1e3
         self.step_times_ms.append(ms)
+        self.steps += 1
+        self.max_step_ms = max(self.max_step_ms, ms)
         frames = Frames(self._emitted, rotations, positions, start, c, ms)
         self._emitted += len(rotations)
         for callback in list(self._step_listeners):
@@ -350,9 +356,16 @@ class Engine:
         return self._live is not None and self._live.is_alive()
 
     def start(self) -> None:
-        """Start the live clock (one frame every 20 ms); returns at once."""
+        """Start the live clock (one frame every 20 ms); returns at once.
+
+        Everything loaded so far (the model, torch, the notebook's objects) is moved out of the garbage
+        collector's sight (`gc.freeze`): a full collection over it takes about 0.2 s, long enough to
+        make frames late and sound stutter, and none of it is garbage anyway.
+        """
         if self.running:
             return
+        gc.collect()
+        gc.freeze()
         self._stop.clear()
         self._live = threading.Thread(target=self._run_live, name="workbench-engine", daemon=True)
         self._live.start()
@@ -376,6 +389,8 @@ class Engine:
             if not pending:
                 pending.extend(self._frames_of(self.step()))
             index, rot, pos = pending.popleft()
+            if time.perf_counter() - deadline > period:  # this frame missed its 20 ms slot
+                self.late_frames += 1
             for callback in list(self._listeners):
                 try:
                     callback(index, rot, pos)

@@ -1,0 +1,197 @@
+"""Soak: the whole live chain, headless, at real-time pace, for N minutes.
+
+    python benchmarks/soak.py --minutes N
+
+Running together: the engine at 50 fps on dance_b; joint orientation control on the left shoulder whose
+Euler angles (and enc/int) change every second along a scripted path; the BNO055 simulator on a pty,
+read by the sensor client and driving the right hand's target (position control, png/sca changing every
+second too); the instrument rendering every frame into the sound card's buffer (`LiveSound`), drained
+by a stand-in for the sound card's callback at the card's pace (256 samples at 48 kHz); OSC out to a
+loopback listener that checks every frame arrives; a MIDI mapping moving instrument parameters. Once a
+minute a progress line goes to stderr; the last line on stdout is one JSON object: minutes, steps,
+late_steps (live frames that missed their 20 ms slot), max_step_ms, nan_or_inf (anywhere in poses or
+audio), audio_peak, audio_underruns, rss_start_mb, rss_end_mb, threads_start, threads_end,
+sensor_reconnects, osc_sent, osc_dropped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import socket
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+import workbench as wb
+from workbench.devices.audio import LiveSound
+from workbench.devices.bno055_sim import Bno055Simulator, sweep
+from workbench.devices.midi import Binding, MidiMapping
+from workbench.devices.osc import OscBridge
+from workbench.devices.sensor import Sensor, SensorDriver
+
+
+def rss_mb() -> float:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def os_threads() -> int:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("Threads:"):
+            return int(line.split()[1])
+    return -1
+
+
+class Cc:
+    """A MIDI control change, as a controller sends it (what `MidiMapping.handle` reads)."""
+
+    type = "control_change"
+
+    def __init__(self, control, value, channel=0):
+        self.control, self.value, self.channel = control, value, channel
+
+
+class OscListener:
+    """Counts the frames that arrive over OSC (by their index) on a loopback port."""
+
+    def __init__(self):
+        from pythonosc import osc_packet
+
+        self._parse = osc_packet.OscPacket
+        self.socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.socket.bind(("127.0.0.1", 0))
+        self.socket.settimeout(0.2)
+        self.indices: set[int] = set()
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=self._run, name="soak-osc-listener", daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        while not self._stop.is_set():
+            try:
+                data = self.socket.recv(65536)
+            except socket.timeout:
+                continue
+            for m in self._parse(data).messages:
+                if m.message.address == "/workbench/frame":
+                    self.indices.add(m.message.params[0])
+
+    def stop(self):
+        self._stop.set()
+        self.thread.join()
+        self.socket.close()
+
+
+def soak(minutes: float, progress=sys.stderr) -> dict:
+    torch.set_num_threads(1)
+    os.environ.setdefault("PUPPETEER_CACHE", tempfile.mkdtemp(prefix="soak-cache-"))
+    motion = wb.load_motion("deepmimic:dance_b")
+    engine = wb.Engine(wb.load_model(), motion, seed=1)
+    instrument = wb.Instrument(motion.skeleton)
+    sound = LiveSound(engine, instrument)
+    bad = {"count": 0}
+
+    def check(index, rotations, positions):
+        if not (np.isfinite(rotations).all() and np.isfinite(positions).all()):
+            bad["count"] += 1
+
+    engine.add_listener(check)
+    engine.add_listener(sound.on_frame)
+    listener = OscListener()
+    bridge = OscBridge(engine, instrument, send=listener.socket.getsockname(), listen=("127.0.0.1", 0)).start()
+    simulator = Bno055Simulator(sweep(period=12.0, elevation=40.0)).start()
+    sensor = Sensor(simulator.port, protocol="uart").start()
+    driver = SensorDriver(sensor, engine, joint="right_hand", on_loss="hold").start()
+    mapping = MidiMapping([Binding("coupling_horizontal", 1), Binding("t60", 2), Binding("master", 3)])
+
+    stop = threading.Event()
+
+    def sound_card():  # the PortAudio callback's work, at its pace: 256 samples every 5.33 ms
+        block = np.zeros((256, 2))
+        period = 256 / instrument.bank.config.sample_rate
+        deadline = time.perf_counter()
+        while not stop.is_set():
+            sound.fill(block)
+            if not np.isfinite(block).all():
+                bad["count"] += 1
+            deadline += period
+            stop.wait(max(0.0, deadline - time.perf_counter()))
+
+    def conductor():  # both controls and the MIDI mapping move once a second along a scripted path
+        k = 0
+        while not stop.wait(1.0):
+            k += 1
+            engine.set_orientation("left_shoulder", euler=(30 * np.sin(k / 3), 20 * np.cos(k / 5), -60 + 50 * np.sin(k / 7)),
+                                   enc=1 + k % 6, int=k % 6 // 2)
+            driver.png, driver.sca = 5 + k % 16, 0.5 + 0.5 * ((k // 3) % 2)
+            for control in (1, 2, 3):
+                mapping.handle(Cc(control, (17 * k + 40 * control) % 128), instrument)
+
+    engine.start()
+    time.sleep(0.5)  # the sound buffer's first frames, as a sound card starts after its stream opens
+    sound.underruns = 0
+    threads = [threading.Thread(target=f, daemon=True) for f in (sound_card, conductor)]
+    for t in threads:
+        t.start()
+    time.sleep(2.0)
+    engine.late_frames = 0  # count from here: start-up (compiling, first index build) is not the show
+    rss_start, threads_start, began = rss_mb(), os_threads(), time.monotonic()
+    end = began + minutes * 60
+    next_report = began + 60
+    while time.monotonic() < end:
+        time.sleep(min(1.0, max(0.0, end - time.monotonic())))
+        if time.monotonic() >= next_report:
+            next_report += 60
+            print(f"{(time.monotonic() - began) / 60:5.1f} min  steps {engine.steps}  late {engine.late_frames}  "
+                  f"max step {engine.max_step_ms:.1f} ms  rss {rss_mb():.0f} MB  threads {os_threads()}  "
+                  f"underruns {sound.underruns}  sensor {sensor.status}", file=progress, flush=True)
+    threads_end, rss_end = os_threads(), rss_mb()
+    stop.set()
+    for t in threads:
+        t.join()
+    engine.stop()
+    time.sleep(0.3)
+    first, last = min(listener.indices), max(listener.indices)
+    result = {
+        "minutes": round((time.monotonic() - began) / 60, 3),
+        "steps": engine.steps,
+        "late_steps": engine.late_frames,
+        "max_step_ms": round(engine.max_step_ms, 2),
+        "nan_or_inf": bad["count"],
+        "audio_peak": round(sound.peak, 4),
+        "audio_underruns": sound.underruns,
+        "rss_start_mb": round(rss_start, 1),
+        "rss_end_mb": round(rss_end, 1),
+        "threads_start": threads_start,
+        "threads_end": threads_end,
+        "sensor_reconnects": sensor.reconnects,
+        "osc_sent": bridge.sent,
+        "osc_dropped": (last - first + 1) - len(listener.indices),
+    }
+    driver.stop()
+    sensor.stop()
+    simulator.stop()
+    bridge.stop()
+    listener.stop()
+    return result
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--minutes", type=float, default=2.0)
+    args = parser.parse_args()
+    print(json.dumps(soak(args.minutes)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,27 @@
+"""Two minutes of the whole live chain at real-time pace (`benchmarks/soak.py`): the dancer, both
+controls changing every second, the sensor simulator driving the hand, the instrument into the sound
+buffer, OSC out, MIDI moving parameters. Nothing NaN, nothing above full scale, no underrun, no frame
+lost over OSC, no memory or thread growth, and (almost) every frame on time."""
+
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("serial")
+pytest.importorskip("pythonosc")
+sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+
+from soak import soak  # noqa: E402
+
+
+def test_two_minutes_of_the_live_chain(tmp_path, monkeypatch):
+    monkeypatch.setenv("PUPPETEER_CACHE", str(tmp_path / "cache"))
+    r = soak(2.0)
+    print(r)
+    assert r["steps"] > 0.95 * 2 * 60 * 50 / 4
+    assert r["nan_or_inf"] == 0 and 0 < r["audio_peak"] <= 1.0 and r["audio_underruns"] == 0
+    assert r["osc_dropped"] == 0 and r["osc_sent"] > 3 * 2 * 60 * 50 * 0.95
+    assert r["rss_end_mb"] - r["rss_start_mb"] < 50 and r["threads_end"] == r["threads_start"]
+    # the goal is < 0.1 % late on a quiet machine (docs/results.md); a shared CI machine gets 1 %
+    assert r["late_steps"] < 0.01 * 2 * 60 * 50, r
