@@ -71,7 +71,7 @@ def main() -> int:
     print(f"seconds           {times[-1] - times[0]:.1f}")
     print(f"frames received   {len(indices)} ({len(indices) / (times[-1] - times[0]):.2f} per second)")
     print(f"frames dropped    {expected - len(np.unique(indices))}   (goal 0; OSC messages sent {bridge.sent}, send errors {bridge.sender.send_errors})")
-    print(f"strikes sent      {len(instrument.exciter.events)}")
+    print(f"strikes sent      {instrument.exciter.strikes}")
     print(f"jitter            p50 {np.percentile(jitter, 50):.2f} ms, p99 {np.percentile(jitter, 99):.2f} ms, max {jitter.max():.2f} ms   (goal p99 <= 5)")
     return 0
 

@@ -24,6 +24,10 @@ from workbench.core.perform import Orient, ReachTarget, perform
 CLIPS = ("deepmimic:dance_a", "deepmimic:dance_b")
 
 
+#: results.md from this heading on comes from the soak and the fuzzing runs, and is kept as it is
+STAGE_HEADING = "# Stage-proof"
+
+
 def run(model, motions, seconds, orient=None, reach=None):
     """Mean metrics over the clips, and the generated motions."""
     results = [perform(model, m, seconds, orient=orient, reach=reach) for m in motions]
@@ -181,7 +185,9 @@ def main():
     md.append(f"4. png 2 reaches closer but changes the whole body more, png 20 confines change: {verdict(png_tradeoff)} "
               f"(png 2: {dist[(2, 1.0)]:.1f} cm, deviation {dev[(2, 1.0)]:.1f} cm; png 20: {dist[(20, 1.0)]:.1f} cm, deviation {dev[(20, 1.0)]:.1f} cm).")
     text = "\n".join(md) + "\n"
-    (out / "results.md").write_text(text)
+    previous = (out / "results.md").read_text() if (out / "results.md").is_file() else ""
+    kept = previous[previous.index(STAGE_HEADING):] if STAGE_HEADING in previous else ""  # the soak's and the fuzzer's
+    (out / "results.md").write_text(text + ("\n" + kept if kept else ""))
     print(text)
 
 

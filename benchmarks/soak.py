@@ -70,7 +70,9 @@ class OscListener:
         self.socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.socket.bind(("127.0.0.1", 0))
         self.socket.settimeout(0.2)
-        self.indices: set[int] = set()
+        self.received = 0
+        self.gaps = 0  # frames missing between consecutive indices
+        self.last: int | None = None
         self._stop = threading.Event()
         self.thread = threading.Thread(target=self._run, name="soak-osc-listener", daemon=True)
         self.thread.start()
@@ -83,7 +85,11 @@ class OscListener:
                 continue
             for m in self._parse(data).messages:
                 if m.message.address == "/workbench/frame":
-                    self.indices.add(m.message.params[0])
+                    index = m.message.params[0]
+                    if self.last is not None and index > self.last + 1:
+                        self.gaps += index - self.last - 1
+                    self.last = index if self.last is None else max(self.last, index)
+                    self.received += 1
 
     def stop(self):
         self._stop.set()
@@ -91,97 +97,116 @@ class OscListener:
         self.socket.close()
 
 
-def soak(minutes: float, progress=sys.stderr) -> dict:
-    torch.set_num_threads(1)
-    os.environ.setdefault("PUPPETEER_CACHE", tempfile.mkdtemp(prefix="soak-cache-"))
-    motion = wb.load_motion("deepmimic:dance_b")
-    engine = wb.Engine(wb.load_model(), motion, seed=1)
-    instrument = wb.Instrument(motion.skeleton)
-    sound = LiveSound(engine, instrument)
-    bad = {"count": 0}
+class LiveChain:
+    """Everything of a show running at once (see the module docstring); `start`, `result`, `stop`.
 
-    def check(index, rotations, positions):
+    The fault-injection tests run the same chain and break parts of it while it plays."""
+
+    def __init__(self):
+        torch.set_num_threads(1)
+        os.environ.setdefault("PUPPETEER_CACHE", tempfile.mkdtemp(prefix="soak-cache-"))
+        motion = wb.load_motion("deepmimic:dance_b")
+        self.engine = wb.Engine(wb.load_model(), motion, seed=1)
+        self.instrument = wb.Instrument(motion.skeleton)
+        self.sound = LiveSound(self.engine, self.instrument)
+        self.bad = 0
+        self.engine.add_listener(self.check)
+        self.engine.add_listener(self.sound.on_frame)
+        self.listener = OscListener()
+        self.bridge = OscBridge(self.engine, self.instrument, send=self.listener.socket.getsockname(), listen=("127.0.0.1", 0))
+        self.simulator = Bno055Simulator(sweep(period=12.0, elevation=40.0))
+        self.sensor = Sensor(self.simulator.port, protocol="uart")
+        self.driver = SensorDriver(self.sensor, self.engine, joint="right_hand", on_loss="hold")
+        self.mapping = MidiMapping([Binding("coupling_horizontal", 1), Binding("t60", 2), Binding("master", 3)])
+        self._stop = threading.Event()
+        self._threads = [threading.Thread(target=f, daemon=True) for f in (self._sound_card, self._conductor)]
+
+    def check(self, index, rotations, positions):
         if not (np.isfinite(rotations).all() and np.isfinite(positions).all()):
-            bad["count"] += 1
+            self.bad += 1
 
-    engine.add_listener(check)
-    engine.add_listener(sound.on_frame)
-    listener = OscListener()
-    bridge = OscBridge(engine, instrument, send=listener.socket.getsockname(), listen=("127.0.0.1", 0)).start()
-    simulator = Bno055Simulator(sweep(period=12.0, elevation=40.0)).start()
-    sensor = Sensor(simulator.port, protocol="uart").start()
-    driver = SensorDriver(sensor, engine, joint="right_hand", on_loss="hold").start()
-    mapping = MidiMapping([Binding("coupling_horizontal", 1), Binding("t60", 2), Binding("master", 3)])
-
-    stop = threading.Event()
-
-    def sound_card():  # the PortAudio callback's work, at its pace: 256 samples every 5.33 ms
+    def _sound_card(self):  # the PortAudio callback's work, at its pace: 256 samples every 5.33 ms
         block = np.zeros((256, 2))
-        period = 256 / instrument.bank.config.sample_rate
+        period = 256 / self.instrument.bank.config.sample_rate
         deadline = time.perf_counter()
-        while not stop.is_set():
-            sound.fill(block)
+        while not self._stop.is_set():
+            self.sound.fill(block)
             if not np.isfinite(block).all():
-                bad["count"] += 1
+                self.bad += 1
             deadline += period
-            stop.wait(max(0.0, deadline - time.perf_counter()))
+            self._stop.wait(max(0.0, deadline - time.perf_counter()))
 
-    def conductor():  # both controls and the MIDI mapping move once a second along a scripted path
+    def _conductor(self):  # both controls and the MIDI mapping move once a second along a scripted path
         k = 0
-        while not stop.wait(1.0):
+        while not self._stop.wait(1.0):
             k += 1
-            engine.set_orientation("left_shoulder", euler=(30 * np.sin(k / 3), 20 * np.cos(k / 5), -60 + 50 * np.sin(k / 7)),
-                                   enc=1 + k % 6, int=k % 6 // 2)
-            driver.png, driver.sca = 5 + k % 16, 0.5 + 0.5 * ((k // 3) % 2)
+            self.engine.set_orientation("left_shoulder", euler=(30 * np.sin(k / 3), 20 * np.cos(k / 5), -60 + 50 * np.sin(k / 7)),
+                                        enc=1 + k % 6, int=k % 6 // 2)
+            self.driver.png, self.driver.sca = 5 + k % 16, 0.5 + 0.5 * ((k // 3) % 2)
             for control in (1, 2, 3):
-                mapping.handle(Cc(control, (17 * k + 40 * control) % 128), instrument)
+                self.mapping.handle(Cc(control, (17 * k + 40 * control) % 128), self.instrument)
 
-    engine.start()
-    time.sleep(0.5)  # the sound buffer's first frames, as a sound card starts after its stream opens
-    sound.underruns = 0
-    threads = [threading.Thread(target=f, daemon=True) for f in (sound_card, conductor)]
-    for t in threads:
-        t.start()
-    time.sleep(2.0)
-    engine.late_frames = 0  # count from here: start-up (compiling, first index build) is not the show
-    rss_start, threads_start, began = rss_mb(), os_threads(), time.monotonic()
-    end = began + minutes * 60
-    next_report = began + 60
-    while time.monotonic() < end:
-        time.sleep(min(1.0, max(0.0, end - time.monotonic())))
-        if time.monotonic() >= next_report:
-            next_report += 60
-            print(f"{(time.monotonic() - began) / 60:5.1f} min  steps {engine.steps}  late {engine.late_frames}  "
-                  f"max step {engine.max_step_ms:.1f} ms  rss {rss_mb():.0f} MB  threads {os_threads()}  "
-                  f"underruns {sound.underruns}  sensor {sensor.status}", file=progress, flush=True)
-    threads_end, rss_end = os_threads(), rss_mb()
-    stop.set()
-    for t in threads:
-        t.join()
-    engine.stop()
-    time.sleep(0.3)
-    first, last = min(listener.indices), max(listener.indices)
-    result = {
-        "minutes": round((time.monotonic() - began) / 60, 3),
-        "steps": engine.steps,
-        "late_steps": engine.late_frames,
-        "max_step_ms": round(engine.max_step_ms, 2),
-        "nan_or_inf": bad["count"],
-        "audio_peak": round(sound.peak, 4),
-        "audio_underruns": sound.underruns,
-        "rss_start_mb": round(rss_start, 1),
-        "rss_end_mb": round(rss_end, 1),
-        "threads_start": threads_start,
-        "threads_end": threads_end,
-        "sensor_reconnects": sensor.reconnects,
-        "osc_sent": bridge.sent,
-        "osc_dropped": (last - first + 1) - len(listener.indices),
-    }
-    driver.stop()
-    sensor.stop()
-    simulator.stop()
-    bridge.stop()
-    listener.stop()
+    def start(self) -> "LiveChain":
+        self.bridge.start()
+        self.simulator.start()
+        self.sensor.start()
+        self.driver.start()
+        self.engine.start()
+        time.sleep(0.5)  # the sound buffer's first frames, as a sound card starts after its stream opens
+        self.sound.underruns = 0
+        for t in self._threads:
+            t.start()
+        time.sleep(2.0)
+        self.engine.late_frames = 0  # count from here: start-up (compiling, first index build) is not the show
+        self.rss_start, self.threads_start, self.began = rss_mb(), os_threads(), time.monotonic()
+        return self
+
+    def result(self) -> dict:
+        return {
+            "minutes": round((time.monotonic() - self.began) / 60, 3),
+            "steps": self.engine.steps,
+            "late_steps": self.engine.late_frames,
+            "max_step_ms": round(self.engine.max_step_ms, 2),
+            "nan_or_inf": self.bad,
+            "audio_peak": round(self.sound.peak, 4),
+            "audio_underruns": self.sound.underruns,
+            "rss_start_mb": round(self.rss_start, 1),
+            "rss_end_mb": round(rss_mb(), 1),
+            "threads_start": self.threads_start,
+            "threads_end": os_threads(),
+            "sensor_reconnects": self.sensor.reconnects,
+            "osc_sent": self.bridge.sent,
+            "osc_dropped": self.listener.gaps if self.listener.received else -1,
+        }
+
+    def stop(self) -> None:
+        self._stop.set()
+        for t in self._threads:
+            t.join()
+        self.engine.stop()
+        time.sleep(0.3)  # the last frames reach the OSC listener
+        self.driver.stop()
+        self.sensor.stop()
+        self.simulator.stop()
+        self.bridge.stop()
+        self.listener.stop()
+
+
+def soak(minutes: float, progress=sys.stderr) -> dict:
+    chain = LiveChain().start()
+    end, next_report = chain.began + minutes * 60, chain.began + 60
+    try:
+        while time.monotonic() < end:
+            time.sleep(min(1.0, max(0.0, end - time.monotonic())))
+            if time.monotonic() >= next_report:
+                next_report += 60
+                r = chain.result()
+                print(f"{r['minutes']:5.1f} min  steps {r['steps']}  late {r['late_steps']}  max step {r['max_step_ms']:.1f} ms  "
+                      f"rss {r['rss_end_mb']:.0f} MB  threads {r['threads_end']}  underruns {r['audio_underruns']}  "
+                      f"sensor {chain.sensor.status}", file=progress, flush=True)
+        result = chain.result()
+    finally:
+        chain.stop()
     return result
 
 

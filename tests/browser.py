@@ -1,4 +1,4 @@
-"""A real Voila server running `puppeteer app`, and headless Chromium (Debian's) driven by Playwright.
+"""Real servers (`puppeteer app` on Voila, JupyterLab) and headless Chromium (Debian's) driven by Playwright.
 
 Shared by the browser tests and `benchmarks/browser_rate.py`. Jupyter's and Chromium's folders point at
 a temporary directory so that nothing leaks into the user's home.
@@ -56,6 +56,35 @@ def app_server(home: Path, timeout: float = 90.0):
                     raise RuntimeError(f"puppeteer app did not start: {(home / 'voila.log').read_text()[-3000:]}") from None
                 time.sleep(0.5)
         yield f"{base}/?token={token}"
+    finally:
+        server.terminate()
+        try:
+            server.wait(10)
+        except subprocess.TimeoutExpired:
+            server.kill()
+        log.close()
+
+
+@contextmanager
+def lab_server(home: Path, timeout: float = 120.0):
+    """Start JupyterLab on a free loopback port serving ``home``; yield ``url(notebook)``."""
+    port, token = free_port(), "workbench-test-token"
+    log = open(home / "lab.log", "w")
+    server = subprocess.Popen([sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root", "--ServerApp.ip=127.0.0.1",
+                               f"--ServerApp.port={port}", f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={home}",
+                               f"--LabApp.workspaces_dir={home / 'workspaces'}", "--LabApp.expose_app_in_browser=True"],
+                              env=isolated_env(home / "jupyter-home"), stdout=log, stderr=subprocess.STDOUT)
+    try:
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=2).close()
+                break
+            except OSError:
+                if server.poll() is not None or time.monotonic() > deadline:
+                    raise RuntimeError(f"JupyterLab did not start: {(home / 'lab.log').read_text()[-3000:]}") from None
+                time.sleep(0.5)
+        yield lambda notebook: f"http://127.0.0.1:{port}/lab/tree/{notebook}?token={token}"
     finally:
         server.terminate()
         try:

@@ -109,3 +109,4 @@ def test_moving_a_slider_changes_the_pose_drawn(page):
 
 def test_the_page_logged_no_errors_of_ours(page):
     assert page.problems == []
+

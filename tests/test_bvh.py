@@ -146,3 +146,12 @@ def test_bad_bvh_files_name_file_line_and_fault(tmp_path, cmu_dir, edit, message
 def test_unknown_unit_is_named(cmu_dir):
     with pytest.raises(wb.MotionFileError, match="unit 'furlong' not known"):
         wb.load_motion(cmu_dir / "01_01.bvh", unit="furlong")
+
+
+def test_two_joints_of_one_name_are_refused_by_name(tmp_path, dance_a):
+    """Found by the fuzzer: a duplicated joint used to end in a bare ValueError."""
+    path = tmp_path / "twice.bvh"
+    wb.save_bvh(dance_a, path)
+    path.write_text(path.read_text().replace("JOINT left_elbow", "JOINT right_elbow"))
+    with pytest.raises(wb.MotionFileError, match="twice.bvh.*'right_elbow'"):
+        wb.load_motion(path)

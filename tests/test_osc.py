@@ -114,7 +114,8 @@ def test_live_the_frames_keep_coming_and_control_changes_are_announced(bench, li
 def test_malformed_wrong_typed_refused_and_unknown_messages_are_survived(bench):
     engine, _, bridge, client = bench
     raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    for packet in (b"", b"\x00garbage", b"/workbench/reach\x00\x00\x00\x00,fff", b"#bundle\x00" + b"\xff" * 20, bytes(range(256))):
+    not_utf8 = b"/workbench/playhead/clip\x00\x00\x00\x00,s\x00\x00\x80\x00\x00\x00"  # found by the fuzzer
+    for packet in (b"", b"\x00garbage", b"/workbench/reach\x00\x00\x00\x00,fff", b"#bundle\x00" + b"\xff" * 20, bytes(range(256)), not_utf8):
         raw.sendto(packet, bridge.listen_on)
     client.send_message("/workbench/latent/walk", "fast")  # wrong type
     client.send_message("/workbench/orientation/iterations", [2, 5])  # int > enc: refused by the engine
@@ -122,7 +123,7 @@ def test_malformed_wrong_typed_refused_and_unknown_messages_are_survived(bench):
     client.send_message("/no/such/address", 1)
     client.send_message("/workbench/latent/walk", 0.1)  # and a good one still works after all that
     assert wait_for(lambda: engine.controls.random_walk == pytest.approx(0.1)), bridge.last_problem
-    assert bridge.malformed >= 4 and bridge.rejected == 3 and bridge.unknown == 1
+    assert bridge.malformed >= 5 and bridge.rejected == 3 and bridge.unknown == 1
     assert engine.controls.enc == 1 and engine.controls.orientation is None  # nothing half-applied
 
 
@@ -136,3 +137,19 @@ def test_the_docs_address_table_is_generated_from_the_code():
     doc = (Path(__file__).parents[1] / "docs" / "osc.md").read_text()
     assert doc == document(), "docs/osc.md is stale: python -m workbench.devices.osc > docs/osc.md"
     assert address_table() in doc and len(ADDRESSES) == doc.count("| `/workbench/")
+
+
+def test_the_sensor_mapping_is_switched_on_and_off_over_osc(dance_a, listener):
+    pytest.importorskip("serial")
+    from workbench.devices.bno055_sim import Bno055Simulator
+    from workbench.devices.sensor import Sensor, SensorDriver
+
+    engine = wb.Engine(wb.load_model(), dance_a)
+    with Bno055Simulator() as sim, Sensor(sim.port) as sensor:
+        driver = SensorDriver(sensor, engine)
+        with OscBridge(engine, sensor_driver=driver, send=listener.getsockname(), listen=("127.0.0.1", 0)) as bridge:
+            client = SimpleUDPClient(*bridge.listen_on)
+            client.send_message("/workbench/sensor/drive", 1)
+            assert wait_for(lambda: [r.name for r in engine.controls.reaches] == ["right_hand"], timeout=8), bridge.last_problem
+            client.send_message("/workbench/sensor/drive", 0)
+            assert wait_for(lambda: engine.controls.reaches == ()) and not driver.active

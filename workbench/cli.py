@@ -229,23 +229,33 @@ def _serve(args) -> int:
     motion = load_motion(args.motion)
     engine = Engine(load_model(args.model), motion)
     instrument = Instrument(motion.skeleton)
-    bridge = OscBridge(engine, instrument, send=_host_port(args.osc_send, "--osc-send"),
-                       listen=_host_port(args.osc_listen, "--osc-listen")).start()
-    sound = None
-    if not args.no_sound:
-        from .devices.audio import AudioError, LiveSound
+    driver = None
+    if args.sensor:  # the sensor is read from the start; OSC /workbench/sensor/drive 1 lets it steer the hand
+        from .core.sensor_mapping import SensorMapping
+        from .devices.sensor import Sensor, SensorDriver
 
+        driver = SensorDriver(Sensor(args.sensor).start(), engine, mapping=SensorMapping(instrument.bank.config))
+    bridge = OscBridge(engine, instrument, sensor_driver=driver, send=_host_port(args.osc_send, "--osc-send"),
+                       listen=_host_port(args.osc_listen, "--osc-listen")).start()
+    from .devices.audio import AudioError, LiveSound
+
+    sound, on_card = LiveSound(engine, instrument), False
+    if not args.no_sound:
         try:
-            sound = LiveSound(engine, instrument)
             sound.start()
+            on_card = True
         except AudioError as exc:
-            sound = None
             print(f"puppeteer serve: no sound ({exc}); the instrument still plays for OSC", file=sys.stderr)
-    if sound is None:  # the instrument still runs, so that its strikes go out over OSC
-        engine.add_listener(lambda index, rotations, positions: instrument.render(positions[None]))
+    if not on_card:  # the instrument still plays, so that its strikes go out over OSC and it can be recorded
+        engine.add_listener(sound.on_frame)
+    recorder = None
+    if args.record:
+        from .core.recording import LiveRecorder
+
+        recorder = LiveRecorder(engine, args.record, sound)
     engine.start()
     print(f"serving: OSC in on {bridge.listen_on[0]}:{bridge.listen_on[1]}, out to {args.osc_send}; "
-          f"sound {'on the sound card' if sound else 'off'}; Ctrl-C stops", flush=True)
+          f"sound {'on the sound card' if on_card else 'off'}; Ctrl-C stops", flush=True)
     began = time.monotonic()
     try:
         while args.seconds is None or time.monotonic() - began < args.seconds:
@@ -257,8 +267,12 @@ def _serve(args) -> int:
         pass
     finally:
         engine.stop()
-        if sound is not None:
-            sound.stop()
+        if recorder is not None:
+            recorder.stop()
+        if driver is not None:
+            driver.stop()
+            driver.sensor.stop()
+        sound.stop()
         bridge.stop()
     return 0
 
@@ -354,6 +368,8 @@ def build_parser() -> argparse.ArgumentParser:
     sv.add_argument("--osc-send", default="127.0.0.1:9004", help="HOST:PORT to send the frames to")
     sv.add_argument("--seconds", type=float, default=None, help="stop after this long (default: until Ctrl-C)")
     sv.add_argument("--no-sound", action="store_true", help="do not open the sound card")
+    sv.add_argument("--sensor", metavar="PORT", help="read a BNO055 on this serial port; OSC /workbench/sensor/drive switches it on")
+    sv.add_argument("--record", metavar="DIR", help="record motion.bvh, audio.wav and session.json into DIR as it goes")
     sv.set_defaults(run=_serve)
 
     ap = sub.add_parser("app", help="open the workbench in the browser (a Voila page; needs the [app] extra)")

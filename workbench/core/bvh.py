@@ -8,6 +8,8 @@ centimetres; the file's unit is given or guessed from the rest-pose height.
 
 from __future__ import annotations
 
+import io
+
 import re
 from pathlib import Path
 
@@ -235,20 +237,21 @@ def read_bvh(path, unit: str = "auto"):
         angles = values[:, [c for _, cols in members for c in cols]].reshape(n_frames, len(index), len(order))
         rotations[:, index] = quat_from_euler(angles, order)
 
-    skeleton = Skeleton(
-        names=tuple(j[0] for j in joints) + tuple(f"{joints[p][0]}_end" for p, _ in sites),
-        parents=tuple(j[1] for j in joints) + tuple(p for p, _ in sites),
-        offsets=np.concatenate([offsets, np.array([s[1] for s in sites]).reshape(-1, 3)]) * scale,
-        n_joints=n_joints,
-        rotation_orders=tuple(orders),
-    )
+    try:
+        skeleton = Skeleton(
+            names=tuple(j[0] for j in joints) + tuple(f"{joints[p][0]}_end" for p, _ in sites),
+            parents=tuple(j[1] for j in joints) + tuple(p for p, _ in sites),
+            offsets=np.concatenate([offsets, np.array([s[1] for s in sites]).reshape(-1, 3)]) * scale,
+            n_joints=n_joints,
+            rotation_orders=tuple(orders),
+        )
+    except ValueError as exc:  # e.g. two joints of one name
+        raise MotionFileError(path, f"not a usable skeleton: {exc}") from None
     return dict(skeleton=skeleton, rotations=rotations, root_positions=root_positions * scale, fps=1.0 / frame_time, unit=unit)
 
 
-def write_bvh(path, skeleton: Skeleton, rotations, root_positions, fps: float) -> None:
-    """Write a BVH in centimetres: the root with six channels, every other joint three rotations."""
-    rotations = np.asarray(rotations, dtype=np.float64)
-    root_positions = np.asarray(root_positions, dtype=np.float64)
+def bvh_hierarchy(skeleton: Skeleton) -> list[str]:
+    """The HIERARCHY lines of a BVH in centimetres: the root with six channels, every other joint three."""
     n_joints = skeleton.n_joints
     orders = skeleton.rotation_orders or (_DEFAULT_ORDER,) * n_joints
     children = [[] for _ in skeleton.names]
@@ -280,12 +283,22 @@ def write_bvh(path, skeleton: Skeleton, rotations, root_positions, fps: float) -
         out.append(f"{pad}\tCHANNELS {6 if i == 0 else 3} {position}{axes(orders[i])}")
         stack.append((i, depth, "close"))
         stack.extend((c, depth + 1, "open") for c in reversed(children[i]))
+    return out
 
-    columns = [root_positions]
-    for i in range(n_joints):
-        columns.append(quat_to_euler(rotations[:, i], orders[i]))
-    values = np.concatenate(columns, axis=1)
-    out += ["MOTION", f"Frames: {len(values)}", f"Frame Time: {1.0 / fps:.8f}"]
+
+def bvh_frame_lines(skeleton: Skeleton, rotations, root_positions) -> str:
+    """The MOTION block's frame lines for ``rotations (n, J, 4)`` and ``root_positions (n, 3)`` cm."""
+    rotations = np.asarray(rotations, dtype=np.float64)
+    orders = skeleton.rotation_orders or (_DEFAULT_ORDER,) * skeleton.n_joints
+    columns = [np.asarray(root_positions, dtype=np.float64)]
+    columns += [quat_to_euler(rotations[:, i], orders[i]) for i in range(skeleton.n_joints)]
+    buffer = io.StringIO()
+    np.savetxt(buffer, np.concatenate(columns, axis=1), fmt="%.6f")
+    return buffer.getvalue()
+
+
+def write_bvh(path, skeleton: Skeleton, rotations, root_positions, fps: float) -> None:
+    """Write a BVH in centimetres: the root with six channels, every other joint three rotations."""
+    out = bvh_hierarchy(skeleton) + ["MOTION", f"Frames: {len(rotations)}", f"Frame Time: {1.0 / fps:.8f}"]
     with open(path, "w", newline="\n") as f:
-        f.write("\n".join(out) + "\n")
-        np.savetxt(f, values, fmt="%.6f")
+        f.write("\n".join(out) + "\n" + bvh_frame_lines(skeleton, rotations, root_positions))

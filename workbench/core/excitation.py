@@ -10,6 +10,7 @@ that a view can light the filter up.
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,6 +56,8 @@ class Event:
 class Exciter:
     """Turns joint positions per frame into per-filter excitation signals, block by block."""
 
+    KEEP_EVENTS = 10_000
+
     filter_positions: np.ndarray  # (F, 3) cm
     config: ExciterConfig = field(default_factory=ExciterConfig)
     sample_rate: int = 48_000
@@ -69,7 +72,9 @@ class Exciter:
         self._pink_state = np.zeros((len(_PINK_A) - 1, n))
         self._rng = np.random.default_rng(self.seed)
         self.clock = 0  # samples rendered so far
-        self.events: list[Event] = []
+        self.events: deque[Event] = deque(maxlen=self.KEEP_EVENTS)  # the latest strikes (a show makes millions)
+        self.strikes = 0  # strikes since the start
+        self.struck: set[int] = set()  # every filter struck since the start
 
     def strengths(self, points: np.ndarray) -> np.ndarray:
         """Strength ``(F,)`` of each filter for joint positions ``points (K, 3)``."""
@@ -91,6 +96,8 @@ class Exciter:
             struck = np.flatnonzero((strength > 0) & ~self._near)
             for i in struck:
                 self.events.append(Event(int(i), self.clock + start, float(strength[i])))
+                self.strikes += 1
+                self.struck.add(int(i))
                 if c.kind == "impulse":
                     out[start, i] += c.amplitude * c.strike_gain * strength[i]
                 elif c.kind == "chain":

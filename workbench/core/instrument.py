@@ -300,10 +300,10 @@ def play(positions: np.ndarray, skeleton, bank: BankConfig | None = None, excita
     blocks = [instrument.render(positions[k : k + block_frames]) for k in range(0, len(positions), block_frames)]
     audio = np.concatenate(blocks) if blocks else np.zeros((0, 2))
     wall = time.perf_counter() - began
-    events = instrument.exciter.events
+    exciter = instrument.exciter
     return audio, {
         "audio_rtf": float(len(audio) / instrument.bank.config.sample_rate / max(wall, 1e-9)),
-        "excitations": len(events),
+        "excitations": exciter.strikes,
         "peak": float(np.abs(audio).max()) if len(audio) else 0.0,
-        "filters_excited": len({e.filter for e in events}),
+        "filters_excited": len(exciter.struck),
     }

@@ -64,7 +64,8 @@ class Skeleton:
             if not 0 <= parent < min(i, self.n_joints):
                 raise ValueError(f"point {self.names[i]!r}: parent {parent} must be an earlier joint")
         if len(set(self.names)) != p:
-            raise ValueError("point names must be unique")
+            twice = sorted({n for n in self.names if self.names.count(n) > 1})
+            raise ValueError(f"point names must be unique; more than one is called {', '.join(map(repr, twice))}")
         object.__setattr__(self, "offsets", offsets)
         object.__setattr__(self, "aliases", {**self._find_common_names(), **self.aliases})
 

@@ -38,11 +38,14 @@ class LiveSound:
         self.underruns = 0
         self.dropped_samples = 0
         self.peak = 0.0
+        self.taps: list = []  # callbacks given every block of sound as it is made (a recorder)
         self._stream = None
 
     def on_frame(self, index, rotations, positions) -> None:
         """Engine listener: one frame of the dancer → one frame of sound into the buffer."""
         audio = self.instrument.render(positions[None])
+        for tap in list(self.taps):
+            tap(audio)
         with self._lock:
             self._buffer.append(audio)
             self._buffered += len(audio)

@@ -249,10 +249,11 @@ class OscBridge:
         """Engine listener: one frame out."""
         self.sender.send_frame(index, rotations, positions, self.engine.motion.skeleton)
         if self.instrument is not None:
-            events = self.instrument.exciter.events
-            for event in events[self._strikes_seen :]:
+            exciter = self.instrument.exciter
+            new = min(exciter.strikes - self._strikes_seen, len(exciter.events))
+            for event in list(exciter.events)[len(exciter.events) - new :] if new > 0 else ():
                 self.sender.send("/workbench/instrument/strike", [event.filter, event.strength])
-            self._strikes_seen = len(events)
+            self._strikes_seen = exciter.strikes
 
     def on_controls(self, controls) -> None:
         """Engine watcher: the controls as JSON, whenever they change."""
@@ -295,14 +296,14 @@ class OscBridge:
     def handle_packet(self, data: bytes) -> None:
         """Parse one datagram (a message or a bundle) and apply what it holds."""
         _, osc_packet = _osc()
-        try:
-            messages = [m.message for m in osc_packet.OscPacket(data).messages]
-        except Exception as exc:  # ParseError, and whatever else odd bytes make the parser raise
+        try:  # the arguments are decoded lazily: read them here, where bad bytes are caught
+            messages = [(m.message.address, tuple(m.message.params)) for m in osc_packet.OscPacket(data).messages]
+        except Exception as exc:  # ParseError, UnicodeDecodeError, and whatever else odd bytes make the parser raise
             self.malformed += 1
-            self._problem(f"malformed OSC packet of {len(data)} bytes ({exc})")
+            self._problem(f"malformed OSC packet of {len(data)} bytes ({type(exc).__name__}: {exc})")
             return
-        for message in messages:
-            self.handle(message.address, tuple(message.params))
+        for address, args in messages:
+            self.handle(address, args)
 
     def _problem(self, text: str) -> None:
         self.last_problem = text
