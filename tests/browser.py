@@ -38,13 +38,10 @@ def isolated_env(home: Path) -> dict:
 
 
 @contextmanager
-def app_server(home: Path, timeout: float = 90.0):
-    """Start ``puppeteer app`` on a free loopback port; yield the workbench page's URL."""
-    port, token = free_port(), "workbench-test-token"
-    log = open(home / "voila.log", "w")
-    server = subprocess.Popen([sys.executable, "-m", "workbench.cli", "app", "--port", str(port), "--token", token, "--no-browser"],
-                              env=isolated_env(home), stdout=log, stderr=subprocess.STDOUT)
-    base = f"http://127.0.0.1:{port}"
+def _server(command: list[str], port: int, home: Path, name: str, env: dict, timeout: float):
+    """Run ``command`` (a server on ``port``), wait until the port answers, stop it afterwards."""
+    log = open(home / f"{name}.log", "w")
+    server = subprocess.Popen(command, env=env, stdout=log, stderr=subprocess.STDOUT)
     try:
         deadline = time.monotonic() + timeout
         while True:
@@ -53,9 +50,9 @@ def app_server(home: Path, timeout: float = 90.0):
                 break
             except OSError:
                 if server.poll() is not None or time.monotonic() > deadline:
-                    raise RuntimeError(f"puppeteer app did not start: {(home / 'voila.log').read_text()[-3000:]}") from None
+                    raise RuntimeError(f"{name} did not start: {(home / f'{name}.log').read_text()[-3000:]}") from None
                 time.sleep(0.5)
-        yield f"{base}/?token={token}"
+        yield
     finally:
         server.terminate()
         try:
@@ -66,32 +63,23 @@ def app_server(home: Path, timeout: float = 90.0):
 
 
 @contextmanager
+def app_server(home: Path, timeout: float = 90.0):
+    """Start ``puppeteer app`` on a free loopback port; yield the workbench page's URL."""
+    port, token = free_port(), "workbench-test-token"
+    command = [sys.executable, "-m", "workbench.cli", "app", f"--port={port}", f"--token={token}", "--no-browser"]
+    with _server(command, port, home, "voila", isolated_env(home), timeout):
+        yield f"http://127.0.0.1:{port}/?token={token}"
+
+
+@contextmanager
 def lab_server(home: Path, timeout: float = 120.0):
     """Start JupyterLab on a free loopback port serving ``home``; yield ``url(notebook)``."""
     port, token = free_port(), "workbench-test-token"
-    log = open(home / "lab.log", "w")
-    server = subprocess.Popen([sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root", "--ServerApp.ip=127.0.0.1",
-                               f"--ServerApp.port={port}", f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={home}",
-                               f"--LabApp.workspaces_dir={home / 'workspaces'}", "--LabApp.expose_app_in_browser=True"],
-                              env=isolated_env(home / "jupyter-home"), stdout=log, stderr=subprocess.STDOUT)
-    try:
-        deadline = time.monotonic() + timeout
-        while True:
-            try:
-                socket.create_connection(("127.0.0.1", port), timeout=2).close()
-                break
-            except OSError:
-                if server.poll() is not None or time.monotonic() > deadline:
-                    raise RuntimeError(f"JupyterLab did not start: {(home / 'lab.log').read_text()[-3000:]}") from None
-                time.sleep(0.5)
+    command = [sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root", "--ServerApp.ip=127.0.0.1",
+               f"--ServerApp.port={port}", f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={home}",
+               f"--LabApp.workspaces_dir={home / 'workspaces'}", "--LabApp.expose_app_in_browser=True"]
+    with _server(command, port, home, "lab", isolated_env(home / "jupyter-home"), timeout):
         yield lambda notebook: f"http://127.0.0.1:{port}/lab/tree/{notebook}?token={token}"
-    finally:
-        server.terminate()
-        try:
-            server.wait(10)
-        except subprocess.TimeoutExpired:
-            server.kill()
-        log.close()
 
 
 @contextmanager
