@@ -44,14 +44,13 @@ def draw_stick(ax, positions: np.ndarray, skeleton, colour="0.2", mark: str | No
 
 def save_animation(positions: np.ndarray, skeleton, path, fps: float = 50.0, every: int = 2) -> Path:
     """Animate positions ``(frames, P, 3)`` into ``path`` (.gif or .mp4), drawing every ``every``-th frame."""
-    from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
-
     path = Path(path)
     if path.suffix.lower() not in (".gif", ".mp4"):
         raise WorkbenchError(f"{path}: an animation is written as .gif or .mp4")
     if path.suffix.lower() == ".mp4" and shutil.which("ffmpeg") is None:
         raise WorkbenchError(f"{path}: MP4 needs ffmpeg on the PATH (sudo apt-get install ffmpeg); GIF does not")
     plt = pyplot()
+    from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
     frames = np.asarray(positions)[::every]
     fig, ax = plt.subplots(figsize=(3.2, 3.6))
     lines = draw_stick(ax, frames[0], skeleton)

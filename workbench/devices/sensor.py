@@ -19,9 +19,8 @@ import time
 from ..core.sensor_mapping import Aim, SensorMapping
 from .bno055 import Bno055Uart, Reading, SensorError, parse_text_line
 
-__all__ = ["Sensor", "SensorDriver", "list_ports", "STATUSES"]
+__all__ = ["Sensor", "SensorDriver", "list_ports"]
 
-STATUSES = ("stopped", "connecting", "connected", "no data", "bad data", "disconnected")
 
 
 def _serial():
