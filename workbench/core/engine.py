@@ -205,13 +205,16 @@ class Engine:
         difference, times ``sca`` in [-1, 1], is added to the step's encoding. Several joints may reach
         at once; calling again for a joint replaces its reach.
         """
+        reach = self._reach(joint, target, png, sca)
+        self._swap(lambda c: {"reaches": tuple(r for r in c.reaches if r.point != reach.point) + (reach,)})
+
+    def _reach(self, joint: str, target, png, sca) -> Reach:
+        """A checked `Reach` (its joint's index built or loaded on the way)."""
         point = self._joint(joint)
         target = check_vector("target (x, y, z) cm", target, 3)
         sca = check_number("sca", sca, -1.0, 1.0)
-        index = self.index_for(joint)
-        png = check_whole("png (neighbours, at most the recording's windows)", png, 1, len(index))
-        reach = Reach(point, joint, target, png, sca)
-        self._swap(lambda c: {"reaches": tuple(r for r in c.reaches if r.point != point) + (reach,)})
+        png = check_whole("png (neighbours, at most the recording's windows)", png, 1, len(self.index_for(joint)))
+        return Reach(point, joint, target, png, sca)
 
     def clear_reach(self, joint: str | None = None) -> None:
         """Release one joint's position control, or all of them."""
@@ -242,11 +245,7 @@ class Engine:
                 changes["orientation"] = Orientation(self._joint(o["joint"], joint_only=True), o["joint"], orientation_quat(None, "XYZ", o["quat"]))
             else:
                 changes["orientation"] = None
-            reaches = []
-            for r in state["reaches"]:
-                index = self.index_for(r["joint"])
-                reaches.append(Reach(self._joint(r["joint"]), r["joint"], check_vector("target (x, y, z) cm", r["target"], 3),
-                                     check_whole("png", r["png"], 1, len(index)), check_number("sca", r["sca"], -1.0, 1.0)))
+            reaches = [self._reach(r["joint"], r["target"], r["png"], r["sca"]) for r in state["reaches"]]
             offset = state["latent_offset"]
             changes.update(reaches=tuple(reaches), random_walk=check_number("random walk step", state["random_walk"], 0.0, 10.0),
                            latent_offset=None if offset is None else check_vector("latent offset", offset, self.model.config.latent_dim))

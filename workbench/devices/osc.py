@@ -17,6 +17,7 @@ and counted, and never stops the server.
 
 from __future__ import annotations
 
+import itertools
 import json
 import logging
 import socket
@@ -251,7 +252,7 @@ class OscBridge:
         if self.instrument is not None:
             exciter = self.instrument.exciter
             new = min(exciter.strikes - self._strikes_seen, len(exciter.events))
-            for event in list(exciter.events)[len(exciter.events) - new :] if new > 0 else ():
+            for event in reversed(list(itertools.islice(reversed(exciter.events), new))):  # the newest, not all 10,000
                 self.sender.send("/workbench/instrument/strike", [event.filter, event.strength])
             self._strikes_seen = exciter.strikes
 
