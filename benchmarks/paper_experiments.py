@@ -167,7 +167,7 @@ def main():
     # the paper's findings
     marginal = iter_only[5] < 0.25 * np.mean([deviation[(5, 5)], deviation[(10, 10)]])
     body_responds = deviation[(10, 10)] > 1.5 * deviation[(1, 1)]
-    joint_follows = orient_err[(10, 10)] < 0.9 * orient_err[(1, 1)]
+    joint_follows = orient_err[(10, 10)] < orient_err[(10, 9)] < orient_err[(10, 5)] < orient_err[(10, 0)]
     approach = all(dist[(p, 1.0)] < baseline < dist[(p, -1.0)] for p in pngs)
     png_tradeoff = dist[(2, 1.0)] < dist[(20, 1.0)] and dev[(2, 1.0)] > dev[(20, 1.0)]
     verdict = lambda ok: "**confirmed**" if ok else "**not confirmed**"  # noqa: E731
@@ -176,10 +176,11 @@ def main():
               f"(deviation {iter_only[5]:.2f} cm at enc 5 vs {deviation[(5, 5)]:.1f} cm with the shoulder set at enc = int = 5).")
     md.append(f"2. More iterations make the dancer more sensitive to the controlled joint: the body's response "
               f"{verdict(body_responds)} (deviation from the plain stream {deviation[(1, 1)]:.1f} cm at enc = int = 1, "
-              f"{deviation[(5, 5)]:.1f} cm at 5, {deviation[(10, 10)]:.1f} cm at 10); the joint reaching the set "
-              f"orientation {verdict(joint_follows)} (orientation error {orient_err[(1, 1)]:.1f}° at 1, "
-              f"{orient_err[(5, 5)]:.1f}° at 5, {orient_err[(10, 10)]:.1f}° at 10). With int = 0 and int = 1 the "
-              "joint is set before the first pass only, so those two columns agree (DESIGN.md §4).")
+              f"{deviation[(5, 5)]:.1f} cm at 5, {deviation[(10, 10)]:.1f} cm at 10); the joint following the set "
+              f"orientation as int grows {verdict(joint_follows)} (orientation error at enc = 10: {orient_err[(10, 0)]:.1f}° at "
+              f"int = 0, {orient_err[(10, 5)]:.1f}° at 5, {orient_err[(10, 9)]:.1f}° at 9, {orient_err[(10, 10)]:.1f}° at 10). "
+              "At enc = int the joint is held in every pass's output, so the stream shows it exactly (DESIGN.md §4); "
+              "a single free pass at the end already pulls it most of the way back.")
     md.append(f"3. Positive sca approaches the target, negative moves away: {verdict(approach)} "
               f"(png 20: {dist[(20, 1.0)]:.1f} cm at sca 1, {baseline:.1f} cm plain, {dist[(20, -1.0)]:.1f} cm at sca −1).")
     md.append(f"4. png 2 reaches closer but changes the whole body more, png 20 confines change: {verdict(png_tradeoff)} "

@@ -37,22 +37,21 @@ def test_without_controls_the_dancer_follows_the_recording(model, dance_b):
 
 
 def test_orientation_control_shows_at_enc_equal_int_and_is_pulled_back_at_int_0(model, dance_b):
-    """An orientation the right shoulder takes in dance_a, held while dance_b plays.
-
-    The shipped model does not make the set orientation exact (see models/README.md): the limit here is
-    what it measurably does, with margins.
-    """
+    """An orientation the right shoulder takes in dance_a, held while dance_b plays: at enc = int every
+    pass's output holds it, so the blended stream shows it; at int = 0 the free passes pull it back."""
     joint = dance_b.skeleton.index("right_shoulder")
     target = wb.load_motion("deepmimic:dance_a").rotations[40, joint]
+    plain = plain_stream(model, dance_b, 100).rotations[8:]
     errors = {}
     for overwrite in (10, 0):
         engine = wb.Engine(model, dance_b)
         engine.set_orientation("right_shoulder", quat=target, enc=10, int=overwrite)
-        frames = engine.render(100)
-        errors[overwrite] = np.degrees(quat_angle(frames.rotations[8:, joint], target)).mean()
-    plain = np.degrees(quat_angle(plain_stream(model, dance_b, 100).rotations[8:, joint], target)).mean()
-    assert errors[10] < 0.6 * plain, (errors, plain)
-    assert errors[0] > errors[10] + 15, (errors, plain)
+        rotations = engine.render(100).rotations[8:]
+        errors[overwrite] = np.degrees(quat_angle(rotations[:, joint], target)).mean()
+        others = np.delete(np.arange(rotations.shape[1]), joint)
+        assert np.degrees(quat_angle(rotations[:, others], plain[:, others])).mean() > 5, "the model moves the body around the joint"
+    assert errors[10] < 3.0, errors
+    assert errors[0] > errors[10] + 15, errors
 
 
 def test_position_control_approaches_with_positive_sca_and_leaves_with_negative(model, dance_b):

@@ -181,8 +181,9 @@ class Engine:
         """Hold ``joint``'s local orientation (Euler degrees in ``order``, or a quaternion); DESIGN.md §4.
 
         The joint is overwritten in the input window, the window autoencoded ``enc`` times, and the joint
-        overwritten again before each of the first ``int`` passes (0 ≤ int ≤ enc). Left out, enc and int
-        stay as they are (int is enc until it is set).
+        overwritten again in the output of each of the first ``int`` passes (0 ≤ int ≤ enc): at enc = int
+        the output holds the set orientation, at int < enc the last passes pull it back toward what fits
+        the motion. Left out, enc and int stay as they are (int is enc until it is set).
         """
         index = self._joint(joint, joint_only=True)
         q = orientation_quat(euler, order, quat)
@@ -277,17 +278,27 @@ class Engine:
 
     @torch.inference_mode()
     def _latent(self, c: Controls, window: np.ndarray) -> torch.Tensor:
+        """The encoding of the step's last pass: the held joint is set in the input window, and again in
+        the output of each of the first int passes (which is the next pass's input); `_hold` sets it in the
+        last pass's output, so that at enc = int the set orientation shows fully (DESIGN.md §4)."""
         x = torch.from_numpy(window).float()[None]
         o = c.orientation
-        q = torch.from_numpy(o.quat).float() if o is not None else None
+        if o is not None:
+            x[:, :, o.joint] = torch.from_numpy(o.quat).float()
         for i in range(c.enc):
-            # set before the first pass always, again before each of the first int passes (DESIGN.md §4)
-            if o is not None and i < max(c.int, 1):
-                x[:, :, o.joint] = q
             z = self._net.encode(x)
             if i < c.enc - 1:
                 x = self._net.decode(z)
+                if o is not None and i < c.int:
+                    x[:, :, o.joint] = torch.from_numpy(o.quat).float()
         return z[0].double()
+
+    @staticmethod
+    def _hold(c: Controls, sequence: np.ndarray) -> np.ndarray:
+        """The decoded sequence with the held joint set, when the last pass is one of the first int."""
+        if c.orientation is not None and c.int >= c.enc:
+            sequence[:, c.orientation.joint] = c.orientation.quat
+        return sequence
 
     def step(self) -> Frames:
         """Compute the next ``hop`` frames of the stream."""
@@ -312,7 +323,7 @@ class Engine:
         z = z + self._walk
         with torch.inference_mode():
             sequence = self._net.decode(torch.from_numpy(z).float()[None])[0].double().numpy()
-        rotations = self._blender.push(sequence)
+        rotations = self._blender.push(self._hold(c, sequence))
         positions = forward_kinematics(rotations, motion.skeleton.offsets, motion.skeleton.parents)
         self._advance(c.playhead, start)
         self.playhead_frame = start
