@@ -7,11 +7,12 @@ Euler angles (and enc/int) change every second along a scripted path; the BNO055
 read by the sensor client and driving the right hand's target (position control, png/sca changing every
 second too); the instrument rendering every frame into the sound card's buffer (`LiveSound`), drained
 by a stand-in for the sound card's callback at the card's pace (256 samples at 48 kHz); OSC out to a
-loopback listener that checks every frame arrives; a MIDI mapping moving instrument parameters. Once a
+loopback listener that checks every frame arrives; a MIDI controller on a pty (raw MIDI bytes, read by
+`MidiInput`) moving instrument parameters every second. Once a
 minute a progress line goes to stderr; the last line on stdout is one JSON object: minutes, steps,
 late_steps (live frames that missed their 20 ms slot), max_step_ms, nan_or_inf (anywhere in poses or
 audio), audio_peak, audio_underruns, rss_start_mb, rss_end_mb, threads_start, threads_end,
-sensor_reconnects, osc_sent, osc_dropped.
+sensor_reconnects, midi_messages, midi_reconnects, osc_sent, osc_dropped.
 """
 
 from __future__ import annotations
@@ -32,8 +33,9 @@ import torch
 import workbench as wb
 from workbench.devices.audio import LiveSound
 from workbench.devices.bno055_sim import Bno055Simulator, sweep
-from workbench.devices.midi import Binding, MidiMapping
+from workbench.devices.midi import Binding, MidiInput, MidiMapping
 from workbench.devices.osc import OscBridge
+from workbench.devices.pty_port import PtyPort
 from workbench.devices.sensor import Sensor, SensorDriver
 
 
@@ -49,15 +51,6 @@ def os_threads() -> int:
         if line.startswith("Threads:"):
             return int(line.split()[1])
     return -1
-
-
-class Cc:
-    """A MIDI control change, as a controller sends it (what `MidiMapping.handle` reads)."""
-
-    type = "control_change"
-
-    def __init__(self, control, value, channel=0):
-        self.control, self.value, self.channel = control, value, channel
 
 
 class OscListener:
@@ -117,7 +110,9 @@ class LiveChain:
         self.simulator = Bno055Simulator(sweep(period=12.0, elevation=40.0))
         self.sensor = Sensor(self.simulator.port, protocol="uart")
         self.driver = SensorDriver(self.sensor, self.engine, joint="right_hand", on_loss="hold")
-        self.mapping = MidiMapping([Binding("coupling_horizontal", 1), Binding("t60", 2), Binding("master", 3)])
+        self.controller = PtyPort("ttyMIDI")  # the MIDI controller's end of its USB serial line
+        self.midi = MidiInput(MidiMapping([Binding("coupling_horizontal", 1), Binding("t60", 2), Binding("master", 3)]),
+                              self.instrument, f"serial:{self.controller.path}")
         self._stop = threading.Event()
         self._threads = [threading.Thread(target=f, daemon=True) for f in (self._sound_card, self._conductor)]
 
@@ -136,7 +131,7 @@ class LiveChain:
             deadline += period
             self._stop.wait(max(0.0, deadline - time.perf_counter()))
 
-    def _conductor(self):  # both controls and the MIDI mapping move once a second along a scripted path
+    def _conductor(self):  # both controls and three MIDI faders move once a second along a scripted path
         k = 0
         while not self._stop.wait(1.0):
             k += 1
@@ -144,10 +139,12 @@ class LiveChain:
                                         enc=1 + k % 6, int=k % 6 // 2)
             self.driver.png, self.driver.sca = 5 + k % 16, 0.5 + 0.5 * ((k // 3) % 2)
             for control in (1, 2, 3):
-                self.mapping.handle(Cc(control, (17 * k + 40 * control) % 128), self.instrument)
+                self.controller.write(bytes([0xB0, control, (17 * k + 40 * control) % 128]))  # control change, channel 1
 
     def start(self) -> "LiveChain":
         self.bridge.start()
+        self.controller.plug()
+        self.midi.start()
         self.simulator.start()
         self.sensor.start()
         self.driver.start()
@@ -175,6 +172,8 @@ class LiveChain:
             "threads_start": self.threads_start,
             "threads_end": os_threads(),
             "sensor_reconnects": self.sensor.reconnects,
+            "midi_messages": self.midi.messages,
+            "midi_reconnects": self.midi.reconnects,
             "osc_sent": self.bridge.sent,
             "osc_dropped": self.listener.gaps if self.listener.received else -1,
         }
@@ -188,6 +187,8 @@ class LiveChain:
         self.driver.stop()
         self.sensor.stop()
         self.simulator.stop()
+        self.midi.stop()
+        self.controller.remove()
         self.bridge.stop()
         self.listener.stop()
 

@@ -1,11 +1,14 @@
 """MIDI mappings driven by real mido messages (no port needed)."""
 
+import time
+
 import mido
 import pytest
 
 import workbench as wb
 from workbench.core.instrument import Instrument
-from workbench.devices.midi import Binding, MidiError, MidiMapping
+from workbench.devices.midi import Binding, MidiError, MidiInput, MidiMapping
+from workbench.devices.pty_port import PtyPort
 
 
 @pytest.fixture()
@@ -61,3 +64,57 @@ def test_bad_mappings_are_named(tmp_path):
     with pytest.raises(MidiError, match="not a MIDI mapping file"):
         MidiMapping.load(tmp_path / "bad.json")
     assert isinstance(MidiError("x"), wb.WorkbenchError)
+
+
+def wait_for(condition, timeout=5.0):
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
+def test_a_serial_controller_plays_the_instrument_and_survives_being_unplugged(instrument):
+    """A controller sending raw MIDI on a real pty: it plays, vanishes, comes back under the same name."""
+    controller = PtyPort("ttyMIDI")
+    controller.plug()
+    midi = MidiInput(MidiMapping([Binding("coupling_horizontal", 1)]), instrument, f"serial:{controller.path}", retry=0.1)
+    config = instrument.bank.config
+    try:
+        midi.start()
+        assert wait_for(lambda: midi.status == "connected"), (midi.status, midi.detail)
+        controller.write(bytes([0x55, 0xF7]) + bytes(cc(1, 127).bytes()))  # stray bytes first: skipped
+        assert wait_for(lambda: config.coupling_horizontal == pytest.approx(0.2)), midi.detail
+        assert midi.last_parameter == "coupling_horizontal"
+
+        controller.unplug()
+        assert wait_for(lambda: midi.status == "disconnected"), midi.status
+        assert midi.detail, "the status says what happened"
+        assert instrument.bank.config.coupling_horizontal == pytest.approx(0.2), "what was played stays"
+
+        controller.plug()
+        assert wait_for(lambda: midi.status == "connected"), (midi.status, midi.detail)
+        assert midi.reconnects == 1
+        controller.write(bytes(cc(1, 0).bytes()))
+        assert wait_for(lambda: instrument.bank.config.coupling_horizontal == 0.0)
+    finally:
+        midi.stop()
+        controller.remove()
+    assert midi.status == "stopped" and not midi._thread
+
+
+def test_a_controller_that_is_not_there_is_waited_for_and_said(instrument, tmp_path):
+    with pytest.raises(MidiError, match="serial:PATH or serial:PATH@BAUD"):
+        MidiInput(MidiMapping(), instrument, "serial:/dev/ttyACM0@fast")
+    missing = tmp_path / "ttyACM9"
+    midi = MidiInput(MidiMapping(), instrument, f"serial:{missing}", retry=0.05).start()
+    try:
+        assert wait_for(lambda: midi.status == "disconnected" and "ttyACM9" in midi.detail), (midi.status, midi.detail)
+    finally:
+        midi.stop()
+    named = MidiInput(MidiMapping(), instrument, "Launch Control XL", retry=0.05).start()  # no MIDI system here, or no such port
+    try:
+        assert wait_for(lambda: named.status == "disconnected" and ("Launch Control XL" in named.detail or "backend" in named.detail))
+    finally:
+        named.stop()

@@ -11,16 +11,12 @@ back (``port`` is a symlink that stays the same across its returns, like a udev 
 
 from __future__ import annotations
 
-import os
-import select
-import tempfile
 import threading
 import time
-import tty
-from pathlib import Path
 
 import numpy as np
 
+from .pty_port import PtyPort
 from .bno055 import CHIP_ID, MODES, OFFSETS_LENGTH, QUAT_SCALE, REGISTERS, euler_to_quat, quat_to_heading_roll_pitch
 
 __all__ = ["Bno055Simulator", "replay", "sweep"]
@@ -65,16 +61,14 @@ class Bno055Simulator:
         self.protocol, self.text_format, self.baud, self.text_rate = protocol, text_format, baud, text_rate
         self.calibration_seconds = calibration_seconds
         self._rng = np.random.default_rng(seed)
-        self._dir = Path(tempfile.mkdtemp(prefix="bno055-sim-"))
-        self.port = str(self._dir / "ttyBNO055")
+        self._line = PtyPort("ttyBNO055")
+        self.port = self._line.path
         self.registers = bytearray(0x80)
         self.registers[REGISTERS["CHIP_ID"]] = CHIP_ID
         self.registers[REGISTERS["OFFSETS"] : REGISTERS["OFFSETS"] + OFFSETS_LENGTH] = bytes(range(1, OFFSETS_LENGTH + 1))
-        self._lock = threading.Lock()
         self._overruns = 0  # EE 07 answers still to give
         self._stall_until = 0.0
         self._garble_until = 0.0
-        self._master = self._slave = None
         self._stop = threading.Event()
         self._thread = None
         self.requests = 0
@@ -83,7 +77,7 @@ class Bno055Simulator:
     # ---- life cycle ----
     def start(self) -> "Bno055Simulator":
         self._started = time.monotonic()
-        self._open()
+        self._line.plug()
         self._stop.clear()
         self._thread = threading.Thread(target=self._run, name="bno055-sim", daemon=True)
         self._thread.start()
@@ -93,30 +87,13 @@ class Bno055Simulator:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)
-        self._close()
+        self._line.unplug()
 
     def __enter__(self):
         return self.start()
 
     def __exit__(self, *exc):
         self.stop()
-
-    def _open(self) -> None:
-        master, slave = os.openpty()
-        tty.setraw(slave)  # no echo, no line editing: bytes as they are (pyserial sets this too on open)
-        with self._lock:
-            self._master, self._slave = master, slave
-        link = Path(self.port)
-        link.unlink(missing_ok=True)
-        link.symlink_to(os.ttyname(slave))
-
-    def _close(self) -> None:
-        with self._lock:
-            fds, self._master, self._slave = (self._master, self._slave), None, None
-        Path(self.port).unlink(missing_ok=True)
-        for fd in fds:
-            if fd is not None:
-                os.close(fd)
 
     # ---- faults ----
     def overrun(self, count: int) -> None:
@@ -137,12 +114,12 @@ class Bno055Simulator:
 
     def disappear(self) -> None:
         """The device is unplugged: the pty and its name go away."""
-        self._close()
+        self._line.unplug()
 
     def reappear(self) -> None:
         """Plugged in again: a new pty behind the same name, the chip back in CONFIG mode."""
         self.registers[REGISTERS["OPR_MODE"]] = MODES["CONFIG"]
-        self._open()
+        self._line.plug()
 
     # ---- the chip ----
     def now(self) -> float:
@@ -207,29 +184,15 @@ class Bno055Simulator:
         if time.monotonic() < self._garble_until:
             noise = self._rng.integers(0, 256, len(data), dtype=np.uint8).tobytes().replace(b"\n", b"?")
             data = noise[:-1] + b"\n" if data.endswith(b"\n") else noise  # lines stay lines, their content is noise
-        with self._lock:
-            master = self._master
-            if master is None:
-                return
-            try:
-                os.write(master, data)
-            except OSError:
-                pass
+        self._line.write(data)
 
     def _run(self) -> None:
         pending = b""
         next_line = time.monotonic()
         while not self._stop.is_set():
-            master = self._master
-            if master is None:  # unplugged
-                time.sleep(0.01)
+            if not self._line.plugged:
                 pending = b""
-                continue
-            try:
-                ready, _, _ = select.select([master], [], [], 0.005)
-                incoming = os.read(master, 256) if ready else b""
-            except OSError:  # closed under us by disappear()
-                continue
+            incoming = self._line.read(0.005)
             if time.monotonic() < self._stall_until:
                 continue  # a stalled chip drops what it hears
             if self.protocol == "text":

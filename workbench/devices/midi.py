@@ -4,7 +4,13 @@ A `MidiMapping` binds controller CCs to instrument parameters, each with its ran
 to excitation kinds. In learn mode the next CC that moves binds to the parameter being learned. A
 mapping is saved and loaded as JSON. Messages are mido `Message` objects (or anything with ``type``,
 ``channel``, ``control``/``note`` and ``value``/``velocity``), so mappings work and are tested without
-a port; `open_input` connects a real port and says clearly what is missing when it cannot.
+a port.
+
+`MidiInput` plays a mapping from a controller on its own thread and outlives the controller: when it
+is unplugged the status says ``disconnected`` and the input waits for it to come back, keeping every
+parameter where it was. It reads a MIDI port (mido with python-rtmidi) or raw MIDI bytes on a serial
+line (``serial:/dev/ttyACM0`` or ``serial:/dev/ttyUSB0@31250``: DIY controllers that speak MIDI over a
+USB serial chip).
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import threading
+import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -19,7 +26,7 @@ from ..core.errors import WorkbenchError
 from ..core.excitation import KINDS
 from ..core.instrument import PARAMETERS
 
-__all__ = ["MidiError", "PARAMETERS", "Binding", "MidiMapping", "open_input"]
+__all__ = ["MidiError", "PARAMETERS", "Binding", "MidiMapping", "MidiInput"]
 
 
 class MidiError(WorkbenchError):
@@ -109,18 +116,114 @@ class MidiMapping:
             raise MidiError(f"{path}: not a MIDI mapping file ({exc})") from None
 
 
-def open_input(name: str | None, mapping: MidiMapping, instrument):
-    """Open a MIDI input port (the first one when ``name`` is None) that applies ``mapping``."""
+def _mido():
     try:
         import mido
     except ImportError:
         raise MidiError("MIDI needs the [midi] extra: pip install 'puppeteering-workbench[midi]'") from None
+    return mido
+
+
+def input_names() -> list[str]:
+    """The MIDI input ports of this computer (empty when it has no MIDI system)."""
     try:
-        names = mido.get_input_names()
-    except Exception as exc:  # no backend (python-rtmidi) or no MIDI system
+        return _mido().get_input_names()
+    except MidiError:
+        raise
+    except Exception as exc:  # no backend (python-rtmidi) or no MIDI system (no ALSA sequencer)
         raise MidiError(f"no MIDI backend available ({exc}); install python-rtmidi") from None
-    if not names:
-        raise MidiError("no MIDI input ports found; connect a controller")
-    if name is not None and name not in names:
-        raise MidiError(f"no MIDI input port {name!r}; ports: {', '.join(names)}")
-    return mido.open_input(name or names[0], callback=lambda message: mapping.handle(message, instrument))
+
+
+class MidiInput:
+    """A controller on ``port`` plays ``mapping`` on ``instrument``, in the background, replug after replug.
+
+    ``port``: a MIDI input port's name (None: the first there is) or ``serial:PATH[@BAUD]`` (raw MIDI bytes,
+    115200 baud unless given). ``status``: ``connecting``, ``connected``, ``disconnected`` (gone or not
+    there yet: it tries again every ``retry`` seconds), ``stopped``; ``detail`` says the last problem.
+    """
+
+    def __init__(self, mapping: MidiMapping, instrument, port: str | None = None, retry: float = 0.5):
+        self.mapping, self.instrument, self.port, self.retry = mapping, instrument, port, retry
+        self.serial_path, self.baud = None, 115200
+        if port is not None and port.startswith("serial:"):
+            path, _, baud = port[len("serial:"):].partition("@")
+            if not path or (baud and not baud.isdigit()):
+                raise MidiError(f"a serial MIDI port is serial:PATH or serial:PATH@BAUD, got {port!r}")
+            self.serial_path, self.baud = path, int(baud or self.baud)
+        self.status, self.detail, self.connected_to = "stopped", "", None
+        self.messages = self.reconnects = 0
+        self.last_parameter: str | None = None
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> "MidiInput":
+        _mido()  # a missing mido is said at once, not on the thread
+        if self._thread is None or not self._thread.is_alive():
+            self._stop.clear()
+            self._thread = threading.Thread(target=self._run, name="workbench-midi", daemon=True)
+            self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        self._thread = None
+        self.status = "stopped"
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
+
+    def _apply(self, message) -> None:
+        self.messages += 1
+        try:
+            changed = self.mapping.handle(message, self.instrument)
+        except Exception as exc:  # a message the instrument refuses must not end the input
+            self.detail = f"{message}: {exc}"
+            return
+        if changed is not None:
+            self.last_parameter = changed
+
+    def _run(self) -> None:
+        first = True
+        while not self._stop.is_set():
+            self.status = "connecting" if first else "disconnected"
+            try:
+                (self._serve_serial if self.serial_path else self._serve_port)(first)
+            except Exception as exc:  # the controller went away (or never came): never the end
+                self.detail = str(exc) or type(exc).__name__
+            first = False
+            self.status, self.connected_to = "disconnected", None
+            self._stop.wait(self.retry)
+
+    def _connected(self, name: str, first: bool) -> None:
+        if not first:
+            self.reconnects += 1
+        self.status, self.connected_to, self.detail = "connected", name, ""
+
+    def _serve_serial(self, first: bool) -> None:
+        import serial  # the [sensor] extra's pyserial
+
+        parser = _mido().Parser()
+        with serial.Serial(self.serial_path, self.baud, timeout=0.05) as line:
+            self._connected(self.serial_path, first)
+            while not self._stop.is_set():
+                parser.feed(line.read(256))  # bytes that are no MIDI are skipped by the parser
+                for message in parser:
+                    self._apply(message)
+
+    def _serve_port(self, first: bool) -> None:
+        """A mido port (its messages arrive on the backend's thread); rtmidi says nothing when its device
+        goes, so the port list is watched."""
+        mido, names = _mido(), input_names()
+        name = self.port if self.port is not None else (names[0] if names else None)
+        if name is None or name not in names:
+            raise MidiError(f"no MIDI input port {name!r}; ports: {', '.join(names) or 'none'}" if name else "no MIDI input ports")
+        with mido.open_input(name, callback=self._apply):
+            self._connected(name, first)
+            while not self._stop.wait(self.retry):
+                if name not in input_names():
+                    raise MidiError(f"MIDI port {name!r} went away")
