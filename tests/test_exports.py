@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import workbench as wb
+from workbench.devices.pty_port import PtyPort
 
 pytest.importorskip("pythonosc")
 from pythonosc import osc_packet  # noqa: E402
@@ -93,14 +94,17 @@ def test_perform_plays_the_performance_out_over_osc_in_real_time(tmp_path):
     assert time.monotonic() - began > 1.6  # paced at 50 frames a second
 
 
-def test_serve_runs_live_with_osc_in_and_out():
+def test_serve_runs_live_with_osc_in_and_out_and_a_midi_controller():
+    controller = PtyPort("ttyMIDI")
+    controller.plug()
     listener = udp_listener()
     host, port = listener.getsockname()
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         control_port = s.getsockname()[1]
     proc = subprocess.Popen([sys.executable, "-m", "workbench.cli", "serve", "--seconds", "10", "--no-sound",
-                             "--osc-listen", f"127.0.0.1:{control_port}", "--osc-send", f"{host}:{port}"],
+                             "--osc-listen", f"127.0.0.1:{control_port}", "--osc-send", f"{host}:{port}",
+                             "--midi", f"serial:{controller.path}"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 60
@@ -115,7 +119,11 @@ def test_serve_runs_live_with_osc_in_and_out():
         announced = [json.loads(p[0]) for a, p in got if a == "/workbench/controls"]
         assert announced and announced[-1]["reaches"][0]["target"] == [10.0, 20.0, 30.0]
         assert [a for a, _ in got].count("/mocap/0/joint/pos_world") > 40  # still dancing after the garbage
+        for value in (0, 64, 127):  # the master fader (CC 6 in the default mapping)
+            controller.write(bytes([0xB0, 6, value]))
     finally:
         out, err = proc.communicate(timeout=30)
+        controller.remove()
     assert proc.returncode == 0, err
-    assert "serving: OSC in on 127.0.0.1" in out and "refused 1" in out.splitlines()[-1]
+    last = out.splitlines()[-1]
+    assert "serving: OSC in on 127.0.0.1" in out and "refused 1" in last and "MIDI connected, 3 messages" in last, out

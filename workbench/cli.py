@@ -235,6 +235,11 @@ def _serve(args) -> int:
         from .devices.sensor import Sensor, SensorDriver
 
         driver = SensorDriver(Sensor(args.sensor).start(), engine, mapping=SensorMapping(instrument.bank.config))
+    midi = None
+    if args.midi:
+        from .devices.midi import MidiInput, MidiMapping
+
+        midi = MidiInput(MidiMapping.load(args.midi_map) if args.midi_map else MidiMapping.faders(), instrument, args.midi).start()
     bridge = OscBridge(engine, instrument, sensor_driver=driver, send=_host_port(args.osc_send, "--osc-send"),
                        listen=_host_port(args.osc_listen, "--osc-listen")).start()
     from .devices.audio import AudioError, LiveSound
@@ -260,9 +265,10 @@ def _serve(args) -> int:
     try:
         while args.seconds is None or time.monotonic() - began < args.seconds:
             time.sleep(min(5.0, args.seconds or 5.0))
+            midi_status = f"  MIDI {midi.status}, {midi.messages} messages" if midi is not None else ""
             print(f"{time.monotonic() - began:7.1f} s  frames {engine.steps * engine.hop}  OSC sent {bridge.sent} "
-                  f"received {bridge.received} applied {bridge.applied} refused {bridge.rejected + bridge.unknown + bridge.malformed}",
-                  flush=True)
+                  f"received {bridge.received} applied {bridge.applied} refused {bridge.rejected + bridge.unknown + bridge.malformed}"
+                  f"{midi_status}", flush=True)
     except KeyboardInterrupt:
         pass
     finally:
@@ -272,6 +278,8 @@ def _serve(args) -> int:
         if driver is not None:
             driver.stop()
             driver.sensor.stop()
+        if midi is not None:
+            midi.stop()
         sound.stop()
         bridge.stop()
     return 0
@@ -369,6 +377,10 @@ def build_parser() -> argparse.ArgumentParser:
     sv.add_argument("--seconds", type=float, default=None, help="stop after this long (default: until Ctrl-C)")
     sv.add_argument("--no-sound", action="store_true", help="do not open the sound card")
     sv.add_argument("--sensor", metavar="PORT", help="read a BNO055 on this serial port; OSC /workbench/sensor/drive switches it on")
+    sv.add_argument("--midi", metavar="PORT", help="play the instrument from a MIDI controller: a port name, or serial:PATH[@BAUD] "
+                    "for raw MIDI on a serial line; unplugging it is survived")
+    sv.add_argument("--midi-map", metavar="FILE", help="a MIDI mapping (JSON, MidiMapping.save); default: the instrument's "
+                    "parameters on CC 1-10")
     sv.add_argument("--record", metavar="DIR", help="record motion.bvh, audio.wav and session.json into DIR as it goes")
     sv.set_defaults(run=_serve)
 

@@ -78,6 +78,12 @@ class MidiMapping:
         self.learning: str | None = None
         self._lock = threading.Lock()
 
+    @classmethod
+    def faders(cls, first_cc: int = 1) -> "MidiMapping":
+        """Every instrument parameter on its own CC, in `PARAMETERS` order from ``first_cc``: a mapping
+        that works with any controller before one is learned."""
+        return cls([Binding(name, first_cc + k) for k, name in enumerate(PARAMETERS)])
+
     def learn(self, parameter: str) -> None:
         """Bind ``parameter`` to whichever CC moves next."""
         Binding(parameter, 0)  # validates the name
