@@ -110,11 +110,11 @@ def test_a_controller_that_is_not_there_is_waited_for_and_said(instrument, tmp_p
     missing = tmp_path / "ttyACM9"
     midi = MidiInput(MidiMapping(), instrument, f"serial:{missing}", retry=0.05).start()
     try:
-        assert wait_for(lambda: midi.status == "disconnected" and "ttyACM9" in midi.detail), (midi.status, midi.detail)
+        assert wait_for(lambda: midi.status == "connecting" and "ttyACM9" in midi.detail), (midi.status, midi.detail)
     finally:
         midi.stop()
     named = MidiInput(MidiMapping(), instrument, "Launch Control XL", retry=0.05).start()  # no MIDI system here, or no such port
     try:
-        assert wait_for(lambda: named.status == "disconnected" and ("Launch Control XL" in named.detail or "backend" in named.detail))
+        assert wait_for(lambda: named.status == "connecting" and ("Launch Control XL" in named.detail or "backend" in named.detail))
     finally:
         named.stop()

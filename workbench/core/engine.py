@@ -96,8 +96,10 @@ class Engine:
         self.steps = 0
         self.max_step_ms = 0.0
         self.late_frames = 0  # live frames that left more than one 20 ms slot after their time
-        self._live: threading.Thread | None = None
+        self._live: list[threading.Thread] = []
         self._stop = threading.Event()
+        self._ready: deque = deque()  # live frames computed, not yet sent: (index, rotations, positions)
+        self._fed = threading.Condition()
         self._listeners: list = []
         self._watchers: list = []
         self._step_listeners: list = []
@@ -344,7 +346,7 @@ class Engine:
         """Run as fast as possible and return the next ``n_frames`` frames of the stream together."""
         return Frames.join([self.step() for _ in range(-(-n_frames // self.hop))], n_frames)
 
-    # ---- live: a 50 fps clock on a thread ----
+    # ---- live: a 50 fps clock, fed by a stepper thread ----
     def add_listener(self, callback) -> None:
         """Call ``callback(index, rotations (J, 4), positions (P, 3))`` for every frame, live, at 50 fps."""
         self._listeners.append(callback)
@@ -363,42 +365,67 @@ class Engine:
 
     @property
     def running(self) -> bool:
-        return self._live is not None and self._live.is_alive()
+        return bool(self._live) and all(t.is_alive() for t in self._live)
 
     def start(self) -> None:
-        """Start the live clock (one frame every 20 ms); returns at once.
+        """Start the live clock (one frame every 20 ms) and the stepper that keeps it fed; returns at once.
 
-        Everything loaded so far (the model, torch, the notebook's objects) is moved out of the garbage
-        collector's sight (`gc.freeze`): a full collection over it takes about 0.2 s, long enough to
-        make frames late and sound stutter, and none of it is garbage anyway.
+        The stepper computes the next step while the last frame of the current one is still to go, on a
+        thread of its own, so a slow step (the machine busy elsewhere) has three frame slots before a frame
+        leaves late, and the listeners never wait for the model. Everything loaded so far (the model,
+        torch, the notebook's objects) is moved out of the garbage collector's sight (`gc.freeze`): a full
+        collection over it takes about 0.2 s, long enough to make frames late and sound stutter, and none
+        of it is garbage anyway.
         """
         if self.running:
             return
+        self.stop()
         gc.collect()
         gc.freeze()
         self._stop.clear()
-        self._live = threading.Thread(target=self._run_live, name="workbench-engine", daemon=True)
-        self._live.start()
+        self._ready.clear()
+        self._live = [threading.Thread(target=self._run_stepper, name="workbench-stepper", daemon=True),
+                      threading.Thread(target=self._run_live, name="workbench-engine", daemon=True)]
+        for thread in self._live:
+            thread.start()
 
     def stop(self) -> None:
-        """Stop the live clock and wait for its thread."""
+        """Stop the live clock and the stepper and wait for their threads."""
         self._stop.set()
-        if self._live is not None:
-            self._live.join(timeout=2.0)
-        self._live = None
+        with self._fed:
+            self._fed.notify_all()
+        for thread in self._live:
+            thread.join(timeout=2.0)
+        self._live = []
 
     @staticmethod
     def _frames_of(frames: Frames):
         return ((frames.first + k, frames.rotations[k], frames.positions[k]) for k in range(len(frames)))
 
+    def _run_stepper(self) -> None:
+        """Keep the clock's queue fed: the next step as soon as no more than one frame is left in it."""
+        while not self._stop.is_set():
+            with self._fed:
+                while len(self._ready) > 1 and not self._stop.is_set():
+                    self._fed.wait()
+            if self._stop.is_set():
+                return
+            frames = self.step()
+            with self._fed:
+                self._ready.extend(self._frames_of(frames))
+                self._fed.notify_all()
+
     def _run_live(self) -> None:
         period = 1.0 / FPS
-        pending: deque = deque()
         deadline = time.perf_counter()
         while not self._stop.is_set():
-            if not pending:
-                pending.extend(self._frames_of(self.step()))
-            index, rot, pos = pending.popleft()
+            with self._fed:
+                while not self._ready and not self._stop.is_set():
+                    self._fed.wait()
+                if self._stop.is_set():
+                    return
+                index, rot, pos = self._ready.popleft()
+                self._fed.notify_all()
             if time.perf_counter() - deadline > period:  # this frame missed its 20 ms slot
                 self.late_frames += 1
             for callback in list(self._listeners):
@@ -406,8 +433,6 @@ class Engine:
                     callback(index, rot, pos)
                 except Exception as exc:  # a broken view must not stop the dancer
                     self.last_listener_error = exc
-            if not pending:  # the next step now, in this frame's spare time, so that the next frame leaves on time
-                pending.extend(self._frames_of(self.step()))
             deadline += period
             late = time.perf_counter() - deadline
             if late > self.CATCH_UP_S:  # fell far behind (a long stall): start the clock again from now

@@ -144,8 +144,9 @@ class MidiInput:
     """A controller on ``port`` plays ``mapping`` on ``instrument``, in the background, replug after replug.
 
     ``port``: a MIDI input port's name (None: the first there is) or ``serial:PATH[@BAUD]`` (raw MIDI bytes,
-    115200 baud unless given). ``status``: ``connecting``, ``connected``, ``disconnected`` (gone or not
-    there yet: it tries again every ``retry`` seconds), ``stopped``; ``detail`` says the last problem.
+    115200 baud unless given). ``status``: ``connecting`` (not found yet), ``connected``, ``disconnected``
+    (it went away), ``stopped``; while not connected it tries again every ``retry`` seconds; ``detail``
+    says the last problem.
     """
 
     def __init__(self, mapping: MidiMapping, instrument, port: str | None = None, retry: float = 0.5):
@@ -159,6 +160,7 @@ class MidiInput:
         self.status, self.detail, self.connected_to = "stopped", "", None
         self.messages = self.reconnects = 0
         self.last_parameter: str | None = None
+        self._was_connected = False
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -194,34 +196,34 @@ class MidiInput:
             self.last_parameter = changed
 
     def _run(self) -> None:
-        first = True
+        self.status = "connecting"
         while not self._stop.is_set():
-            self.status = "connecting" if first else "disconnected"
             try:
-                (self._serve_serial if self.serial_path else self._serve_port)(first)
-            except Exception as exc:  # the controller went away (or never came): never the end
+                self._serve_serial() if self.serial_path else self._serve_port()
+            except Exception as exc:  # the controller went away (or has not come yet): never the end
                 self.detail = str(exc) or type(exc).__name__
-            first = False
-            self.status, self.connected_to = "disconnected", None
+            if self.status == "connected":
+                self.status, self.connected_to = "disconnected", None
             self._stop.wait(self.retry)
 
-    def _connected(self, name: str, first: bool) -> None:
-        if not first:
+    def _connected(self, name: str) -> None:
+        if self._was_connected:
             self.reconnects += 1
+        self._was_connected = True
         self.status, self.connected_to, self.detail = "connected", name, ""
 
-    def _serve_serial(self, first: bool) -> None:
+    def _serve_serial(self) -> None:
         import serial  # the [sensor] extra's pyserial
 
         parser = _mido().Parser()
         with serial.Serial(self.serial_path, self.baud, timeout=0.05) as line:
-            self._connected(self.serial_path, first)
+            self._connected(self.serial_path)
             while not self._stop.is_set():
                 parser.feed(line.read(256))  # bytes that are no MIDI are skipped by the parser
                 for message in parser:
                     self._apply(message)
 
-    def _serve_port(self, first: bool) -> None:
+    def _serve_port(self) -> None:
         """A mido port (its messages arrive on the backend's thread); rtmidi says nothing when its device
         goes, so the port list is watched."""
         mido, names = _mido(), input_names()
@@ -229,7 +231,7 @@ class MidiInput:
         if name is None or name not in names:
             raise MidiError(f"no MIDI input port {name!r}; ports: {', '.join(names) or 'none'}" if name else "no MIDI input ports")
         with mido.open_input(name, callback=self._apply):
-            self._connected(name, first)
+            self._connected(name)
             while not self._stop.wait(self.retry):
                 if name not in input_names():
                     raise MidiError(f"MIDI port {name!r} went away")

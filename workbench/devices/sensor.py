@@ -113,20 +113,22 @@ class Sensor:
     # ---- the thread ----
     def _run(self) -> None:
         serial = _serial()
-        first = True
+        self._set("connecting")
+        lost = False  # a connection that gave readings has gone: the next open is a reconnect
         while not self._stop.is_set():
-            self._set("connecting" if first else "disconnected", self.detail)
+            readings = self.readings
             try:
                 with serial.Serial(self.port, self.baud, timeout=0.05, write_timeout=0.5) as line:
-                    if not first:
+                    if lost:
                         self.reconnects += 1
-                    first = False
+                        lost = False
                     self._last_good = time.monotonic()
                     self._serve(line)
             except Exception as exc:  # SerialException, OSError, termios.error (a pty that vanished): never the end
                 self._set("disconnected", str(exc) or type(exc).__name__)
+            lost = lost or self.readings > readings
             if not self._stop.is_set():
-                self._stop.wait(0.25)  # then try again: the device may come back
+                self._stop.wait(0.25)  # then try again (a start-up that found no chip, or a device that may come back)
 
     def _serve(self, line) -> None:
         """Read from an open port until it fails (raises) or the sensor is stopped."""
