@@ -165,7 +165,12 @@ class MidiInput:
         self._thread: threading.Thread | None = None
 
     def start(self) -> "MidiInput":
-        _mido()  # a missing mido is said at once, not on the thread
+        _mido()  # a missing library is said at once, not on the thread
+        if self.serial_path:
+            try:
+                import serial  # noqa: F401
+            except ImportError:
+                raise MidiError("MIDI on a serial line needs pyserial: pip install 'puppeteering-workbench[midi]'") from None
         if self._thread is None or not self._thread.is_alive():
             self._stop.clear()
             self._thread = threading.Thread(target=self._run, name="workbench-midi", daemon=True)
@@ -213,7 +218,7 @@ class MidiInput:
         self.status, self.connected_to, self.detail = "connected", name, ""
 
     def _serve_serial(self) -> None:
-        import serial  # the [sensor] extra's pyserial
+        import serial
 
         parser = _mido().Parser()
         with serial.Serial(self.serial_path, self.baud, timeout=0.05) as line:
