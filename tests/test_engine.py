@@ -145,6 +145,31 @@ def test_index_cache_is_reused_and_invalidated_by_model_or_recording(model, danc
     assert len(first) == dance_b.n_frames - 7
 
 
+def test_first_reaches_from_several_threads_build_the_index_once(model, dance_b, tmp_path):
+    """Widgets, OSC and the sensor may all ask first; two engines may write the same cache file at once."""
+    engines = [wb.Engine(model, dance_b), wb.Engine(model, dance_b)]
+    start, errors, built = threading.Barrier(6), [], []
+
+    def reach(engine):
+        start.wait()
+        try:
+            engine.set_reach("left_hand", (0.0, 50.0, 0.0))
+            built.append((engine, engine.index_for("left_hand")))
+        except Exception as exc:
+            errors.append(exc)
+
+    threads = [threading.Thread(target=reach, args=(engines[k % 2],)) for k in range(6)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert errors == []
+    for engine in engines:
+        assert len({id(index) for e, index in built if e is engine}) == 1
+    folder = tmp_path / "cache" / "index"
+    assert [p.name for p in folder.iterdir()] == [built[0][1].path.name], "one cache file, no leftovers"
+
+
 def test_playhead_range_increment_and_loop(model, dance_b):
     engine = wb.Engine(model, dance_b)
     engine.set_playhead(start=10, stop=40, increment=4, loop=True)

@@ -86,6 +86,7 @@ class Engine:
         self._lock = threading.Lock()
         self._controls = Controls(Playhead(0, motion.n_frames, hop, True))
         self._indices: dict[int, LatentIndex] = {}
+        self._index_lock = threading.Lock()
         self._blender = StreamBlender(self.seq_len, hop)
         self._position = 0
         self._emitted = 0
@@ -153,12 +154,13 @@ class Engine:
         """Play another recording (clip) of the model's skeleton; the playhead spans it whole and the
         stream blends on without a break. Position control is kept and its index rebuilt for the clip."""
         self._check_motion(motion)
-        indices = {point: LatentIndex(self.model, motion, index.joint, cache=self.cache) for point, index in self._indices.items()}
-        with self._lock:
-            self.motion, self._indices = motion, indices
-            p = self._controls.playhead
-            self._controls = controls = replace(self._controls, playhead=Playhead(0, motion.n_frames, p.increment if abs(p.increment) <= motion.n_frames else self.hop, p.loop))
-            self._position = 0
+        with self._index_lock:
+            indices = {point: LatentIndex(self.model, motion, index.joint, cache=self.cache) for point, index in self._indices.items()}
+            with self._lock:
+                self.motion, self._indices = motion, indices
+                p = self._controls.playhead
+                self._controls = controls = replace(self._controls, playhead=Playhead(0, motion.n_frames, p.increment if abs(p.increment) <= motion.n_frames else self.hop, p.loop))
+                self._position = 0
         self._tell_watchers(controls)
 
     def _check_motion(self, motion: Motion) -> None:
@@ -197,9 +199,10 @@ class Engine:
     def index_for(self, joint: str) -> LatentIndex:
         """The KD-tree index for ``joint`` on this recording (built once, cached on disk)."""
         point = self._joint(joint)
-        if point not in self._indices:
-            self._indices[point] = LatentIndex(self.model, self.motion, joint, cache=self.cache)
-        return self._indices[point]
+        with self._index_lock:  # several threads asking at once (widgets, OSC, the sensor): built once
+            if point not in self._indices:
+                self._indices[point] = LatentIndex(self.model, self.motion, joint, cache=self.cache)
+            return self._indices[point]
 
     def set_reach(self, joint: str, target, png: int = 20, sca: float = 1.0) -> None:
         """Pull ``joint`` toward ``target`` (x, y, z) cm relative to the root; DESIGN.md §5.

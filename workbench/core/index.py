@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -75,8 +76,9 @@ class LatentIndex:
             self.positions = window_positions(motion.positions()[:, self.point], seq_len)
             if cache:
                 self.path.parent.mkdir(parents=True, exist_ok=True)
-                partial = self.path.with_suffix(f".{os.getpid()}.tmp.npz")
-                np.savez(partial, encodings=self.encodings, positions=self.positions)
+                fd, partial = tempfile.mkstemp(dir=self.path.parent, suffix=".tmp.npz")  # one per writer: threads, processes
+                with os.fdopen(fd, "wb") as f:
+                    np.savez(f, encodings=self.encodings, positions=self.positions)
                 os.replace(partial, self.path)
         self.tree = cKDTree(self.positions)
 
