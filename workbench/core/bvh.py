@@ -9,7 +9,6 @@ centimetres; the file's unit is given or guessed from the rest-pose height.
 from __future__ import annotations
 
 import io
-
 import re
 from pathlib import Path
 

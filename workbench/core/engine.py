@@ -289,13 +289,14 @@ class Engine:
         x = torch.from_numpy(window).float()[None]
         o = c.orientation
         if o is not None:
-            x[:, :, o.joint] = torch.from_numpy(o.quat).float()
+            q = torch.from_numpy(o.quat).float()
+            x[:, :, o.joint] = q
         for i in range(c.enc):
             z = self._net.encode(x)
             if i < c.enc - 1:
                 x = self._net.decode(z)
                 if o is not None and i < c.int:
-                    x[:, :, o.joint] = torch.from_numpy(o.quat).float()
+                    x[:, :, o.joint] = q
         return z[0].double()
 
     @staticmethod

@@ -11,11 +11,11 @@ back (``port`` is a symlink that stays the same across its returns, like a udev 
 
 from __future__ import annotations
 
-import threading
 import time
 
 import numpy as np
 
+from .background import Background
 from .pty_port import PtyPort
 from .bno055 import CHIP_ID, MODES, OFFSETS_LENGTH, QUAT_SCALE, REGISTERS, euler_to_quat, quat_to_heading_roll_pitch
 
@@ -44,12 +44,14 @@ def replay(readings):
     return orientation
 
 
-class Bno055Simulator:
+class Bno055Simulator(Background):
     """A simulated sensor on a pty; ``port`` is the path to give the client.
 
     ``orientation``: a function of seconds since start → quaternion (w, x, y, z), or a list of
     ``(t, quat)`` to replay; default `sweep()`. ``text_rate``: lines per second in text mode.
     """
+
+    thread_name = "bno055-sim"
 
     def __init__(self, orientation=None, protocol: str = "uart", text_format: str = "xyz", baud: int = 115200,
                  text_rate: float = 100.0, calibration_seconds: float = 2.0, seed: int = 0):
@@ -69,31 +71,17 @@ class Bno055Simulator:
         self._overruns = 0  # EE 07 answers still to give
         self._stall_until = 0.0
         self._garble_until = 0.0
-        self._stop = threading.Event()
-        self._thread = None
+        super().__init__()
         self.requests = 0
         self._started = time.monotonic()
 
     # ---- life cycle ----
-    def start(self) -> "Bno055Simulator":
+    def _starting(self) -> None:
         self._started = time.monotonic()
         self._line.plug()
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._run, name="bno055-sim", daemon=True)
-        self._thread.start()
-        return self
 
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
+    def _stopped(self) -> None:
         self._line.unplug()
-
-    def __enter__(self):
-        return self.start()
-
-    def __exit__(self, *exc):
-        self.stop()
 
     # ---- faults ----
     def overrun(self, count: int) -> None:

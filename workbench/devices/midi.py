@@ -18,13 +18,13 @@ from __future__ import annotations
 import json
 import math
 import threading
-import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from ..core.errors import WorkbenchError
 from ..core.excitation import KINDS
 from ..core.instrument import PARAMETERS
+from .background import Background
 
 __all__ = ["MidiError", "PARAMETERS", "Binding", "MidiMapping", "MidiInput"]
 
@@ -140,7 +140,7 @@ def input_names() -> list[str]:
         raise MidiError(f"no MIDI backend available ({exc}); install python-rtmidi") from None
 
 
-class MidiInput:
+class MidiInput(Background):
     """A controller on ``port`` plays ``mapping`` on ``instrument``, in the background, replug after replug.
 
     ``port``: a MIDI input port's name (None: the first there is) or ``serial:PATH[@BAUD]`` (raw MIDI bytes,
@@ -148,6 +148,8 @@ class MidiInput:
     (it went away), ``stopped``; while not connected it tries again every ``retry`` seconds; ``detail``
     says the last problem.
     """
+
+    thread_name = "workbench-midi"
 
     def __init__(self, mapping: MidiMapping, instrument, port: str | None = None, retry: float = 0.5):
         self.mapping, self.instrument, self.port, self.retry = mapping, instrument, port, retry
@@ -161,34 +163,18 @@ class MidiInput:
         self.messages = self.reconnects = 0
         self.last_parameter: str | None = None
         self._was_connected = False
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        super().__init__()
 
-    def start(self) -> "MidiInput":
-        _mido()  # a missing library is said at once, not on the thread
+    def _starting(self) -> None:
+        _mido()
         if self.serial_path:
             try:
                 import serial  # noqa: F401
             except ImportError:
                 raise MidiError("MIDI on a serial line needs pyserial: pip install 'puppeteering-workbench[midi]'") from None
-        if self._thread is None or not self._thread.is_alive():
-            self._stop.clear()
-            self._thread = threading.Thread(target=self._run, name="workbench-midi", daemon=True)
-            self._thread.start()
-        return self
 
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-        self._thread = None
+    def _stopped(self) -> None:
         self.status = "stopped"
-
-    def __enter__(self):
-        return self.start()
-
-    def __exit__(self, *exc):
-        self.stop()
 
     def _apply(self, message) -> None:
         self.messages += 1

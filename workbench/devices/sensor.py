@@ -17,6 +17,7 @@ import threading
 import time
 
 from ..core.sensor_mapping import Aim, SensorMapping
+from .background import Background
 from .bno055 import Bno055Uart, Reading, SensorError, parse_text_line
 
 __all__ = ["Sensor", "SensorDriver", "list_ports"]
@@ -39,12 +40,14 @@ def list_ports() -> list[str]:
     return [p.device for p in lp.comports()]
 
 
-class Sensor:
+class Sensor(Background):
     """Reads a BNO055 (or a sketch printing its orientation) on ``port`` in the background.
 
     ``protocol``: ``"uart"``, ``"text"`` or ``"auto"`` (UART tried first, then text lines).
     ``silence``: seconds without a reading before the status says ``no data``.
     """
+
+    thread_name = "workbench-sensor"
 
     def __init__(self, port: str, protocol: str = "auto", baud: int = 115200, rate: float = 100.0,
                  silence: float = 0.5, offsets: str | None = None):
@@ -58,8 +61,7 @@ class Sensor:
         self.active_protocol: str | None = None
         self.readings = self.retried = self.reconnects = self.bad = 0
         self._listeners: list = []
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        super().__init__()
         self._last_good = 0.0
 
     def add_listener(self, callback) -> None:
@@ -70,26 +72,11 @@ class Sensor:
         if callback in self._listeners:
             self._listeners.remove(callback)
 
-    def start(self) -> "Sensor":
-        _serial()  # a missing pyserial is said at once, not on the thread
-        if self._thread is None or not self._thread.is_alive():
-            self._stop.clear()
-            self._thread = threading.Thread(target=self._run, name="workbench-sensor", daemon=True)
-            self._thread.start()
-        return self
+    def _starting(self) -> None:
+        _serial()
 
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-        self._thread = None
+    def _stopped(self) -> None:
         self.status = "stopped"
-
-    def __enter__(self):
-        return self.start()
-
-    def __exit__(self, *exc):
-        self.stop()
 
     @property
     def fresh(self) -> bool:

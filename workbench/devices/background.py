@@ -1,0 +1,51 @@
+"""The life cycle every device adapter shares: its work in ``_run`` on a thread of its own, until stopped."""
+
+from __future__ import annotations
+
+import threading
+
+__all__ = ["Background"]
+
+
+class Background:
+    """``start`` / ``stop`` / ``with`` around ``_run``, which loops until ``self._stop`` is set.
+
+    ``_starting`` runs on the caller's thread before the thread starts (so a missing library is said at
+    once, not on the thread), ``_stopped`` after it has ended.
+    """
+
+    thread_name = "workbench-device"
+
+    def __init__(self):
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def _run(self) -> None:
+        raise NotImplementedError
+
+    def _starting(self) -> None:
+        pass
+
+    def _stopped(self) -> None:
+        pass
+
+    def start(self):
+        self._starting()
+        if self._thread is None or not self._thread.is_alive():
+            self._stop.clear()
+            self._thread = threading.Thread(target=self._run, name=self.thread_name, daemon=True)
+            self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        self._thread = None
+        self._stopped()
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()
