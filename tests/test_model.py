@@ -6,7 +6,7 @@ import pytest
 import torch
 
 import workbench as wb
-from workbench.core.model import AdversarialAutoencoder, ModelConfig, autoencoder_losses
+from workbench.core.model import AdversarialAutoencoder, ModelConfig, WindowCodec, autoencoder_losses
 from workbench.core.training import split_by_time
 
 
@@ -39,6 +39,28 @@ def test_rotation_loss_treats_q_and_minus_q_alike(dance_a, dance_windows):
         a = autoencoder_losses(net, x, offsets, dance_a.skeleton.parents)[1]
         b = autoencoder_losses(net, flipped, offsets, dance_a.skeleton.parents)[1]
     assert torch.allclose(a["rotation"], b["rotation"]) and torch.allclose(a["position"], b["position"])
+
+
+@pytest.mark.parametrize("net", ["shipped", "two layers"])
+def test_the_window_codec_computes_what_the_network_does(net, dance_windows):
+    if net == "shipped":
+        net = wb.load_model().net
+    else:
+        torch.manual_seed(1)
+        net = AdversarialAutoencoder(ModelConfig(hidden=40, lstm_layers=2, dense=24, latent_dim=12)).eval()
+    x = dance_windows[::7].clone()
+    x[::2, :, 4] *= -1  # signs the encoder must make canonical, as in a decoded window
+    codec = WindowCodec(net)
+    with torch.no_grad():
+        z, q = net.encode(x), net.decode(net.encode(x))
+    ours_z = np.stack([codec.encode(w) for w in x.numpy()])
+    ours_q = np.stack([codec.decode(v) for v in z.numpy()])
+    assert np.abs(ours_z - z.numpy()).max() < 1e-5 and np.abs(ours_q - q.numpy()).max() < 1e-5
+    assert ours_z.dtype == np.float32 and ours_q.dtype == np.float32
+    with pytest.raises(ValueError, match=r"pose sequence must be \(8, 13, 4\), got \(9, 13, 4\)"):
+        codec.encode(np.zeros((9, 13, 4)))
+    with pytest.raises(ValueError, match=r"latent vector must be"):
+        codec.decode(np.zeros(net.config.latent_dim + 1))
 
 
 @pytest.fixture(scope="module")

@@ -16,13 +16,13 @@ from collections import deque
 from dataclasses import dataclass, replace
 
 import numpy as np
-import torch
 
 from .blend import StreamBlender
 from .controls import Controls, ControlError, Orientation, Playhead, Reach, check_number, check_vector, check_whole, orientation_quat
 from .errors import SkeletonError
 from .fk import forward_kinematics
 from .index import LatentIndex, window_positions
+from .model import WindowCodec
 from .model_file import Model, check_motion_fits
 from .motion import FPS, Motion
 
@@ -92,7 +92,7 @@ class Engine:
         self._emitted = 0
         self._walk = np.zeros(model.config.latent_dim)
         self._rng = np.random.default_rng(seed)
-        self._net = model.net.eval()
+        self._codec = WindowCodec(model.net)
         self.step_times_ms: deque[float] = deque(maxlen=10_000)
         self.steps = 0
         self.max_step_ms = 0.0
@@ -281,23 +281,21 @@ class Engine:
         else:
             self._position = min(max(nxt, p.start), last)
 
-    @torch.inference_mode()
-    def _latent(self, c: Controls, window: np.ndarray) -> torch.Tensor:
+    def _latent(self, c: Controls, window: np.ndarray) -> np.ndarray:
         """The encoding of the step's last pass: the held joint is set in the input window, and again in
         the output of each of the first int passes (which is the next pass's input); `_hold` sets it in the
         last pass's output, so that at enc = int the set orientation shows fully (DESIGN.md §4)."""
-        x = torch.from_numpy(window).float()[None]
+        x = window.astype(np.float32)
         o = c.orientation
         if o is not None:
-            q = torch.from_numpy(o.quat).float()
-            x[:, :, o.joint] = q
+            x[:, o.joint] = o.quat
         for i in range(c.enc):
-            z = self._net.encode(x)
+            z = self._codec.encode(x)
             if i < c.enc - 1:
-                x = self._net.decode(z)
+                x = self._codec.decode(z)
                 if o is not None and i < c.int:
-                    x[:, :, o.joint] = q
-        return z[0].double()
+                    x[:, o.joint] = o.quat
+        return z.astype(np.float64)
 
     @staticmethod
     def _hold(c: Controls, sequence: np.ndarray) -> np.ndarray:
@@ -313,7 +311,7 @@ class Engine:
             c, motion, indices = self._controls, self.motion, self._indices
         start = self._window_start(c.playhead)
         window = motion.rotations[start : start + self.seq_len]
-        z = self._latent(c, window).numpy()
+        z = self._latent(c, window)
         if c.reaches:
             here = forward_kinematics(window, motion.skeleton.offsets, motion.skeleton.parents)
             for r in c.reaches:
@@ -327,8 +325,7 @@ class Engine:
         else:
             self._walk *= self.WALK_DECAY
         z = z + self._walk
-        with torch.inference_mode():
-            sequence = self._net.decode(torch.from_numpy(z).float()[None])[0].double().numpy()
+        sequence = self._codec.decode(z).astype(np.float64)
         rotations = self._blender.push(self._hold(c, sequence))
         positions = forward_kinematics(rotations, motion.skeleton.offsets, motion.skeleton.parents)
         self._advance(c.playhead, start)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -108,6 +109,85 @@ class AdversarialAutoencoder(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """Autoencode pose sequences: ``decode(encode(x))``."""
         return self.decode(self.encode(x))
+
+
+class WindowCodec:
+    """The autoencoder's encode and decode for one window at a time, in NumPy: the engine's path.
+
+    The same arithmetic as `AdversarialAutoencoder.encode` / ``decode`` (float32, agreeing to about 1e-6),
+    but a batch of one through torch spends most of its time calling operators: at orientation control's
+    ten passes per step NumPy takes half the time (benchmarks/engine_speed.py). The weights are copied
+    when the codec is made. Each LSTM gate's sigmoid is computed as ½ + ½ tanh(x / 2), so one tanh over
+    all four gates does per time step what four functions did.
+    """
+
+    def __init__(self, net: AdversarialAutoencoder):
+        c = self.config = net.config
+
+        def array(t):
+            return t.detach().cpu().numpy().astype(np.float32)
+
+        def linear(layer):
+            return np.ascontiguousarray(array(layer.weight).T), array(layer.bias)
+
+        def lstm(module):
+            half = np.full(4 * c.hidden, 0.5, np.float32)  # PyTorch's gate order: input, forget, cell, output
+            half[2 * c.hidden : 3 * c.hidden] = 1.0
+            layers = []
+            for k in range(module.num_layers):
+                w_in, w_h = (array(getattr(module, f"weight_{n}_l{k}")) * half[:, None] for n in ("ih", "hh"))
+                bias = (array(getattr(module, f"bias_ih_l{k}")) + array(getattr(module, f"bias_hh_l{k}"))) * half
+                layers.append((np.ascontiguousarray(w_in.T), np.ascontiguousarray(w_h.T), bias))
+            return layers
+
+        self._encoder_lstm, self._decoder_lstm = lstm(net.encoder_lstm), lstm(net.decoder_lstm)
+        self._encoder_dense = linear(net.encoder_dense[0]), linear(net.encoder_dense[2])
+        self._decoder_dense, self._decoder_out = linear(net.decoder_dense[0]), linear(net.decoder_out)
+
+    def _lstm(self, layers, x: np.ndarray) -> np.ndarray:
+        """Outputs ``(L, H)`` of the stacked LSTM over ``x (L, I)`` from zero state."""
+        n = self.config.hidden
+        for w_in, w_h, bias in layers:
+            gates_in = x @ w_in + bias
+            h, cell, gates = np.zeros(n, np.float32), np.zeros(n, np.float32), np.empty(4 * n, np.float32)
+            x = np.empty((len(gates_in), n), np.float32)
+            for t, g_in in enumerate(gates_in):
+                np.dot(h, w_h, out=gates)
+                gates += g_in
+                np.tanh(gates, out=gates)
+                gates[: 2 * n] += 1  # input, forget: 2 sigmoid
+                gates[3 * n :] += 1  # output: 2 sigmoid
+                cell *= gates[n : 2 * n]
+                cell += gates[:n] * gates[2 * n : 3 * n]
+                cell *= 0.5
+                h = np.tanh(cell)
+                h *= gates[3 * n :]
+                h *= 0.5
+                x[t] = h
+        return x
+
+    def encode(self, window: np.ndarray) -> np.ndarray:
+        """The latent vector ``(D,)`` of one pose sequence ``(L, J, 4)``."""
+        c = self.config
+        x = np.asarray(window, dtype=np.float32)
+        if x.shape != (c.seq_len, c.n_joints, 4):
+            raise ValueError(f"a pose sequence must be ({c.seq_len}, {c.n_joints}, 4), got {x.shape}")
+        dots = np.concatenate((x[:1, :, :1], (x[1:] * x[:-1]).sum(-1, keepdims=True)))
+        x = x * np.where(dots < 0, np.float32(-1), np.float32(1)).cumprod(0)  # canonical_signs
+        h = self._lstm(self._encoder_lstm, x.reshape(c.seq_len, -1))[-1]
+        (w1, b1), (w2, b2) = self._encoder_dense
+        return np.maximum(h @ w1 + b1, 0) @ w2 + b2
+
+    def decode(self, z: np.ndarray) -> np.ndarray:
+        """Unit quaternions ``(L, J, 4)`` from one latent vector ``(D,)``."""
+        c = self.config
+        z = np.asarray(z, dtype=np.float32)
+        if z.shape != (c.latent_dim,):
+            raise ValueError(f"a latent vector must be ({c.latent_dim},), got {z.shape}")
+        (w1, b1), (w2, b2) = self._decoder_dense, self._decoder_out
+        d = np.maximum(z @ w1 + b1, 0)
+        q = (self._lstm(self._decoder_lstm, np.broadcast_to(d, (c.seq_len, len(d)))) @ w2 + b2).reshape(c.seq_len, c.n_joints, 4)
+        return q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), 1e-12)
 
 
 def autoencoder_losses(model: AdversarialAutoencoder, x, offsets, parents) -> tuple[torch.Tensor, dict, torch.Tensor]:
