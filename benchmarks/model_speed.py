@@ -3,7 +3,8 @@
     python benchmarks/model_speed.py [--model DIR] [--configs]
 
 Prints p50/p99 latency of one encode+decode (the unit of work of the engine: joint orientation control
-at enc = 10 does ten of them per step), batch encoding throughput in windows/s (the position-control
+at enc = 10 does ten of them per step) through the torch network and through the NumPy `WindowCodec`
+the engine uses, with their ratio, batch encoding throughput in windows/s (the position-control
 index), and the wall time of one training epoch on the default data. With --configs, the same latency
 for candidate layer sizes, including the public reference's (2 LSTM layers of 512, dense 512).
 """
@@ -18,19 +19,24 @@ import torch
 
 import workbench as wb
 from workbench.core import deepmimic
-from workbench.core.model import AdversarialAutoencoder, ModelConfig
+from workbench.core.model import AdversarialAutoencoder, ModelConfig, WindowCodec
 
 
-def latency_ms(net, x, repeats=500):
-    with torch.inference_mode():
-        for _ in range(20):
-            net.decode(net.encode(x))
-        times = []
-        for _ in range(repeats):
-            start = time.perf_counter()
-            net.decode(net.encode(x))
-            times.append(time.perf_counter() - start)
+def latency_ms(one_pass, repeats=500):
+    """p50 and p99 in ms of ``one_pass()``."""
+    for _ in range(20):
+        one_pass()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        one_pass()
+        times.append(time.perf_counter() - start)
     return np.percentile(times, 50) * 1e3, np.percentile(times, 99) * 1e3
+
+
+@torch.inference_mode()
+def torch_latency_ms(net, x, repeats=500):
+    return latency_ms(lambda: net.decode(net.encode(x)), repeats)
 
 
 def main():
@@ -47,9 +53,12 @@ def main():
         print(f"({exc}; timing an untrained default-size model)")
         net, label = AdversarialAutoencoder(ModelConfig()).eval(), "untrained default config"
     x = torch.from_numpy(motion.rotations[None, :8]).float()
-    p50, p99 = latency_ms(net, x)
-    print(f"{label}: one window encode+decode, 1 thread: p50 {p50:.3f} ms  p99 {p99:.3f} ms"
+    p50, p99 = torch_latency_ms(net, x)
+    print(f"{label}: one window encode+decode, 1 thread: torch p50 {p50:.3f} ms  p99 {p99:.3f} ms"
           f"  (x10 iterations = {10 * p50:.1f} ms p50)")
+    codec, window = WindowCodec(net), x[0].numpy()
+    c50, c99 = latency_ms(lambda: codec.decode(codec.encode(window)))
+    print(f"  the engine's WindowCodec (NumPy): p50 {c50:.3f} ms  p99 {c99:.3f} ms  ({p50 / c50:.1f}x faster at p50)")
     batch = torch.from_numpy(wb.windows(motion.rotations, 8)).float().repeat(8, 1, 1, 1)
     with torch.inference_mode():
         net.encode(batch)
@@ -61,8 +70,11 @@ def main():
     if args.configs:
         for hidden, layers in [(64, 1), (128, 1), (192, 1), (256, 1), (128, 2), (256, 2), (512, 2)]:
             cfg = ModelConfig(hidden=hidden, lstm_layers=layers, dense=hidden)
-            p50, p99 = latency_ms(AdversarialAutoencoder(cfg).eval(), x, repeats=200)
-            print(f"  LSTM {layers} x {hidden:3d}, dense {hidden:3d}: p50 {p50:6.3f} ms  p99 {p99:6.3f} ms")
+            candidate = AdversarialAutoencoder(cfg).eval()
+            p50, p99 = torch_latency_ms(candidate, x, repeats=200)
+            codec = WindowCodec(candidate)
+            c50, _ = latency_ms(lambda: codec.decode(codec.encode(window)), repeats=200)
+            print(f"  LSTM {layers} x {hidden:3d}, dense {hidden:3d}: torch p50 {p50:6.3f} ms  p99 {p99:6.3f} ms, codec p50 {c50:6.3f} ms")
 
     clips = [deepmimic.PREFIX + c for c in deepmimic.bundled_clips()]
     import tempfile
