@@ -117,12 +117,17 @@ class WindowCodec:
     The same arithmetic as `AdversarialAutoencoder.encode` / ``decode`` (float32, agreeing to about 1e-6),
     but a batch of one through torch spends most of its time calling operators: at orientation control's
     ten passes per step NumPy takes half the time (benchmarks/engine_speed.py). The weights are copied
-    when the codec is made. Each LSTM gate's sigmoid is computed as ½ + ½ tanh(x / 2), so one tanh over
-    all four gates does per time step what four functions did.
+    when the codec is made.
     """
 
     def __init__(self, net: AdversarialAutoencoder):
         c = self.config = net.config
+        n = c.hidden
+        # after one tanh over the four gates (PyTorch's order: input, forget, cell, output), the three
+        # sigmoid gates become ½ + ½ tanh(x / 2): their weights are halved here, the rest is gates * a + b
+        half = np.full(4 * n, 0.5, np.float32)
+        half[2 * n : 3 * n] = 1.0
+        self._gate_scale, self._gate_shift = half, np.where(half == 0.5, 0.5, 0.0).astype(np.float32)
 
         def array(t):
             return t.detach().cpu().numpy().astype(np.float32)
@@ -131,11 +136,9 @@ class WindowCodec:
             return np.ascontiguousarray(array(layer.weight).T), array(layer.bias)
 
         def lstm(module):
-            half = np.full(4 * c.hidden, 0.5, np.float32)  # PyTorch's gate order: input, forget, cell, output
-            half[2 * c.hidden : 3 * c.hidden] = 1.0
             layers = []
             for k in range(module.num_layers):
-                w_in, w_h = (array(getattr(module, f"weight_{n}_l{k}")) * half[:, None] for n in ("ih", "hh"))
+                w_in, w_h = (array(getattr(module, f"weight_{name}_l{k}")) * half[:, None] for name in ("ih", "hh"))
                 bias = (array(getattr(module, f"bias_ih_l{k}")) + array(getattr(module, f"bias_hh_l{k}"))) * half
                 layers.append((np.ascontiguousarray(w_in.T), np.ascontiguousarray(w_h.T), bias))
             return layers
@@ -145,25 +148,24 @@ class WindowCodec:
         self._decoder_dense, self._decoder_out = linear(net.decoder_dense[0]), linear(net.decoder_out)
 
     def _lstm(self, layers, x: np.ndarray) -> np.ndarray:
-        """Outputs ``(L, H)`` of the stacked LSTM over ``x (L, I)`` from zero state."""
+        """Outputs ``(L, H)`` of the stacked LSTM over ``x (L, I)`` from zero state (ten NumPy calls a
+        time step: their count, not the arithmetic, is what the time goes on)."""
         n = self.config.hidden
         for w_in, w_h, bias in layers:
             gates_in = x @ w_in + bias
-            h, cell, gates = np.zeros(n, np.float32), np.zeros(n, np.float32), np.empty(4 * n, np.float32)
             x = np.empty((len(gates_in), n), np.float32)
+            h, cell, gates = np.zeros(n, np.float32), np.zeros(n, np.float32), np.empty(4 * n, np.float32)
             for t, g_in in enumerate(gates_in):
                 np.dot(h, w_h, out=gates)
                 gates += g_in
                 np.tanh(gates, out=gates)
-                gates[: 2 * n] += 1  # input, forget: 2 sigmoid
-                gates[3 * n :] += 1  # output: 2 sigmoid
+                gates *= self._gate_scale
+                gates += self._gate_shift
                 cell *= gates[n : 2 * n]
                 cell += gates[:n] * gates[2 * n : 3 * n]
-                cell *= 0.5
-                h = np.tanh(cell)
+                h = x[t]
+                np.tanh(cell, out=h)
                 h *= gates[3 * n :]
-                h *= 0.5
-                x[t] = h
         return x
 
     def encode(self, window: np.ndarray) -> np.ndarray:
