@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import torch
 import torch.nn.functional as F
@@ -111,61 +112,61 @@ class AdversarialAutoencoder(nn.Module):
         return self.decode(self.encode(x))
 
 
-class WindowCodec:
-    """The autoencoder's encode and decode for one window at a time, in NumPy: the engine's path.
+@numba.njit(cache=True, nogil=True)
+def _lstm_layer(x, w_in, w_h, bias):
+    """Outputs ``(L, H)`` of one LSTM layer over ``x (L, I)`` from zero state, weights transposed
+    (``w_in (I, 4H)``, ``w_h (H, 4H)``, PyTorch's gate order: input, forget, cell, output)."""
+    n = w_h.shape[0]
+    gates_in = np.dot(x, w_in)
+    out = np.empty((x.shape[0], n), np.float32)
+    h = np.zeros(n, np.float32)
+    cell = np.zeros(n, np.float32)
+    for t in range(x.shape[0]):
+        gates = gates_in[t] + bias + np.dot(h, w_h)
+        for k in range(n):
+            i = 1 / (1 + np.exp(-gates[k]))
+            f = 1 / (1 + np.exp(-gates[n + k]))
+            o = 1 / (1 + np.exp(-gates[3 * n + k]))
+            cell[k] = f * cell[k] + i * np.tanh(gates[2 * n + k])
+            h[k] = o * np.tanh(cell[k])
+        out[t] = h
+    return out
 
-    The same arithmetic as `AdversarialAutoencoder.encode` / ``decode`` (float32, agreeing to about 1e-6),
-    but a batch of one through torch spends most of its time calling operators: at orientation control's
-    ten passes per step NumPy takes half the time (benchmarks/engine_speed.py). The weights are copied
-    when the codec is made.
+
+class WindowCodec:
+    """The autoencoder's encode and decode for one window at a time, in NumPy and numba: the engine's path.
+
+    The same arithmetic as `AdversarialAutoencoder.encode` / ``decode`` (float32, agreeing to about 1e-6).
+    A batch of one through torch spends most of its time calling operators: at orientation control's ten
+    passes per step this takes under half the time (benchmarks/engine_speed.py). The LSTMs run compiled
+    without the GIL, so the engine's clock and the devices' threads are not kept waiting while the stepper
+    computes (plain NumPy on arrays this small holds the GIL throughout). The weights are copied when the
+    codec is made.
     """
 
     def __init__(self, net: AdversarialAutoencoder):
-        c = self.config = net.config
-        n = c.hidden
-        # after one tanh over the four gates (PyTorch's order: input, forget, cell, output), the three
-        # sigmoid gates become ½ + ½ tanh(x / 2): their weights are halved here, the rest is gates * a + b
-        half = np.full(4 * n, 0.5, np.float32)
-        half[2 * n : 3 * n] = 1.0
-        self._gate_scale, self._gate_shift = half, np.where(half == 0.5, 0.5, 0.0).astype(np.float32)
+        self.config = net.config
 
         def array(t):
-            return t.detach().cpu().numpy().astype(np.float32)
+            return np.ascontiguousarray(t.detach().cpu().numpy().T, dtype=np.float32)
 
         def linear(layer):
-            return np.ascontiguousarray(array(layer.weight).T), array(layer.bias)
+            return array(layer.weight), array(layer.bias)
 
         def lstm(module):
-            layers = []
-            for k in range(module.num_layers):
-                w_in, w_h = (array(getattr(module, f"weight_{name}_l{k}")) * half[:, None] for name in ("ih", "hh"))
-                bias = (array(getattr(module, f"bias_ih_l{k}")) + array(getattr(module, f"bias_hh_l{k}"))) * half
-                layers.append((np.ascontiguousarray(w_in.T), np.ascontiguousarray(w_h.T), bias))
-            return layers
+            return [(array(getattr(module, f"weight_ih_l{k}")), array(getattr(module, f"weight_hh_l{k}")),
+                     array(getattr(module, f"bias_ih_l{k}") + getattr(module, f"bias_hh_l{k}")))
+                    for k in range(module.num_layers)]
 
         self._encoder_lstm, self._decoder_lstm = lstm(net.encoder_lstm), lstm(net.decoder_lstm)
         self._encoder_dense = linear(net.encoder_dense[0]), linear(net.encoder_dense[2])
         self._decoder_dense, self._decoder_out = linear(net.decoder_dense[0]), linear(net.decoder_out)
 
-    def _lstm(self, layers, x: np.ndarray) -> np.ndarray:
-        """Outputs ``(L, H)`` of the stacked LSTM over ``x (L, I)`` from zero state (ten NumPy calls a
-        time step: their count, not the arithmetic, is what the time goes on)."""
-        n = self.config.hidden
+    @staticmethod
+    def _lstm(layers, x: np.ndarray) -> np.ndarray:
+        """Outputs ``(L, H)`` of the stacked LSTM over ``x (L, I)``."""
         for w_in, w_h, bias in layers:
-            gates_in = x @ w_in + bias
-            x = np.empty((len(gates_in), n), np.float32)
-            h, cell, gates = np.zeros(n, np.float32), np.zeros(n, np.float32), np.empty(4 * n, np.float32)
-            for t, g_in in enumerate(gates_in):
-                np.dot(h, w_h, out=gates)
-                gates += g_in
-                np.tanh(gates, out=gates)
-                gates *= self._gate_scale
-                gates += self._gate_shift
-                cell *= gates[n : 2 * n]
-                cell += gates[:n] * gates[2 * n : 3 * n]
-                h = x[t]
-                np.tanh(cell, out=h)
-                h *= gates[3 * n :]
+            x = _lstm_layer(np.ascontiguousarray(x, dtype=np.float32), w_in, w_h, bias)
         return x
 
     def encode(self, window: np.ndarray) -> np.ndarray:
