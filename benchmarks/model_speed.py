@@ -3,7 +3,7 @@
     python benchmarks/model_speed.py [--model DIR] [--configs]
 
 Prints p50/p99 latency of one encode+decode (the unit of work of the engine: joint orientation control
-at enc = 10 does ten of them per step) through the torch network and through the NumPy `WindowCodec`
+at enc = 10 does ten of them per step) through the torch network and through the `WindowCodec` (NumPy and numba)
 the engine uses, with their ratio, batch encoding throughput in windows/s (the position-control
 index), and the wall time of one training epoch on the default data. With --configs, the same latency
 for candidate layer sizes, including the public reference's (2 LSTM layers of 512, dense 512).
@@ -58,7 +58,7 @@ def main():
           f"  (x10 iterations = {10 * p50:.1f} ms p50)")
     codec, window = WindowCodec(net), x[0].numpy()
     c50, c99 = latency_ms(lambda: codec.decode(codec.encode(window)))
-    print(f"  the engine's WindowCodec (NumPy): p50 {c50:.3f} ms  p99 {c99:.3f} ms  ({p50 / c50:.1f}x faster at p50)")
+    print(f"  the engine's WindowCodec (NumPy and numba): p50 {c50:.3f} ms  p99 {c99:.3f} ms  ({p50 / c50:.1f}x faster at p50)")
     batch = torch.from_numpy(wb.windows(motion.rotations, 8)).float().repeat(8, 1, 1, 1)
     with torch.inference_mode():
         net.encode(batch)

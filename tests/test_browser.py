@@ -7,6 +7,7 @@ moving a slider in the page changes the pose drawn, and the page logged no error
 
 import os
 import shutil
+import time
 
 import numpy as np
 import pytest
@@ -61,11 +62,12 @@ def test_a_minute_of_sound_without_underruns_while_the_view_keeps_up(page):
     page.wait_for_timeout(1000)
     first_second = sound_stats(page)
     heap_start = page.evaluate("performance.memory.usedJSHeapSize")
-    drawn_start = view_stats(page)["drawn"]
-    page.wait_for_timeout(10_000)
-    drawn = view_stats(page)["drawn"] - drawn_start
-    assert drawn >= 450, f"{drawn} distinct frames drawn in 10 s"
-    page.wait_for_timeout(49_000)
+    view_start, started = view_stats(page), time.monotonic()
+    page.wait_for_timeout(59_000)
+    view_end, seconds = view_stats(page), time.monotonic() - started
+    # over the whole minute, so that a few slow seconds of a shared machine do not decide it
+    drawn, received = view_end["drawn"] - view_start["drawn"], view_end["received"] - view_start["received"]
+    assert drawn >= 45 * seconds, f"{drawn} distinct frames drawn in {seconds:.0f} s ({received} received)"
     end = sound_stats(page)
     assert end["state"] == "running" and end["sampleRate"] >= 44_100
     assert end["underruns"] == first_second["underruns"], end
