@@ -1,4 +1,5 @@
-"""The adversarial autoencoder of pose sequences (DESIGN.md §1), its configuration and its losses.
+"""The adversarial autoencoder of pose sequences (DESIGN.md §1), its configuration, its losses, and
+`WindowCodec`, its trained encode and decode for one window at a time without torch (the engine's path).
 
 Encoder: LSTM layers over the sequence → dense → latent (linear: the latent may be negative). Decoder:
 dense → repeated over the sequence → LSTM layers → per-frame pose. Discriminator: an MLP on latent
