@@ -10,7 +10,7 @@ by a stand-in for the sound card's callback at the card's pace (256 samples at 4
 loopback listener that checks every frame arrives; a MIDI controller on a pty (raw MIDI bytes, read by
 `MidiInput`) moving instrument parameters every second. Once a
 minute a progress line goes to stderr; the last line on stdout is one JSON object: minutes, steps,
-late_steps (live frames that missed their 20 ms slot), max_step_ms, nan_or_inf (anywhere in poses or
+late_steps (live frames that missed their 20 ms slot), max_step_ms (both after the first 2 s), nan_or_inf (anywhere in poses or
 audio), audio_peak, audio_underruns, rss_start_mb, rss_end_mb, threads_start, threads_end,
 sensor_reconnects, midi_messages, midi_reconnects, osc_sent, osc_dropped.
 """
@@ -154,7 +154,8 @@ class LiveChain:
         for t in self._threads:
             t.start()
         time.sleep(2.0)
-        self.engine.late_frames = 0  # count from here: start-up (compiling, first index build) is not the show
+        # count from here: start-up (compiling, first index build) is not the show
+        self.engine.late_frames, self.engine.max_step_ms = 0, 0.0
         self.rss_start, self.threads_start, self.began = rss_mb(), os_threads(), time.monotonic()
         return self
 
