@@ -39,6 +39,11 @@ def torch_latency_ms(net, x, repeats=500):
     return latency_ms(lambda: net.decode(net.encode(x)), repeats)
 
 
+def codec_latency_ms(net, x, repeats=500):
+    codec, window = WindowCodec(net), x[0].numpy()
+    return latency_ms(lambda: codec.decode(codec.encode(window)), repeats)
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--model", default=None, help="model directory (default: the shipped one)")
@@ -56,8 +61,7 @@ def main():
     p50, p99 = torch_latency_ms(net, x)
     print(f"{label}: one window encode+decode, 1 thread: torch p50 {p50:.3f} ms  p99 {p99:.3f} ms"
           f"  (x10 iterations = {10 * p50:.1f} ms p50)")
-    codec, window = WindowCodec(net), x[0].numpy()
-    c50, c99 = latency_ms(lambda: codec.decode(codec.encode(window)))
+    c50, c99 = codec_latency_ms(net, x)
     print(f"  the engine's WindowCodec (NumPy and numba): p50 {c50:.3f} ms  p99 {c99:.3f} ms  ({p50 / c50:.1f}x faster at p50)")
     batch = torch.from_numpy(wb.windows(motion.rotations, 8)).float().repeat(8, 1, 1, 1)
     with torch.inference_mode():
@@ -72,8 +76,7 @@ def main():
             cfg = ModelConfig(hidden=hidden, lstm_layers=layers, dense=hidden)
             candidate = AdversarialAutoencoder(cfg).eval()
             p50, p99 = torch_latency_ms(candidate, x, repeats=200)
-            codec = WindowCodec(candidate)
-            c50, _ = latency_ms(lambda: codec.decode(codec.encode(window)), repeats=200)
+            c50, _ = codec_latency_ms(candidate, x, repeats=200)
             print(f"  LSTM {layers} x {hidden:3d}, dense {hidden:3d}: torch p50 {p50:6.3f} ms  p99 {p99:6.3f} ms, codec p50 {c50:6.3f} ms")
 
     clips = [deepmimic.PREFIX + c for c in deepmimic.bundled_clips()]
