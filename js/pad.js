@@ -6,6 +6,7 @@ function render({ model, el }) {
   const size = model.get("size");
   const canvas = document.createElement("canvas");
   canvas.className = "workbench-pad";
+  canvas.title = "Drag to place the target: x forward, y up, cm from the hips; grey dots are where the joint goes in the recording.";
   canvas.width = canvas.height = size;
   canvas.style.cssText = "cursor:crosshair;border:1px solid #bbb;background:#fbfbf8;touch-action:none";
   el.append(canvas);
@@ -30,7 +31,8 @@ function render({ model, el }) {
     g.fillStyle = "#666";
     g.font = "10px sans-serif";
     g.fillText(`x forward (cm) ±${span()}`, 4, size - 4);
-    g.fillText("y up", size / 2 + 3, 10);
+    g.fillText("y up", size / 2 + 3, 24);
+    g.fillText(`target x ${model.get("x").toFixed(0)} cm, y ${model.get("y").toFixed(0)} cm`, 4, 12);
     const [tx, ty] = toPixel(model.get("x"), model.get("y"));
     g.strokeStyle = model.get("active") ? "#d62020" : "#999";
     g.lineWidth = 2;

@@ -57,32 +57,60 @@ function joints(count, colour, radius) {
 }
 
 function render({ model, el }) {
-  const width = model.get("width"), height = model.get("height");
+  const aspect = model.get("width") / model.get("height"); // the view keeps this shape at any width
   const bones = model.get("bones"); // flat pairs of point indices: child, parent, child, parent, ...
   const nPoints = model.get("n_points");
   const filters = model.get("filters"); // flat F×3
   const nFilters = filters.length / 3;
 
+  // The view takes the width its container gives it (a cell, a page, a column beside the panels), at
+  // most `max_height` of the window tall, and keeps its aspect; the canvas is centred in that box.
   const root = document.createElement("div");
   root.className = "workbench-view";
-  root.style.position = "relative";
+  root.style.cssText = "position:relative;width:100%;min-width:0";
   const status = document.createElement("div");
   status.className = "workbench-view-status";
   status.style.cssText = "position:absolute;left:6px;top:4px;font:11px monospace;color:#555;pointer-events:none";
   const renderer = new THREE.WebGLRenderer({ antialias: false });
   renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
-  renderer.setSize(width, height);
   renderer.setClearColor(0xf4f4f0);
-  root.append(renderer.domElement, status);
+  const canvas = renderer.domElement;
+  canvas.style.cssText = "display:block;margin:0 auto";
+  const stage = document.createElement("div");
+  stage.style.cssText = "position:relative;width:100%";
+  stage.append(canvas, status);
+  const bar = document.createElement("div");
+  bar.style.cssText = "display:flex;gap:8px;align-items:center;font:12px sans-serif;color:#444;padding:2px 0";
+  const resetCamera = document.createElement("button");
+  resetCamera.className = "workbench-camera-reset";
+  resetCamera.textContent = "reset camera";
+  resetCamera.title = "Turn the camera back to where it started: drag in the view to orbit, scroll to zoom.";
+  const hint = document.createElement("span");
+  hint.textContent = "drag to turn the camera, scroll to zoom";
+  bar.append(resetCamera, hint);
+  root.append(stage, bar);
   el.append(root);
-
   const scene = new THREE.Scene();
   scene.add(new THREE.HemisphereLight(0xffffff, 0x888877, 2.0));
-  const camera = new THREE.PerspectiveCamera(45, width / height, 1, 5000);
-  camera.position.set(...model.get("camera"));
-  const controls = new OrbitControls(camera, renderer.domElement);
-  controls.target.set(0, 0, 0);
-  controls.update();
+  const camera = new THREE.PerspectiveCamera(45, aspect, 1, 5000);
+  const controls = new OrbitControls(camera, canvas);
+  const homeCamera = () => {
+    camera.position.set(...model.get("camera"));
+    controls.target.set(0, 0, 0);
+    controls.update();
+  };
+  homeCamera();
+  const fit = () => {
+    const width = root.clientWidth;
+    if (width < 10) return; // not laid out yet
+    const height = Math.round(Math.min(width / aspect, window.innerHeight * model.get("max_height")));
+    renderer.setSize(Math.round(height * aspect), height);
+    renderer.render(scene, camera);
+  };
+  const resized = new ResizeObserver(fit);
+  resized.observe(root);
+  window.addEventListener("resize", fit);
+  resetCamera.addEventListener("click", () => { homeCamera(); renderer.render(scene, camera); });
 
   const floor = new THREE.GridHelper(400, 16, 0x999999, 0xcccccc);
   floor.position.y = model.get("floor_y");
@@ -190,11 +218,13 @@ function render({ model, el }) {
     }
   };
   controls.addEventListener("change", () => renderer.render(scene, camera));
-  renderer.render(scene, camera);
+  fit();
   loop();
 
   return () => {
     cancelAnimationFrame(raf);
+    resized.disconnect();
+    window.removeEventListener("resize", fit);
     model.off("change:frames", onFrames);
     controls.dispose();
     renderer.dispose();

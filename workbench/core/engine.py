@@ -25,6 +25,7 @@ from .index import LatentIndex, window_positions
 from .model import WindowCodec
 from .model_file import Model, check_motion_fits
 from .motion import FPS, Motion
+from .problems import Problems, what
 
 __all__ = ["Engine", "Frames"]
 
@@ -106,7 +107,8 @@ class Engine:
         self._step_listeners: list = []
         #: the recording frame the latest step's window started at
         self.playhead_frame = 0
-        self.last_listener_error: Exception | None = None
+        #: what failed in a listener, a watcher or a live step, the latest per place (the dancer goes on)
+        self.problems = Problems()
 
     # ---- controls: each setter validates first, then swaps the whole Controls under the lock ----
     @property
@@ -134,7 +136,7 @@ class Engine:
             try:
                 callback(controls)
             except Exception as exc:  # a broken view must not break the control that was set
-                self.last_listener_error = exc
+                self.problems.report(what(callback), exc)
 
     def set_playhead(self, start=None, stop=None, increment=None, loop=None) -> None:
         """Read frames ``[start, stop)`` of the recording, moving ``increment`` frames per step."""
@@ -203,6 +205,10 @@ class Engine:
             if point not in self._indices:
                 self._indices[point] = LatentIndex(self.model, self.motion, joint, cache=self.cache)
             return self._indices[point]
+
+    def index_ready(self, joint: str) -> bool:
+        """Whether ``joint``'s index is built (if not, the first `set_reach` on it builds it: seconds)."""
+        return self._joint(joint) in self._indices
 
     def set_reach(self, joint: str, target, png: int = 20, sca: float = 1.0) -> None:
         """Pull ``joint`` toward ``target`` (x, y, z) cm relative to the root; DESIGN.md §5.
@@ -340,7 +346,7 @@ class Engine:
             try:
                 callback(frames, motion)
             except Exception as exc:  # a broken recorder must not stop the dancer
-                self.last_listener_error = exc
+                self.problems.report(what(callback), exc)
         return frames
 
     def render(self, n_frames: int) -> Frames:
@@ -405,16 +411,31 @@ class Engine:
 
     def _run_stepper(self) -> None:
         """Keep the clock's queue fed: the next step as soon as no more than one frame is left in it."""
+        pose = None  # the last frame computed: held if a step fails, so the view and the sound go on
         while not self._stop.is_set():
             with self._fed:
                 while len(self._ready) > 1 and not self._stop.is_set():
                     self._fed.wait()
             if self._stop.is_set():
                 return
-            frames = self.step()
+            try:
+                frames = list(self._frames_of(self.step()))
+                pose = frames[-1][1:]
+            except Exception as exc:
+                self.problems.report("the dancer's step", exc)
+                frames = self._held_frames(pose)
             with self._fed:
-                self._ready.extend(self._frames_of(frames))
+                self._ready.extend(frames)
                 self._fed.notify_all()
+
+    def _held_frames(self, pose) -> list:
+        """One hop of ``pose`` (rotations, positions) again, numbered on, in place of a step that failed."""
+        if pose is None:
+            rotations = self.motion.rotations[0]
+            pose = rotations, forward_kinematics(rotations, self.motion.skeleton.offsets, self.motion.skeleton.parents)
+        first, self._emitted = self._emitted, self._emitted + self.hop
+        self._stop.wait(self.hop / FPS / 2)  # a step that keeps failing must not spin
+        return [(first + k, *pose) for k in range(self.hop)]
 
     def _run_live(self) -> None:
         period = 1.0 / FPS
@@ -433,7 +454,7 @@ class Engine:
                 try:
                     callback(index, rot, pos)
                 except Exception as exc:  # a broken view must not stop the dancer
-                    self.last_listener_error = exc
+                    self.problems.report(what(callback), exc)
             deadline += period
             late = time.perf_counter() - deadline
             if late > self.CATCH_UP_S:  # fell far behind (a long stall): start the clock again from now

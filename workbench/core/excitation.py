@@ -79,7 +79,10 @@ class Exciter:
     def strengths(self, points: np.ndarray) -> np.ndarray:
         """Strength ``(F,)`` of each filter for joint positions ``points (K, 3)``."""
         c = self.config
-        d = np.linalg.norm(self.filter_positions[:, None] - np.asarray(points)[None], axis=-1).min(axis=1)
+        points = np.asarray(points).reshape(-1, 3)
+        if not len(points):  # no exciting joint: nothing is struck, the filters only ring out
+            return np.zeros(len(self.filter_positions))
+        d = np.linalg.norm(self.filter_positions[:, None] - points[None], axis=-1).min(axis=1)
         return np.where(d < c.radius_cm, np.clip(1 - d / c.radius_cm, 0, 1) ** c.curve, 0.0)
 
     def render(self, points_per_frame: np.ndarray) -> np.ndarray:

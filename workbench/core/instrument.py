@@ -233,26 +233,52 @@ def reference_render(bank: ModalBank, excitation: np.ndarray) -> np.ndarray:
 
 
 class Instrument:
-    """The bank and the exciter together, played by a skeleton's joints frame by frame."""
+    """The bank and the exciter together, played by a skeleton's joints frame by frame.
+
+    Its playable state (`PARAMETERS`, the excitation kind, the exciting joints) can be changed from any
+    thread (widgets, MIDI, OSC); ``watch(callback)`` is told of every change, so that each view of it
+    shows what the instrument really plays.
+    """
 
     def __init__(self, skeleton, bank: BankConfig | None = None, excitation=None, fps: float = 50.0):
         self.skeleton = skeleton
         self.bank = ModalBank(bank)
         self.exciter = Exciter(self.bank.positions(), excitation or ExciterConfig(), self.bank.config.sample_rate, fps)
+        self._watchers: list = []
         joints = self.exciter.config.joints
         if excitation is None:  # the default hands and feet, those this skeleton has; else its extremities
             joints = tuple(j for j in joints if j in skeleton.aliases or j in skeleton.names) or skeleton.site_names or skeleton.names[-1:]
         self.set_joints(joints)
+        self._defaults = {name: self.parameter(name) for name in PARAMETERS}, self.exciter.config.kind, self.exciter.config.joints
         self.bank.render(np.zeros((1, self.bank.n_filters)))  # compile (or load) the kernel now, not on frame one
         self.bank.reset()
 
+    def watch(self, callback) -> None:
+        """Call ``callback(instrument)`` after every change of a parameter, the kind or the joints."""
+        self._watchers.append(callback)
+
+    def unwatch(self, callback) -> None:
+        if callback in self._watchers:
+            self._watchers.remove(callback)
+
+    def _changed(self) -> None:
+        for callback in list(self._watchers):
+            callback(self)
+
     def set_joints(self, names) -> None:
-        """Which joints (or sites) excite the filters, by name (common names work)."""
+        """Which joints (or sites) excite the filters, by name (common names work); none: the filters
+        are struck by nothing and only ring out."""
         try:
             points = [self.skeleton.index(name) for name in names]
         except SkeletonError as exc:
             raise ControlError(str(exc)) from None
         self.exciter.config.joints, self.points = tuple(names), points
+        self._changed()
+
+    def parameter(self, name: str) -> float:
+        """The value of one of `PARAMETERS` now."""
+        owner, field, *_ = PARAMETERS[name]
+        return getattr(getattr(self, owner).config, field)
 
     def set_parameter(self, name: str, value: float) -> None:
         """Set one of `PARAMETERS`, clamped to its range; takes effect at the next block."""
@@ -266,12 +292,24 @@ class Instrument:
         if not np.isfinite(number):
             raise ControlError(f"instrument parameter {name} must be a finite number, got {value!r}")
         setattr(getattr(self, owner).config, field, min(max(number, low), high))
+        self._changed()
 
     def set_kind(self, kind: str) -> None:
         """The excitation: one of `KINDS` (impulse, chain, noise)."""
         if kind not in KINDS:
             raise ControlError(f"excitation kind must be one of {', '.join(KINDS)}, got {kind!r}")
         self.exciter.config.kind = kind
+        self._changed()
+
+    def reset(self) -> None:
+        """Every parameter, the kind and the joints back to how the instrument was made; the filters silenced."""
+        values, kind, joints = self._defaults
+        for name, value in values.items():
+            owner, field, *_ = PARAMETERS[name]
+            setattr(getattr(self, owner).config, field, value)
+        self.exciter.config.kind = kind
+        self.set_joints(joints)
+        self.bank.reset()
 
     def render(self, positions: np.ndarray) -> np.ndarray:
         """Stereo audio for point positions ``(frames, P, 3)`` (cm, relative to the root)."""

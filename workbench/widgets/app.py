@@ -9,10 +9,12 @@ from ..core.instrument import Instrument
 from ..core.model_file import load_model
 from ..core.motion import load_motion
 from ..core.sensor_mapping import SensorMapping
+from .common import Line
 from .euler_sliders import EulerSliders
 from .instrument_controls import InstrumentControls
 from .iterations import IterationControls
 from .playhead import PlayheadControls
+from .problem_line import ProblemLine
 from .reach_controls import ReachControls
 from .sensor_panel import SensorPanel
 from .sound import BrowserSound
@@ -20,14 +22,50 @@ from .view import DancerView
 
 __all__ = ["Workbench"]
 
+NOTEBOOKS = "https://github.com/puppeteering-workbench/puppeteering-workbench/tree/main/notebooks"
 
-class Workbench(widgets.HBox):
-    """The 3D view with the sound's Start button on the left, the control panels on the right.
+HEADER = f"""
+<style>
+.workbench-panels .widget-inline-hbox, .workbench-panels .widget-text, .workbench-panels .widget-dropdown,
+.workbench-panels .widget-select-multiple {{ width: 100%; max-width: 100%; min-width: 0; }}
+.workbench-panels .widget-toggle-buttons .widget-toggle-button {{ width: auto; }}
+</style>
+<h2 style="margin:0.2em 0">Puppeteering workbench</h2>
+<div>An artificial dancer that a model keeps moving: take hold of one joint and the model moves the rest
+of the body around your choice. <b>What to try:</b> open <i>hold a joint</i>, tick the box and move the
+sliders; press <b>▶ Start sound</b> to hear the dancer play the instrument around it.
+<a href="{NOTEBOOKS}" target="_blank" rel="noopener">Help: the teaching notebooks</a>.</div>
+"""
+
+
+class LoadingLine(Line):
+    """"Loading the model…": shown on its own while the workbench is built (a kernel shows each change
+    at once, so the page has something to say before the dancer appears)."""
+
+    def __init__(self):
+        super().__init__()
+        self.add_class("workbench-loading")
+        try:
+            from IPython import get_ipython
+            from IPython.display import display
+
+            if getattr(get_ipython(), "kernel", None) is not None:
+                display(self)
+        except ImportError:
+            pass
+
+    def say(self, text: str) -> None:
+        self.value = f"<i>{text}</i>"
+
+
+class Workbench(widgets.VBox):
+    """A heading with a first step, the 3D view with the sound's Start button, and the control panels:
+    beside the view where there is room, below it where there is not.
 
     One engine clock (a thread, 50 fps) drives the motion, the view and the sound, so the kernel stays
     free and the controls can be moved while the dancer moves. Every part is an attribute and can also
     be used on its own: ``engine``, ``instrument``, ``view``, ``sound``, ``playhead``, ``orientation``,
-    ``iterations``, ``reach``, ``instrument_controls``, ``sensor``.
+    ``iterations``, ``reach``, ``instrument_controls``, ``sensor``, ``problems``.
 
     Examples
     --------
@@ -38,12 +76,17 @@ class Workbench(widgets.HBox):
     """
 
     def __init__(self, motion="deepmimic:dance_a", model=None, ghost: bool = True, start: bool = True, **kwargs):
+        loading = LoadingLine()
+        loading.say("loading the model…")
         model = load_model() if model is None else load_model(model) if isinstance(model, str) else model
+        loading.say("reading the recording…")
         motion = load_motion(motion) if isinstance(motion, str) else motion
         self.engine = Engine(model, motion)
         self.engine.set_iterations(enc=5, int=5)  # the paper's setting, so that a held joint shows
+        loading.say("preparing the instrument…")
         self.instrument = Instrument(motion.skeleton)
-        self.view = DancerView(self.engine, self.instrument, ghost=ghost)
+        loading.say("building the panels…")
+        self.view = DancerView(self.engine, self.instrument, ghost=ghost, layout=widgets.Layout(width="100%"))
         self.sound = BrowserSound(self.engine, self.instrument)
         self.playhead = PlayheadControls(self.engine)
         self.orientation = EulerSliders(self.engine)
@@ -51,17 +94,26 @@ class Workbench(widgets.HBox):
         self.reach = ReachControls(self.engine)
         self.instrument_controls = InstrumentControls(self.instrument)
         self.sensor = SensorPanel(self.engine, mapping=SensorMapping(self.instrument.bank.config))
+        self.problems = ProblemLine(self.engine)
         panels = widgets.Accordion(children=[self.playhead, widgets.VBox([self.orientation, self.iterations]), self.reach,
                                              self.instrument_controls, self.sensor],
-                                   titles=("recording", "joint orientation", "joint position", "instrument", "live sensor"),
-                                   selected_index=1)
-        super().__init__([widgets.VBox([self.view, self.sound]), panels], **kwargs)
+                                   titles=("the recording (playhead)", "hold a joint (orientation control)",
+                                           "reach for a target (position control)", "the instrument", "live sensor"),
+                                   selected_index=1, layout=widgets.Layout(flex="1 1 340px", min_width="240px", max_width="560px"))
+        panels.add_class("workbench-panels")
+        stage = widgets.VBox([self.view, self.sound], layout=widgets.Layout(flex="3 1 420px", min_width="240px"))
+        body = widgets.Box([stage, panels], layout=widgets.Layout(display="flex", flex_flow="row wrap", align_items="flex-start",
+                                                                 width="100%", grid_gap="12px"))
+        super().__init__([Line(HEADER), self.problems, body], **kwargs)
+        self.add_class("workbench")
         if start:
+            loading.say("starting the dancer…")
             self.engine.start()
             self.playhead.play.value = True
+        loading.say("")  # kept on the page, empty: a page that renders after the cell (Voila) still finds it
 
     def close(self):
         self.engine.stop()
-        for part in (self.view, self.sound, self.sensor):
+        for part in (self.view, self.sound, self.sensor, self.problems):
             part.close()
         super().close()

@@ -1,9 +1,12 @@
-"""What the widget components share: where the bundled front ends are, and how a control reports a
-value the engine refused (in the panel, not as a traceback in the kernel's log)."""
+"""What the widget components share: where the bundled front ends are, how a control reports a value the
+engine refused (in the panel, not as a traceback in the kernel's log), and how a change that happens on
+another thread (the engine's clock, the sensor, MIDI, OSC) reaches a widget: on the kernel's thread."""
 
 from __future__ import annotations
 
+import asyncio
 import html
+import threading
 from pathlib import Path
 
 import ipywidgets as widgets
@@ -14,7 +17,100 @@ from ..core.errors import WorkbenchError
 STATIC = Path(__file__).parent / "static"
 
 
-class Status(widgets.HTML):
+class KernelThread:
+    """Hands calls made on other threads to the kernel's event loop, the only thread that touches widgets.
+
+    Made on the kernel's thread (when a widget is made). ``call_latest(key, fn, *args)`` keeps only the
+    newest call per key while one is pending, so a sensor at 100 Hz cannot flood a busy kernel. Outside
+    a kernel (a script, a test) there is no loop, and calls run at once.
+    """
+
+    def __init__(self):
+        self.thread = threading.get_ident()
+        try:
+            self.loop = asyncio.get_running_loop()
+        except RuntimeError:
+            self.loop = None
+        self._latest: dict = {}
+        self._lock = threading.Lock()
+
+    @property
+    def here(self) -> bool:
+        """Whether the caller may touch widgets now (it is on the kernel's thread, or there is no kernel)."""
+        return self.loop is None or threading.get_ident() == self.thread
+
+    def call(self, fn, *args) -> None:
+        if self.here:
+            fn(*args)
+            return
+        try:
+            self.loop.call_soon_threadsafe(fn, *args)
+        except RuntimeError:  # the kernel is shutting down: nothing is left to show it
+            pass
+
+    def call_latest(self, key, fn, *args) -> None:
+        if self.here:
+            fn(*args)
+            return
+        with self._lock:
+            pending = key in self._latest
+            self._latest[key] = (fn, args)
+        if not pending:
+            self.call(self._run_latest, key)
+
+    def _run_latest(self, key) -> None:
+        with self._lock:
+            fn, args = self._latest.pop(key)
+        fn(*args)
+
+    def every(self, seconds: float, fn) -> "Repeat":
+        """Call ``fn()`` on the kernel's thread every ``seconds`` until the returned handle is cancelled."""
+        return Repeat(self, seconds, fn)
+
+
+class Repeat:
+    """A repeating call on the kernel's event loop (no thread of its own); `cancel` ends it."""
+
+    def __init__(self, kernel: KernelThread, seconds: float, fn):
+        self.kernel, self.seconds, self.fn = kernel, seconds, fn
+        self.cancelled = False
+        self._handle = None
+        self._timer: threading.Timer | None = None
+        self.kernel.call(self._schedule)
+
+    def _schedule(self) -> None:
+        if self.cancelled:
+            return
+        if self.kernel.loop is not None:
+            self._handle = self.kernel.loop.call_later(self.seconds, self._tick)
+        else:  # no kernel: a plain timer thread stands in for the loop
+            self._timer = threading.Timer(self.seconds, self._tick)
+            self._timer.daemon = True
+            self._timer.start()
+
+    def _tick(self) -> None:
+        if self.cancelled:
+            return
+        try:
+            self.fn()
+        finally:
+            self._schedule()
+
+    def cancel(self) -> None:
+        self.cancelled = True
+        for h in (self._handle, self._timer):
+            if h is not None:
+                h.cancel()
+
+
+class Line(widgets.HTML):
+    """A line of text on the page (an empty tooltip: without one the page shows "null" on hover)."""
+
+    def __init__(self, value: str = "", tooltip: str = "", **kwargs):
+        super().__init__(value, tooltip=tooltip, **kwargs)
+
+
+class Status(Line):
     """A line under a control: empty while all is well, the engine's message when a value was refused."""
 
     def run(self, action, *args, **kwargs) -> bool:

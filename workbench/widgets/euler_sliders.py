@@ -1,4 +1,4 @@
-"""Euler sliders for joint orientation control (DESIGN.md §4): degrees, the sequence shown beside them."""
+"""Euler sliders for joint orientation control (docs/design.md): degrees, the sequence shown beside them."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import ipywidgets as widgets
 import numpy as np
 
 from ..core.quat import quat_to_euler
-from .common import Status
+from .common import KernelThread, Line, Status
 from .joint_selector import JointSelector
 
 __all__ = ["EulerSliders"]
@@ -21,19 +21,25 @@ class EulerSliders(widgets.VBox):
 
     def __init__(self, engine, order: str = "XYZ", joint: str = "right_shoulder", **kwargs):
         self.engine, self.order = engine, order
-        self.active = widgets.Checkbox(value=False, description="hold joint orientation", indent=False)
-        self.joint = JointSelector(engine.motion.skeleton, joint, joints_only=True)
-        self.sliders = [widgets.FloatSlider(value=0.0, min=-180.0, max=180.0, step=1.0, description=f"{axis} °",
-                                            continuous_update=True, readout_format=".0f") for axis in order]
-        self.reset = widgets.Button(description="reset", tooltip="all angles to 0°", layout=widgets.Layout(width="70px"))
+        self.active = widgets.Checkbox(value=False, description="hold this joint", indent=False,
+                                       tooltip="Tick to take hold of the joint: the model moves the rest of the body around the orientation you set.")
+        self.joint = JointSelector(engine.motion.skeleton, joint, joints_only=True, tooltip="Which joint to hold.")
+        self.sliders = [widgets.FloatSlider(value=0.0, min=-180.0, max=180.0, step=1.0, description=f"turn {axis} °",
+                                            continuous_update=True, readout_format=".0f",
+                                            tooltip=f"Turn of the joint about its {axis} axis, degrees (−180 … 180), relative to its parent.")
+                        for axis in order]
+        self.reset = widgets.Button(description="reset angles", tooltip="All three angles back to 0°.", layout=widgets.Layout(width="110px"))
         self.status = Status()
         self._showing = False
-        super().__init__([widgets.HBox([self.active, self.joint]), widgets.HTML(f"sequence <b>{order}</b> (intrinsic), degrees"),
+        turns = ", then ".join(order)
+        super().__init__([widgets.HBox([self.active, self.joint]),
+                          Line(f"degrees, turned about {turns} in that order (Euler {order}, intrinsic)"),
                           *self.sliders, self.reset, self.status], **kwargs)
         for w in (self.active, self.joint, *self.sliders):
             w.observe(self._apply, "value")
         self.reset.on_click(self._reset)
-        engine.watch(self._show)
+        kernel = KernelThread()
+        engine.watch(lambda controls: kernel.call_latest(self._show, self._show, controls))
 
     @property
     def euler(self) -> tuple[float, float, float]:
@@ -69,8 +75,7 @@ class EulerSliders(widgets.VBox):
         try:
             self.active.value = o is not None
             if o is not None:
-                if o.name in [v for _, v in self.joint.options]:
-                    self.joint.value = o.name
+                self.joint.pick(o.joint)
                 angles = np.atleast_1d(quat_to_euler(o.quat, self.order)).reshape(-1)
                 for s, a in zip(self.sliders, angles):
                     if abs(s.value - a) > 0.5:

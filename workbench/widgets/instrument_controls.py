@@ -1,5 +1,5 @@
-"""The instrument's parameters (DESIGN.md §6): coupling, limiter, decay, excitation and its envelope,
-and which joints excite the filters. The sliders come from `PARAMETERS`, the table MIDI plays too."""
+"""The instrument's parameters (docs/design.md): coupling, limiter, decay, excitation and its envelope,
+and which joints excite the filters. The sliders come from `PARAMETERS`, the table MIDI and OSC play too."""
 
 from __future__ import annotations
 
@@ -7,41 +7,82 @@ import math
 
 import ipywidgets as widgets
 
-from ..core.excitation import KINDS
 from ..core.instrument import PARAMETERS
-from .common import Status
+from .common import KernelThread, Line, Status
+from .joint_selector import joint_options
 
 __all__ = ["InstrumentControls"]
 
+#: each parameter's label (plain words, the unit in brackets) and a one-sentence tooltip
 LABELS = {
-    "coupling_horizontal": "coupling ↔", "coupling_vertical": "coupling ↕", "drive": "limiter drive",
-    "t60": "decay T60 s", "gain": "filter gain", "master": "master", "radius_cm": "reach cm",
-    "attack": "attack s", "release": "release s", "chain_rate": "chain Hz",
+    "coupling_horizontal": ("coupling around ↔", "How much each filter feeds its neighbours around its ring (0 … 0.2): more rings on and spreads."),
+    "coupling_vertical": ("coupling up/down ↕", "How much each filter feeds the filters above and below it (0 … 0.2)."),
+    "drive": ("limiter drive", "How hard the limiters between the filters are driven (0.5 … 20): more drive keeps more energy circulating, rougher."),
+    "t60": ("ring time (s)", "How long a struck filter rings, in seconds until it has faded by 60 dB (the T60)."),
+    "gain": ("filter gain (×)", "How loudly each filter answers a strike, as a factor (0 … 4)."),
+    "master": ("volume (×)", "The overall volume, as a factor (0 … 2); the output never exceeds full scale."),
+    "radius_cm": ("joint reach (cm)", "How close a joint must come to a filter to strike it, in cm."),
+    "attack": ("noise swell (s)", "Noise excitation: how fast it swells while a joint stays near a filter, in seconds."),
+    "release": ("noise fade (s)", "Noise excitation: how long it takes to fade after the joint leaves, in seconds."),
+    "chain_rate": ("chain rate (Hz)", "Chain excitation: impulses per second in each chain of strikes."),
 }
+KIND_LABELS = (("single strike", "impulse"), ("chain of strikes", "chain"), ("breathing noise", "noise"))
 
 
 class InstrumentControls(widgets.VBox):
     """One slider per instrument parameter (logarithmic where it is heard in ratios), the excitation
-    kind, and the exciting joints. Changes take effect at the next audio block."""
+    kind, the exciting joints and a reset. Changes take effect at the next audio block; changes made
+    elsewhere (MIDI, OSC, code) show here too."""
 
     def __init__(self, instrument, **kwargs):
         self.instrument = instrument
         self.status = Status()
         self.sliders = {}
-        for name, (owner, field, low, high, curve) in PARAMETERS.items():
-            value = getattr(getattr(instrument, owner).config, field)
-            common = dict(description=LABELS.get(name, name), continuous_update=True, style={"description_width": "100px"})
+        common = dict(continuous_update=True, style={"description_width": "130px"})
+        for name, (_, _, low, high, curve) in PARAMETERS.items():
+            label, tooltip = LABELS[name]
+            value = instrument.parameter(name)
             if curve == "exp":
-                slider = widgets.FloatLogSlider(value=value, base=10, min=math.log10(low), max=math.log10(high), step=0.01, **common)
+                slider = widgets.FloatLogSlider(value=value, base=10, min=math.log10(low), max=math.log10(high), step=0.01,
+                                                description=label, tooltip=tooltip, **common)
             else:
-                slider = widgets.FloatSlider(value=value, min=low, max=high, step=(high - low) / 200, **common)
-            slider.observe(lambda change, name=name: self.status.run(instrument.set_parameter, name, change["new"]), "value")
+                slider = widgets.FloatSlider(value=value, min=low, max=high, step=(high - low) / 200, description=label,
+                                             tooltip=tooltip, **common)
+            slider.observe(lambda change, name=name: self._set(instrument.set_parameter, name, change["new"]), "value")
             self.sliders[name] = slider
-        self.kind = widgets.ToggleButtons(options=KINDS, value=instrument.exciter.config.kind, description="excitation")
-        self.kind.observe(lambda change: self.status.run(instrument.set_kind, change["new"]), "value")
-        skeleton = instrument.skeleton
-        names = list(skeleton.aliases) + [n for n in skeleton.names if n not in skeleton.aliases.values()]
-        self.joints = widgets.SelectMultiple(options=names, value=[j for j in instrument.exciter.config.joints if j in names],
-                                             description="exciting", rows=6)
-        self.joints.observe(lambda change: self.status.run(instrument.set_joints, change["new"]), "value")
-        super().__init__([*self.sliders.values(), self.kind, self.joints, self.status], **kwargs)
+        self.kind = widgets.ToggleButtons(options=KIND_LABELS, value=instrument.exciter.config.kind, description="strike with",
+                                          tooltips=["One impulse when a joint comes near a filter.",
+                                                    "A few impulses in a row when a joint comes near.",
+                                                    "Pink noise that swells while a joint stays near and fades after."],
+                                          tooltip="How a joint that comes near a filter excites it.")
+        self.kind.observe(lambda change: self._set(instrument.set_kind, change["new"]), "value")
+        self.joints = widgets.SelectMultiple(options=joint_options(instrument.skeleton), description="joints that play", rows=6,
+                                             style={"description_width": "130px"},
+                                             tooltip="Which joints strike the filters they come near (ctrl- or shift-click for several; none: the filters only ring out).")
+        self.joints.observe(lambda change: self._set(instrument.set_joints, change["new"]), "value")
+        self.reset = widgets.Button(description="reset instrument", icon="undo", layout=widgets.Layout(width="160px"),
+                                    tooltip="Every parameter, the excitation and the playing joints back to their start, the filters silenced.")
+        self.reset.on_click(lambda button: self._set(instrument.reset))
+        self.note = Line()
+        self._showing = False
+        super().__init__([*self.sliders.values(), self.kind, self.joints, self.note, self.reset, self.status], **kwargs)
+        self._show(instrument)
+        kernel = KernelThread()
+        instrument.watch(lambda inst: kernel.call_latest(self._show, self._show, inst))
+
+    def _set(self, action, *args) -> None:
+        if not self._showing:
+            self.status.run(action, *args)
+
+    def _show(self, instrument) -> None:
+        """Instrument watcher (on the kernel's thread): show its state, whoever changed it."""
+        self._showing = True
+        try:
+            for name, slider in self.sliders.items():
+                slider.value = instrument.parameter(name)
+            self.kind.value = instrument.exciter.config.kind
+            points = set(instrument.points)
+            self.joints.value = tuple(v for _, v in self.joints.options if instrument.skeleton.index(v) in points)
+            self.note.value = "" if points else "<i>no joint plays: the filters only ring out; choose joints to strike them</i>"
+        finally:
+            self._showing = False

@@ -1,10 +1,10 @@
-"""enc and int (DESIGN.md §4): autoencoding passes per step, and how many of them re-set the held joint."""
+"""enc and int (docs/design.md): passes through the model per step, and in how many the held joint is set."""
 
 from __future__ import annotations
 
 import ipywidgets as widgets
 
-from .common import Status
+from .common import KernelThread, Status
 
 __all__ = ["IterationControls"]
 
@@ -15,15 +15,18 @@ class IterationControls(widgets.VBox):
     def __init__(self, engine, most: int = 20, **kwargs):
         self.engine = engine
         c = engine.controls
-        self.enc = widgets.IntSlider(value=c.enc, min=1, max=max(most, c.enc), description="enc", tooltip="autoencoding passes per step")
-        self.int = widgets.IntSlider(value=c.int, min=0, max=c.enc, description="int",
-                                     tooltip="passes before which the held joint is set again (≤ enc)")
+        wide = {"description_width": "initial"}
+        self.enc = widgets.IntSlider(value=c.enc, min=1, max=max(most, c.enc), description="passes through the model (enc)", style=wide,
+                                     tooltip="How many times each step's window goes through the model: more passes, more of the body follows the held joint.")
+        self.int = widgets.IntSlider(value=c.int, min=0, max=c.enc, description="passes with the joint held (int)", style=wide,
+                                     tooltip="In how many of those passes your orientation is set again (0 … enc): at int = enc it shows fully.")
         self.status = Status()
         self._showing = False
         super().__init__([self.enc, self.int, self.status], **kwargs)
         self.enc.observe(self._apply, "value")
         self.int.observe(self._apply, "value")
-        engine.watch(self._show)
+        kernel = KernelThread()
+        engine.watch(lambda controls: kernel.call_latest(self._show, self._show, controls))
 
     def _apply(self, change=None) -> None:
         if self._showing:

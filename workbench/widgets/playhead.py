@@ -1,4 +1,4 @@
-"""The recording and the playhead (DESIGN.md §3): clip, frame range, increment, play/pause, loop."""
+"""The recording and the playhead (docs/design.md): clip, frame range, increment, play/pause, loop."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import ipywidgets as widgets
 
 from ..core.deepmimic import bundled_clips
 from ..core.motion import load_motion
-from .common import Status
+from .common import KernelThread, Status
 
 __all__ = ["PlayheadControls"]
 
@@ -29,12 +29,16 @@ class PlayheadControls(widgets.VBox):
     def __init__(self, engine, clips: list[str] | None = None, **kwargs):
         self.engine = engine
         p = engine.controls.playhead
-        self.clip = widgets.Dropdown(options=clips or default_clips(engine.motion), value=engine.motion.source, description="clip")
-        self.range = widgets.IntRangeSlider(value=(p.start, p.stop), min=0, max=engine.motion.n_frames, description="frames")
-        self.increment = widgets.IntSlider(value=p.increment, min=-8, max=8, description="increment",
-                                           tooltip="frames the playhead moves per step (4 per step plays at the recording's speed)")
-        self.loop = widgets.Checkbox(value=p.loop, description="loop", indent=False)
-        self.play = widgets.ToggleButton(value=engine.running, description="play", icon="play", tooltip="the engine clock (motion, view and sound)")
+        wide = {"description_width": "110px"}
+        self.clip = widgets.Dropdown(options=clips or default_clips(engine.motion), value=engine.motion.source, description="recording",
+                                     style=wide, tooltip="The motion capture the model reads from: another clip changes the dance.")
+        self.range = widgets.IntRangeSlider(value=(p.start, p.stop), min=0, max=engine.motion.n_frames, description="part (frames)", style=wide,
+                                            tooltip="Which frames of the recording the playhead moves through (50 frames a second).")
+        self.increment = widgets.IntSlider(value=p.increment, min=-8, max=8, description="speed (frames/step)", style=wide,
+                                           tooltip="Frames the playhead moves each step: 4 plays at the recording's speed, 0 holds one moment, negative plays backwards.")
+        self.loop = widgets.Checkbox(value=p.loop, description="loop", indent=False, tooltip="Start the part again when it ends.")
+        self.play = widgets.ToggleButton(value=engine.running, description="play", icon="play",
+                                         tooltip="Pause or play the dancer (motion, view and sound).")
         self.status = Status()
         self._showing = False
         super().__init__([self.clip, self.range, self.increment, widgets.HBox([self.play, self.loop]), self.status], **kwargs)
@@ -42,7 +46,8 @@ class PlayheadControls(widgets.VBox):
         for w in (self.range, self.increment, self.loop):
             w.observe(self._apply, "value")
         self.play.observe(self._on_play, "value")
-        engine.watch(self._show)
+        kernel = KernelThread()
+        engine.watch(lambda controls: kernel.call_latest(self._show, self._show, controls))
         self._label_play()
 
     def _on_clip(self, change) -> None:

@@ -1,10 +1,10 @@
-"""Joint position control (DESIGN.md §5): which joint, the target (pad + z slider), png and sca."""
+"""Joint position control (docs/design.md): which joint, the target (pad + z slider), png and sca."""
 
 from __future__ import annotations
 
 import ipywidgets as widgets
 
-from .common import Status
+from .common import KernelThread, Line, Status
 from .joint_selector import JointSelector
 from .target_pad import TargetPad
 
@@ -14,30 +14,38 @@ __all__ = ["ReachControls"]
 class ReachControls(widgets.VBox):
     """Pull one joint toward a target; the pad shows where that joint goes in the recording.
 
-    Several joints can reach at once through the engine (``engine.set_reach``); this panel edits one of
-    them, the one its selector shows, and leaves the others as they are.
+    Several joints can reach at once (``engine.set_reach`` from code, OSC or the sensor): the panel
+    lists them all and edits the one its selector shows. When a reach is set elsewhere on another joint
+    while this panel's joint is free, the panel turns to that joint, so what the dancer does is on screen.
     """
 
     def __init__(self, engine, joint: str = "right_hand", png: int = 20, sca: float = 1.0, **kwargs):
         self.engine = engine
         skeleton = engine.motion.skeleton
-        self.active = widgets.Checkbox(value=False, description="reach for a target", indent=False)
-        self.joint = JointSelector(skeleton, joint)
+        wide = {"description_width": "initial"}
+        self.active = widgets.Checkbox(value=False, description="reach for a target", indent=False,
+                                       tooltip="Tick to pull the joint toward the target: the model changes the motion so that it goes there.")
+        self.joint = JointSelector(skeleton, joint, tooltip="Which joint reaches for the target.")
         self.pad = TargetPad()
-        self.z = widgets.FloatSlider(value=0.0, min=-120, max=120, step=1, description="z cm", tooltip="+z: the dancer's right")
-        self.png = widgets.IntSlider(value=png, min=1, max=50, description="png", tooltip="neighbours averaged around each position")
-        self.sca = widgets.FloatSlider(value=sca, min=-1.0, max=1.0, step=0.05, description="sca",
-                                       tooltip="scale of the latent difference; negative moves away")
+        self.z = widgets.FloatSlider(value=0.0, min=-120, max=120, step=1, description="sideways z (cm)", style=wide,
+                                     tooltip="The target's sideways place, cm from the hips: + the dancer's right, − its left.")
+        self.png = widgets.IntSlider(value=png, min=1, max=50, description="neighbours averaged (png)", style=wide,
+                                     tooltip="How many recorded moments near each position are averaged: few reach closer but change the whole body, many change only the limb.")
+        self.sca = widgets.FloatSlider(value=sca, min=-1.0, max=1.0, step=0.05, description="strength (sca)", style=wide,
+                                       tooltip="How strongly the joint is pulled: 1 toward the target, 0 not at all, negative away from it.")
+        self.reaching = Line("", tooltip="Every joint reaching now, whoever set it (this panel, code, OSC, the sensor).")
         self.status = Status()
         self._showing = False
-        super().__init__([widgets.HBox([self.active, self.joint]), widgets.HTML("target: x forward, y up (pad), z (slider), cm from the root"),
-                          self.pad, self.z, self.png, self.sca, self.status], **kwargs)
+        super().__init__([widgets.HBox([self.active, self.joint]),
+                          Line("target in cm from the hips: drag in the pad (x forward, y up); z below"),
+                          self.pad, self.z, self.png, self.sca, self.reaching, self.status], **kwargs)
         self._show_recording()
         self.joint.observe(self._on_joint, "value")
         for w in (self.active, self.z, self.png, self.sca):
             w.observe(self._apply, "value")
         self.pad.observe(self._apply, ["x", "y"])
-        engine.watch(self._show)
+        kernel = KernelThread()
+        engine.watch(lambda controls: kernel.call_latest(self._show, self._show, controls))
 
     @property
     def target(self) -> tuple[float, float, float]:
@@ -51,10 +59,14 @@ class ReachControls(widgets.VBox):
         self.png.max = max(1, min(50, motion.n_frames - self.engine.seq_len + 1))
 
     def _on_joint(self, change) -> None:
-        """Let the previous joint go and take hold of the new one."""
+        """Let the previous joint go and take hold of the new one (when the panel is reaching)."""
+        if self._showing:  # the panel turned to a joint set elsewhere: nothing to let go
+            self._show_recording()
+            return
         self._showing = True
         try:
-            self.engine.clear_reach(change["old"])
+            if self.active.value:
+                self.engine.clear_reach(change["old"])
             self._show_recording()
         finally:
             self._showing = False
@@ -67,20 +79,29 @@ class ReachControls(widgets.VBox):
         try:
             self.pad.active = self.active.value
             if self.active.value:
+                if not self.engine.index_ready(self.joint.value):
+                    self.status.value = f"<i>building the index of where the {self.joint.label} goes in the recording…</i>"
                 self.status.run(self.engine.set_reach, self.joint.value, self.target, png=self.png.value, sca=self.sca.value)
             else:
                 self.engine.clear_reach(self.joint.value)
         finally:
             self._showing = False
+        self._show(self.engine.controls)
 
     def _show(self, controls) -> None:
-        """Engine watcher: show this joint's reach when it was set elsewhere (OSC, the sensor, code)."""
+        """Engine watcher (on the kernel's thread): list every reach, and show this joint's."""
+        self.reaching.value = "reaching now: " + (", ".join(
+            f"<b>{r.name.replace('_', ' ')}</b> → ({r.target[0]:.0f}, {r.target[1]:.0f}, {r.target[2]:.0f}) cm"
+            for r in controls.reaches) or "none")
         if self._showing:
             return
         point = self.engine.motion.skeleton.index(self.joint.value)
         mine = [r for r in controls.reaches if r.point == point]
         self._showing = True
         try:
+            if not mine and controls.reaches:  # set elsewhere on another joint: turn to it
+                self.joint.pick(controls.reaches[-1].point)
+                mine = controls.reaches[-1:]
             self.active.value = self.pad.active = bool(mine)
             if mine:
                 r = mine[0]

@@ -24,6 +24,8 @@ __all__ = ["BrowserSound", "rendered_audio"]
 class BrowserSound(anywidget.AnyWidget):
     """A Start/Stop button and a status line; plays ``instrument`` as ``engine`` dances."""
 
+    what = "the sound"
+
     _esm = STATIC / "audio.js"
     sample_rate = traitlets.Int(48_000).tag(sync=True)
     prebuffer = traitlets.Float(0.2).tag(sync=True)  # s queued before playing starts (and after an underrun)
@@ -43,7 +45,11 @@ class BrowserSound(anywidget.AnyWidget):
         if self.listeners <= 0:
             self._pending.clear()
             return
-        audio = self.instrument.render(positions[None])
+        failure = None
+        try:
+            audio = self.instrument.render(positions[None])
+        except Exception as exc:  # silence in its place keeps the page's stream whole; the engine reports it
+            audio, failure = np.zeros((round(self.instrument.bank.config.sample_rate / self.instrument.exciter.fps), 2)), exc
         self.peak = max(self.peak, float(np.abs(audio).max()))
         self._pending.append(audio)
         if len(self._pending) >= self.chunk_frames:
@@ -51,6 +57,8 @@ class BrowserSound(anywidget.AnyWidget):
             self._pending.clear()
             self.send({"type": "pcm", "seq": self.sequence}, [pcm.tobytes()])
             self.sequence += 1
+        if failure is not None:
+            raise failure
 
     def close(self):
         self.engine.remove_listener(self.on_frame)

@@ -9,6 +9,7 @@ the browser with three.js, bundled at build time, so the view needs nothing from
 from __future__ import annotations
 
 import anywidget
+import ipywidgets as widgets
 import numpy as np
 import traitlets
 
@@ -36,7 +37,10 @@ class DancerView(anywidget.AnyWidget):
 
     The orientation-controlled joint's bone is shown as an elongated red box, each position-control
     target as a red ball, and every filter as a small ball that lights up while a joint excites it.
+    It takes the width it is given and keeps the aspect of ``width`` : ``height``.
     """
+
+    what = "the 3D view"
 
     _esm = STATIC / "view.js"
     frames = traitlets.Bytes(b"").tag(sync=True)
@@ -48,8 +52,11 @@ class DancerView(anywidget.AnyWidget):
     ghost_offset = traitlets.List(traitlets.Float(), [0.0, 0.0, -110.0]).tag(sync=True)
     box_thickness = traitlets.Float(7.0).tag(sync=True)
     camera = traitlets.List(traitlets.Float(), [250.0, 60.0, 120.0]).tag(sync=True)
+    # the view fills the width it is given with this aspect (width : height), at most this share of the
+    # window's height tall
     width = traitlets.Int(640).tag(sync=True)
     height = traitlets.Int(480).tag(sync=True)
+    max_height = traitlets.Float(0.8).tag(sync=True)
 
     #: how fast a filter's light fades after its joint leaves, per frame
     FADE = 0.85
@@ -59,6 +66,7 @@ class DancerView(anywidget.AnyWidget):
         parents = skeleton.parents
         bones = [i for child, parent in enumerate(parents) if parent >= 0 for i in (child, parent)]
         filters = (instrument.bank if instrument is not None else ModalBank()).positions()
+        kwargs.setdefault("layout", widgets.Layout(flex="3 1 420px", min_width="240px"))  # grows; never pushes the panels off
         super().__init__(bones=bones, n_points=len(parents), filters=filters.reshape(-1).tolist(), **kwargs)
         self.engine, self.instrument, self.ghost, self.chunk_frames = engine, instrument, ghost, chunk_frames
         self._pending: list[bytes] = []
