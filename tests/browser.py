@@ -72,6 +72,16 @@ def app_server(home: Path, timeout: float = 90.0):
 
 
 @contextmanager
+def voila_server(home: Path, notebook: Path, timeout: float = 90.0):
+    """Serve one ``notebook`` with Voila on a free loopback port, as `puppeteer app` serves its own; yield its URL."""
+    port, token = free_port(), "workbench-test-token"
+    command = [sys.executable, "-m", "voila", str(notebook), "--no-browser", "--Voila.ip=127.0.0.1", f"--port={port}",
+               "--Voila.port_retries=0", f"--token={token}", "--show_tracebacks=True"]
+    with _server(command, port, home, "voila", isolated_env(home), timeout):
+        yield f"http://127.0.0.1:{port}/?token={token}"
+
+
+@contextmanager
 def lab_server(home: Path, timeout: float = 120.0):
     """Start JupyterLab on a free loopback port serving ``home``; yield ``url(notebook)``."""
     port, token = free_port(), "workbench-test-token"

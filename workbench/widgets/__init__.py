@@ -6,6 +6,7 @@ from .iterations import IterationControls
 from .joint_selector import JointSelector
 from .playhead import PlayheadControls
 from .reach_controls import ReachControls
+from .record_panel import RecordPanel
 from .sensor_panel import SensorPanel
 from .sound import BrowserSound, rendered_audio
 from .target_pad import TargetPad
@@ -13,4 +14,4 @@ from .view import DancerView
 from .app import Workbench
 
 __all__ = ["BrowserSound", "DancerView", "EulerSliders", "InstrumentControls", "IterationControls", "JointSelector",
-           "PlayheadControls", "ReachControls", "SensorPanel", "TargetPad", "Workbench", "rendered_audio"]
+           "PlayheadControls", "ReachControls", "RecordPanel", "SensorPanel", "TargetPad", "Workbench", "rendered_audio"]

@@ -16,6 +16,7 @@ from .iterations import IterationControls
 from .playhead import PlayheadControls
 from .problem_line import ProblemLine
 from .reach_controls import ReachControls
+from .record_panel import RecordPanel
 from .sensor_panel import SensorPanel
 from .sound import BrowserSound
 from .view import DancerView
@@ -27,8 +28,9 @@ NOTEBOOKS = "https://github.com/puppeteering-workbench/puppeteering-workbench/tr
 HEADER = f"""
 <style>
 .workbench-panels .widget-inline-hbox, .workbench-panels .widget-text, .workbench-panels .widget-dropdown,
-.workbench-panels .widget-select-multiple {{ width: 100%; max-width: 100%; min-width: 0; }}
+.workbench-panels .widget-select-multiple {{ width: auto; align-self: stretch; min-width: 0; }}
 .workbench-panels .widget-toggle-buttons .widget-toggle-button {{ width: auto; }}
+.workbench-panels .widget-slider .widget-label {{ white-space: normal; height: auto; line-height: 1.2; }}
 </style>
 <h2 style="margin:0.2em 0">Puppeteering workbench</h2>
 <div>An artificial dancer that a model keeps moving: take hold of one joint and the model moves the rest
@@ -65,7 +67,7 @@ class Workbench(widgets.VBox):
     One engine clock (a thread, 50 fps) drives the motion, the view and the sound, so the kernel stays
     free and the controls can be moved while the dancer moves. Every part is an attribute and can also
     be used on its own: ``engine``, ``instrument``, ``view``, ``sound``, ``playhead``, ``orientation``,
-    ``iterations``, ``reach``, ``instrument_controls``, ``sensor``, ``problems``.
+    ``iterations``, ``reach``, ``instrument_controls``, ``sensor``, ``record``, ``problems``.
 
     Examples
     --------
@@ -94,11 +96,13 @@ class Workbench(widgets.VBox):
         self.reach = ReachControls(self.engine)
         self.instrument_controls = InstrumentControls(self.instrument)
         self.sensor = SensorPanel(self.engine, mapping=SensorMapping(self.instrument.bank.config))
+        self.record = RecordPanel(self.engine, self.instrument)
         self.problems = ProblemLine(self.engine)
         panels = widgets.Accordion(children=[self.playhead, widgets.VBox([self.orientation, self.iterations]), self.reach,
-                                             self.instrument_controls, self.sensor],
+                                             self.instrument_controls, self.sensor, self.record],
                                    titles=("the recording (playhead)", "hold a joint (orientation control)",
-                                           "reach for a target (position control)", "the instrument", "live sensor"),
+                                           "reach for a target (position control)", "the instrument", "live sensor",
+                                           "record and download"),
                                    selected_index=1, layout=widgets.Layout(flex="1 1 340px", min_width="240px", max_width="560px"))
         panels.add_class("workbench-panels")
         stage = widgets.VBox([self.view, self.sound], layout=widgets.Layout(flex="3 1 420px", min_width="240px"))
@@ -114,6 +118,6 @@ class Workbench(widgets.VBox):
 
     def close(self):
         self.engine.stop()
-        for part in (self.view, self.sound, self.sensor, self.problems):
+        for part in (self.view, self.sound, self.sensor, self.record, self.problems):
             part.close()
         super().close()

@@ -32,7 +32,7 @@ class EulerSliders(widgets.VBox):
         self.status = Status()
         self._showing = False
         turns = ", then ".join(order)
-        super().__init__([widgets.HBox([self.active, self.joint]),
+        super().__init__([widgets.HBox([self.active, self.joint], layout=widgets.Layout(flex_flow="row wrap")),
                           Line(f"degrees, turned about {turns} in that order (Euler {order}, intrinsic)"),
                           *self.sliders, self.reset, self.status], **kwargs)
         for w in (self.active, self.joint, *self.sliders):

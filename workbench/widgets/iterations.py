@@ -15,7 +15,7 @@ class IterationControls(widgets.VBox):
     def __init__(self, engine, most: int = 20, **kwargs):
         self.engine = engine
         c = engine.controls
-        wide = {"description_width": "initial"}
+        wide = {"description_width": "45%"}
         self.enc = widgets.IntSlider(value=c.enc, min=1, max=max(most, c.enc), description="passes through the model (enc)", style=wide,
                                      tooltip="How many times each step's window goes through the model: more passes, more of the body follows the held joint.")
         self.int = widgets.IntSlider(value=c.int, min=0, max=c.enc, description="passes with the joint held (int)", style=wide,

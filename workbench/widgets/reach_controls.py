@@ -22,7 +22,7 @@ class ReachControls(widgets.VBox):
     def __init__(self, engine, joint: str = "right_hand", png: int = 20, sca: float = 1.0, **kwargs):
         self.engine = engine
         skeleton = engine.motion.skeleton
-        wide = {"description_width": "initial"}
+        wide = {"description_width": "45%"}
         self.active = widgets.Checkbox(value=False, description="reach for a target", indent=False,
                                        tooltip="Tick to pull the joint toward the target: the model changes the motion so that it goes there.")
         self.joint = JointSelector(skeleton, joint, tooltip="Which joint reaches for the target.")
@@ -36,7 +36,7 @@ class ReachControls(widgets.VBox):
         self.reaching = Line("", tooltip="Every joint reaching now, whoever set it (this panel, code, OSC, the sensor).")
         self.status = Status()
         self._showing = False
-        super().__init__([widgets.HBox([self.active, self.joint]),
+        super().__init__([widgets.HBox([self.active, self.joint], layout=widgets.Layout(flex_flow="row wrap")),
                           Line("target in cm from the hips: drag in the pad (x forward, y up); z below"),
                           self.pad, self.z, self.png, self.sca, self.reaching, self.status], **kwargs)
         self._show_recording()
