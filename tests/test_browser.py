@@ -92,10 +92,10 @@ def elbow_direction(page, seconds=4.5):
 
 
 def test_moving_a_slider_changes_the_pose_drawn(page):
-    page.get_by_text("hold joint orientation").click()
+    page.get_by_text("hold this joint").click()
     page.wait_for_timeout(1000)
     before = elbow_direction(page)
-    slider = page.locator(".widget-hslider", has=page.locator(".widget-label", has_text="Z °"))
+    slider = page.locator(".widget-hslider", has=page.locator(".widget-label", has_text="turn Z °"))
     track, handle = slider.locator(".noUi-target").bounding_box(), slider.locator(".noUi-handle").bounding_box()
     page.mouse.move(handle["x"] + handle["width"] / 2, handle["y"] + handle["height"] / 2)
     page.mouse.down()
@@ -112,3 +112,79 @@ def test_moving_a_slider_changes_the_pose_drawn(page):
 def test_the_page_logged_no_errors_of_ours(page):
     assert page.problems == []
 
+
+
+@pytest.mark.parametrize("width", [700, 1000, 1400, 1920])
+def test_the_view_and_the_panels_never_overlap(page, width):
+    from page_checks import canvas_aspect, layout_problems
+
+    page.set_viewport_size({"width": width, "height": 1080 if width >= 1920 else 800})
+    page.wait_for_timeout(1000)
+    assert layout_problems(page) == []
+    assert abs(canvas_aspect(page) - 4 / 3) < 0.02  # the view keeps its aspect at every width
+    page.set_viewport_size({"width": 1400, "height": 900})
+
+
+def test_the_page_speaks_plain_words(page):
+    assert page.title() == "Puppeteering workbench"
+    assert page.locator("h2", has_text="Puppeteering workbench").is_visible()
+    assert page.get_by_text("What to try").is_visible()
+    assert page.locator("a", has_text="teaching notebooks").count() == 1
+    assert page.locator('[title="null"]').count() == 0
+    page.get_by_text("hold a joint (orientation control)").click() if not page.get_by_text("passes through the model (enc)").is_visible() else None
+    assert page.get_by_text("passes through the model (enc)").is_visible()
+    options = page.locator(".widget-dropdown select").first.locator("option").all_inner_texts()
+    assert len(options) == len(set(options)) and not any("(right_shoulder)" in o for o in options), options
+
+
+EXTREMES = """async () => {
+  // every slider to its ends, every toggle button and checkbox pressed twice, every dropdown to its first and
+  // last choice, every multiple selection emptied — as a person trying everything would
+  const pause = () => new Promise((done) => setTimeout(done, 60));
+  const panels = document.querySelector('.workbench-panels');
+  let moved = 0;
+  for (const title of panels.querySelectorAll('.jp-Collapse-header, .lm-AccordionPanel-title, .p-Collapse-header')) {
+    if (/sensor/.test(title.textContent)) continue;  // the sensor panel has its own page test
+    if (!title.classList.contains('jp-mod-expanded') && !title.classList.contains('lm-mod-expanded')) title.click();
+    await pause();
+  }
+  for (const handle of panels.querySelectorAll('.noUi-handle')) {
+    for (const key of ['End', 'Home', 'End']) {
+      handle.focus();
+      handle.dispatchEvent(new KeyboardEvent('keydown', {key, bubbles: true}));
+      await pause();
+    }
+    moved++;
+  }
+  for (const select of panels.querySelectorAll('select')) {
+    if (select.multiple) { for (const o of select.options) o.selected = false; }
+    else select.selectedIndex = select.options.length - 1;
+    select.dispatchEvent(new Event('change', {bubbles: true}));
+    await pause();
+    moved++;
+  }
+  for (const box of panels.querySelectorAll('input[type=checkbox]')) {
+    box.click(); await pause(); box.click(); await pause();
+    moved++;
+  }
+  for (const button of panels.querySelectorAll('.widget-toggle-button')) {
+    if (/connect|Record|record/.test(button.textContent)) continue;
+    button.click(); await pause(); button.click(); await pause();  // a pause pressed twice plays on
+    moved++;
+  }
+  return moved;
+}"""
+
+
+def test_no_control_freezes_the_dancer_or_the_sound(page):
+    """Every control of every panel at its extremes, every selection emptied: frames keep coming and
+    sound keeps flowing (the sound started in the test above)."""
+    moved = page.evaluate(EXTREMES)
+    assert moved > 20, moved
+    page.wait_for_timeout(1500)
+    view, sound = view_stats(page), sound_stats(page)
+    page.wait_for_timeout(3000)
+    view2, sound2 = view_stats(page), sound_stats(page)
+    assert view2["drawn"] - view["drawn"] >= 45 * 3 * 0.8, (view, view2)
+    assert sound2["received"] - sound["received"] >= 0.8 * 3 * 50 / 4, (sound, sound2)  # a chunk every 4 frames
+    assert sound2["played"] - sound["played"] > 2.0, (sound, sound2)

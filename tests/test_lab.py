@@ -3,6 +3,7 @@
 import os
 import shutil
 import time
+from pathlib import Path
 
 import pytest
 
@@ -43,3 +44,61 @@ def test_a_tab_closed_and_reopened_on_a_running_workbench_catches_up(tmp_path):
             problems += page.problems
     assert now_at > left_at + 5 * 50 * 0.8, (left_at, now_at)  # the engine kept running while no tab was open
     assert problems == []
+
+
+NOTEBOOKS = sorted((Path(__file__).parents[1] / "notebooks").glob("0[1-6]_*.ipynb"))  # those that show the dancer
+
+DONE = """() => {
+  const notebook = window.jupyterapp.shell.currentWidget.node;  // the tab open now, not one Lab restored
+  const prompts = [...notebook.querySelectorAll('.jp-CodeCell .jp-InputPrompt')].map(p => p.textContent);
+  return prompts.length > 0 && prompts.every(p => /\\[\\d+\\]/.test(p));
+}"""
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory):
+    home = tmp_path_factory.mktemp("lab")
+    for notebook in NOTEBOOKS:
+        shutil.copy(notebook, home)
+    with lab_server(home) as url:
+        yield home, url
+
+
+def run_all(page, url, notebook):
+    page.goto(url(notebook) + "&reset")  # a fresh workspace: only this notebook open
+    page.wait_for_function("window.jupyterapp && document.querySelector('.jp-Notebook .jp-CodeCell')", timeout=120_000)
+    page.evaluate("window.jupyterapp.commands.execute('filebrowser:activate')")  # the default layout: files open
+    page.wait_for_timeout(3000)  # the kernel starts
+    page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
+    page.wait_for_function(DONE, timeout=600_000, polling=1000)
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=lambda p: p.stem)
+def test_run_all_leaves_the_dancer_on_screen(lab, notebook):
+    """"Run All" gives what running cell by cell gives: the notebook's views are drawing at the end."""
+    home, url = lab
+    with chromium_page(home) as page:
+        run_all(page, url, notebook.name)
+        assert page.locator("[data-mime-type='application/vnd.jupyter.error']").count() == 0
+        views = page.evaluate("(window.__workbench_views || []).map(v => v.drawn)")
+        assert views, "no view on screen"
+        page.wait_for_timeout(3000)
+        later = page.evaluate("window.__workbench_views.map(v => v.drawn)")
+        assert all(b - a > 90 for a, b in zip(views, later)), (views, later)  # every view still dances
+        assert page.problems == []
+        page.evaluate("window.jupyterapp.commands.execute('kernelmenu:shutdown')")
+
+
+@pytest.mark.parametrize("width", [700, 1000, 1400, 1920])
+def test_the_workbench_fits_jupyterlab_with_the_file_browser_open(lab, width):
+    from page_checks import canvas_aspect, layout_problems
+
+    home, url = lab
+    with chromium_page(home) as page:
+        page.set_viewport_size({"width": width, "height": 1000})
+        run_all(page, url, NOTEBOOKS[0].name)
+        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 20", timeout=60_000)
+        page.wait_for_timeout(1000)
+        assert layout_problems(page) == []
+        assert abs(canvas_aspect(page) - 4 / 3) < 0.02
+        page.evaluate("window.jupyterapp.commands.execute('kernelmenu:shutdown')")

@@ -3,9 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import html
 import json
+import secrets
+import socket
 import sys
+import tempfile
+import threading
 import time
+import webbrowser
 from pathlib import Path
 
 import numpy as np
@@ -26,20 +32,49 @@ APP_NOTEBOOK = Path(__file__).parent / "app.ipynb"
 
 
 def _app(args) -> int:
-    """Serve the workbench as a Voila page (extra [app]); loopback unless --ip says otherwise."""
+    """Serve the workbench as a Voila page (extra [app]); loopback unless --ip says otherwise.
+
+    Without a token Voila lets anyone who can reach the port start a kernel, so one is always set: a
+    random one unless --token names it. The page's address (with the token) is the first line printed.
+    """
     try:
         from voila.app import Voila
     except ImportError:
         raise SystemExit("puppeteer app needs Voila: pip install 'puppeteering-workbench[app]'") from None
-    argv = [str(APP_NOTEBOOK), f"--Voila.ip={args.ip}", f"--port={args.port}", "--show_tracebacks=True"]
-    if args.no_browser:
-        argv.append("--no-browser")
-    if args.token is not None:
-        argv.append(f"--token={args.token}")
-    if args.ip not in ("127.0.0.1", "localhost", "::1"):
+    token = secrets.token_urlsafe(16) if args.token is None else args.token
+    if not token:
+        raise WorkbenchError("--token '': an empty token would let anyone who can reach the port run the workbench")
+    with socket.socket(socket.AF_INET6 if ":" in args.ip else socket.AF_INET) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as the server's own socket does
+        try:
+            probe.bind((args.ip, args.port))
+        except OSError as exc:  # Voila would move to another port, and the address printed would be wrong
+            raise WorkbenchError(f"cannot listen on {args.ip} port {args.port} ({exc.strerror}); "
+                                 f"choose another with --port") from None
+    host = socket.gethostname() if args.ip in ("", "0.0.0.0") else f"[{args.ip}]" if ":" in args.ip else args.ip
+    url = f"http://{host}:{args.port}/?token={token}"
+    local = args.ip in ("127.0.0.1", "localhost", "::1")
+    print(f"The workbench is at {url} ({'this computer only' if local else 'other computers can reach it too'})", flush=True)
+    if not local:
         print(f"puppeteer app: serving on {args.ip}: anyone who can reach it and has the token can run the workbench's kernel",
               file=sys.stderr)
-    Voila.launch_instance(argv=argv)
+
+    class PuppeteerApp(Voila):
+        def launch_browser(self):
+            """Voila's own opens the page without the token, which the server refuses. Open it with the token,
+            through a private file that forwards to it (as Jupyter does), so that the token is not on a
+            browser's command line for everyone on this computer to read."""
+            fd, path = tempfile.mkstemp(suffix=".html", prefix="puppeteer-app-")
+            with open(fd, "w", encoding="utf-8") as page:
+                page.write(f'<!DOCTYPE html><meta http-equiv="refresh" content="0;url={html.escape(url)}">'
+                           f'<a href="{html.escape(url)}">open the workbench</a>\n')
+            threading.Thread(target=webbrowser.open, args=(Path(path).as_uri(),), daemon=True).start()
+
+    argv = [str(APP_NOTEBOOK), f"--Voila.ip={args.ip}", f"--port={args.port}", "--Voila.port_retries=0",
+            f"--token={token}", "--show_tracebacks=True"]
+    if args.no_browser:
+        argv.append("--no-browser")
+    PuppeteerApp.launch_instance(argv=argv)
     return 0
 
 
