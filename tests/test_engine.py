@@ -1,5 +1,6 @@
 """The engine on the shipped model and the bundled dance clips: controls do what the paper says."""
 
+import logging
 import threading
 import time
 
@@ -38,20 +39,44 @@ def test_without_controls_the_dancer_follows_the_recording(model, dance_b):
 
 def test_orientation_control_shows_at_enc_equal_int_and_is_pulled_back_at_int_0(model, dance_b):
     """An orientation the right shoulder takes in dance_a, held while dance_b plays: at enc = int every
-    pass's output holds it, so the blended stream shows it; at int = 0 the free passes pull it back."""
+    pass holds it, so the blended stream shows it; at int = 0 it is never written: iterative autoencoding
+    alone, the same stream as no control at equal enc (the paper's "enc 5 int 0")."""
     joint = dance_b.skeleton.index("right_shoulder")
     target = wb.load_motion("deepmimic:dance_a").rotations[40, joint]
     plain = plain_stream(model, dance_b, 100).rotations[8:]
     errors = {}
-    for overwrite in (10, 0):
+    for overwrite in (10, 5, 0):
         engine = wb.Engine(model, dance_b)
         engine.set_orientation("right_shoulder", quat=target, enc=10, int=overwrite)
         rotations = engine.render(100).rotations[8:]
         errors[overwrite] = np.degrees(quat_angle(rotations[:, joint], target)).mean()
-        others = np.delete(np.arange(rotations.shape[1]), joint)
-        assert np.degrees(quat_angle(rotations[:, others], plain[:, others])).mean() > 5, "the model moves the body around the joint"
+        if overwrite == 10:
+            others = np.delete(np.arange(rotations.shape[1]), joint)
+            assert np.degrees(quat_angle(rotations[:, others], plain[:, others])).mean() > 5, "the model moves the body around the joint"
+        if overwrite == 0:
+            alone = wb.Engine(model, dance_b)
+            alone.set_iterations(enc=10)
+            np.testing.assert_array_equal(rotations, alone.render(100).rotations[8:])
     assert errors[10] < 3.0, errors
     assert errors[0] > errors[10] + 15, errors
+
+
+@pytest.mark.parametrize("enc", range(1, 11))
+def test_int_counts_the_passes_in_which_the_joint_is_overwritten(model, dance_b, enc):
+    """Every enc/int pair of the paper's figure 2: pass k's input holds the joint exactly when k < int."""
+    engine = wb.Engine(model, dance_b)
+    window = dance_b.rotations[:8]
+    inputs = []
+    encode = engine._codec.encode
+    engine._codec.encode = lambda x: (inputs.append(x.copy()), encode(x))[1]
+    joint = dance_b.skeleton.index("right_shoulder")
+    quat = np.array([0.5, 0.5, -0.5, 0.5])
+    for overwrite in range(enc + 1):
+        engine.set_orientation("right_shoulder", quat=quat, enc=enc, int=overwrite)
+        inputs.clear()
+        engine._latent(engine.controls, window)
+        held = [bool(np.allclose(x[:, joint], quat, atol=1e-6)) for x in inputs]
+        assert held == [k < overwrite for k in range(enc)], (enc, overwrite, held)
 
 
 def test_position_control_approaches_with_positive_sca_and_leaves_with_negative(model, dance_b):
@@ -218,3 +243,59 @@ def test_switching_clips_keeps_the_stream_and_the_controls(model, dance_b):
     with pytest.raises(wb.SkeletonError):
         engine.set_motion(wb.load_motion("/usr/share/assimp/models/BVH/01_01.bvh"))
     assert engine.motion is dance_a
+
+
+def wait_for(condition, timeout=5.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not condition():
+        time.sleep(0.02)
+    return condition()
+
+
+def test_a_failing_listener_is_reported_once_and_the_dancer_goes_on(model, dance_a, caplog):
+    engine = wb.Engine(model, dance_a)
+    seen = []
+
+    class Broken:
+        what = "a broken view"
+
+        def on_frame(self, index, rotations, positions):
+            seen.append(index)
+            raise ValueError("zero-size array to reduction operation minimum")
+
+    broken = Broken()
+    engine.add_listener(broken.on_frame)
+    with caplog.at_level(logging.ERROR, logger="workbench"):
+        engine.start()
+        try:
+            assert wait_for(lambda: len(seen) > 40)
+        finally:
+            engine.stop()
+    (problem,) = engine.problems.latest()
+    assert problem.where == "a broken view" and "zero-size array" in problem.message and problem.count >= 40
+    assert sum("a broken view failed" in r.getMessage() for r in caplog.records) == 1  # logged once, not 50 times a second
+    assert seen == list(range(seen[0], seen[0] + len(seen)))  # every frame still reached every listener
+
+
+def test_a_failing_step_holds_the_last_pose_and_the_clock_goes_on(model, dance_a, monkeypatch):
+    engine = wb.Engine(model, dance_a)
+    frames = []
+    engine.add_listener(lambda index, rotations, positions: frames.append((index, positions.copy())))
+    engine.start()
+    try:
+        assert wait_for(lambda: len(frames) > 20)
+        monkeypatch.setattr(engine, "_latent", lambda c, window: (_ for _ in ()).throw(RuntimeError("the model broke")))
+        broke = len(frames)
+        assert wait_for(lambda: len(frames) > broke + 40)
+        monkeypatch.undo()
+        assert wait_for(lambda: engine.problems.recent(0.5) == [], timeout=3)
+        mended = len(frames)
+        assert wait_for(lambda: len(frames) > mended + 20)
+    finally:
+        engine.stop()
+    indices = [i for i, _ in frames]
+    assert indices == list(range(indices[0], indices[0] + len(indices)))  # no frame missing, none repeated
+    (problem,) = engine.problems.latest()
+    assert problem.where == "the dancer's step" and "the model broke" in problem.message
+    held = [p for _, p in frames[broke + 10 : broke + 40]]
+    assert all(np.array_equal(a, held[0]) for a in held)  # the pose was held while the step failed

@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 
+import workbench as wb
+
 from workbench.core.excitation import Exciter, ExciterConfig
 from workbench.core.instrument import ModalBank
 
@@ -69,3 +71,12 @@ def test_pink_noise_follows_the_envelope(filters):
 def test_unknown_kind_is_named():
     with pytest.raises(ValueError, match="excitation kind must be one of impulse, chain, noise, got 'laser'"):
         ExciterConfig(kind="laser")
+
+
+def test_no_exciting_joint_is_silence_not_a_failure(dance_a):
+    instrument = wb.Instrument(dance_a.skeleton)
+    instrument.render(np.zeros((2, len(dance_a.skeleton.names), 3)))
+    instrument.set_joints(())
+    audio = instrument.render(np.zeros((4, len(dance_a.skeleton.names), 3)))
+    assert audio.shape == (4 * 960, 2) and np.isfinite(audio).all()
+    assert instrument.exciter.strengths(np.zeros((0, 3))).shape == (instrument.bank.n_filters,)

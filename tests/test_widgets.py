@@ -2,11 +2,17 @@
 sets that state when moved and shows it when it was set elsewhere. (The browser tests drive the same
 components in a real page.)"""
 
+import asyncio
+import threading
+import time
+
 import numpy as np
 import pytest
 
 import workbench as wb
 from workbench.core.quat import quat_rotate
+from workbench.widgets.common import KernelThread
+from workbench.widgets.problem_line import ProblemLine
 from workbench.widgets import (BrowserSound, DancerView, EulerSliders, InstrumentControls, IterationControls, JointSelector,
                                PlayheadControls, ReachControls, SensorPanel, Workbench)
 
@@ -221,3 +227,67 @@ def test_sensor_panel_connects_to_the_simulator_and_drives_the_target(engine):
     finally:
         panel.connect.value = False
     assert panel.sensor is None and panel.state.value == "not connected"
+
+
+def test_the_problem_line_says_what_failed_and_clears_when_it_stops(engine):
+    line = ProblemLine(engine, recent=0.5)
+    try:
+        engine.problems.report("the sound", ValueError("bad block"))
+        line.refresh()
+        assert "the sound failed" in line.value and "bad block" in line.value and "undo" in line.value
+        time.sleep(0.6)
+        line.refresh()
+        assert line.value == ""
+    finally:
+        line.close()
+
+
+def test_joint_lists_name_each_joint_once_in_plain_words(dance_a):
+    labels = [label for label, _ in JointSelector(dance_a.skeleton).options]
+    assert len(labels) == len(dance_a.skeleton.names) == len(set(labels))
+    assert "right hand (right_wrist)" in labels and "right shoulder" in labels
+    assert not any(label.endswith("(right_shoulder)") for label in labels)
+
+
+def test_the_position_panel_shows_reaches_set_elsewhere(engine):
+    panel = ReachControls(engine, joint="right_hand")
+    engine.set_reach("left_hand", (30, 40, -40), png=10, sca=0.5)  # the quickstart's call, from code
+    assert panel.joint.value == "left_hand" and panel.active.value
+    assert (panel.pad.x, panel.pad.y, panel.z.value, panel.png.value, panel.sca.value) == (30, 40, -40, 10, 0.5)
+    assert "left hand" in panel.reaching.value
+    panel.active.value = False  # the panel lets go of the joint it shows
+    assert engine.controls.reaches == ()
+    assert "none" in panel.reaching.value
+
+
+def test_the_instrument_panel_follows_changes_made_elsewhere_and_resets(dance_a):
+    instrument = wb.Instrument(dance_a.skeleton)
+    controls = InstrumentControls(instrument)
+    worker = threading.Thread(target=lambda: (instrument.set_parameter("t60", 4.0), instrument.set_kind("noise"),
+                                              instrument.set_joints(["head"])))
+    worker.start()
+    worker.join()
+    assert controls.sliders["t60"].value == pytest.approx(4.0, rel=0.03) and controls.kind.value == "noise"
+    assert controls.joints.value == ("head",)
+    controls.joints.value = ()
+    assert instrument.points == [] and "only ring out" in controls.note.value
+    controls.reset.click()
+    assert instrument.bank.config.t60 == pytest.approx(1.5) and instrument.exciter.config.kind == "impulse"
+    assert controls.sliders["t60"].value == pytest.approx(1.5, rel=0.03) and len(controls.joints.value) == 4
+
+
+def test_calls_from_other_threads_run_on_the_kernels_thread_newest_only():
+    async def kernel():
+        here = KernelThread()
+        ran = []
+        worker = threading.Thread(target=lambda: [here.call_latest("show", lambda v: ran.append((v, threading.get_ident())), v)
+                                                  for v in range(100)])
+        worker.start()
+        worker.join()
+        for _ in range(5):
+            await asyncio.sleep(0.01)
+        return ran
+
+    ran = asyncio.run(kernel())
+    assert ran[-1][0] == 99 and len(ran) < 100  # the newest value shown; the ones it replaced were skipped
+    assert {thread for _, thread in ran} == {threading.get_ident()}  # all on the loop's thread

@@ -1,7 +1,7 @@
 """What the user can hold the dancer by: validated, immutable control values for the engine.
 
 Each control is a frozen dataclass checked when it is made, so that bad input fails at the call that
-gave it and a running engine only ever sees complete, valid controls (DESIGN.md §4–5).
+gave it and a running engine only ever sees complete, valid controls (docs/design.md §4–5).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The real-time engine (DESIGN.md §3–5): playhead → autoencoding with controls → blended stream.
+"""The real-time engine (docs/design.md §3–5): playhead → autoencoding with controls → blended stream.
 
 Each step takes the window at the playhead, applies joint orientation control (iterative autoencoding
 with overwrites), joint position control (latent differences found through the KD-tree index) and
@@ -184,12 +184,12 @@ class Engine:
         return {"enc": enc, "overwrite": overwrite}
 
     def set_orientation(self, joint: str, euler=None, order: str = "XYZ", quat=None, enc: int | None = None, int: int | None = None) -> None:
-        """Hold ``joint``'s local orientation (Euler degrees in ``order``, or a quaternion); DESIGN.md §4.
+        """Hold ``joint``'s local orientation (Euler degrees in ``order``, or a quaternion); docs/design.md §4.
 
-        The joint is overwritten in the input window, the window autoencoded ``enc`` times, and the joint
-        overwritten again in the output of each of the first ``int`` passes (0 ≤ int ≤ enc): at enc = int
-        the output holds the set orientation, at int < enc the last passes pull it back toward what fits
-        the motion. Left out, enc and int stay as they are (int is enc until it is set).
+        The window is autoencoded ``enc`` times and the joint overwritten in the input of each of the first
+        ``int`` passes (0 ≤ int ≤ enc): at int = enc the output holds the set orientation, at int < enc the
+        free passes pull it back toward what fits the motion, at int = 0 it is iterative autoencoding
+        alone. Left out, enc and int stay as they are (int is enc until it is set).
         """
         index = self._joint(joint, joint_only=True)
         q = orientation_quat(euler, order, quat)
@@ -211,7 +211,7 @@ class Engine:
         return self._joint(joint) in self._indices
 
     def set_reach(self, joint: str, target, png: int = 20, sca: float = 1.0) -> None:
-        """Pull ``joint`` toward ``target`` (x, y, z) cm relative to the root; DESIGN.md §5.
+        """Pull ``joint`` toward ``target`` (x, y, z) cm relative to the root; docs/design.md §5.
 
         ``png`` nearest windows are averaged around the current and the target position; their latent
         difference, times ``sca`` in [-1, 1], is added to the step's encoding. Several joints may reach
@@ -288,19 +288,18 @@ class Engine:
             self._position = min(max(nxt, p.start), last)
 
     def _latent(self, c: Controls, window: np.ndarray) -> np.ndarray:
-        """The encoding of the step's last pass: the held joint is set in the input window, and again in
-        the output of each of the first int passes (which is the next pass's input); `_hold` sets it in the
-        last pass's output, so that at enc = int the set orientation shows fully (DESIGN.md §4)."""
+        """The encoding of the step's last pass. The held joint is overwritten in the input of each of the
+        first int passes (a pass's input is the previous pass's output): int = 0 never, which is iterative
+        autoencoding alone; `_hold` also sets it in the last pass's output when int = enc, so that the set
+        orientation shows fully (docs/design.md §4)."""
         x = window.astype(np.float32)
         o = c.orientation
-        if o is not None:
-            x[:, o.joint] = o.quat
         for i in range(c.enc):
+            if o is not None and i < c.int:
+                x[:, o.joint] = o.quat
             z = self._codec.encode(x)
             if i < c.enc - 1:
                 x = self._codec.decode(z)
-                if o is not None and i < c.int:
-                    x[:, o.joint] = o.quat
         return z.astype(np.float64)
 
     @staticmethod

@@ -1,4 +1,4 @@
-"""How the dancer plays the instrument (DESIGN.md §6): joints near a filter excite it.
+"""How the dancer plays the instrument (docs/design.md §6): joints near a filter excite it.
 
 Each video frame (50 fps) the exciting joints' positions (cm, relative to the root) are compared with
 the filters' centres. Within ``radius_cm`` a filter's strength is ``(1 − d / radius)^curve`` (the

@@ -1,4 +1,4 @@
-"""The KD-tree index of joint position control (DESIGN.md §5).
+"""The KD-tree index of joint position control (docs/design.md §5).
 
 Every window of a recording is encoded once and stored with the controlled joint's position (the mean
 over the window's frames, cm, relative to the root, world axes). A query returns the mean encoding of

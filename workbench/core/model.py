@@ -1,4 +1,4 @@
-"""The adversarial autoencoder of pose sequences (DESIGN.md §1), its configuration, its losses, and
+"""The adversarial autoencoder of pose sequences (docs/design.md §1), its configuration, its losses, and
 `WindowCodec`, its trained encode and decode for one window at a time without torch (the engine's path).
 
 Encoder: LSTM layers over the sequence → dense → latent (linear: the latent may be negative). Decoder:

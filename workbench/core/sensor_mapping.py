@@ -1,4 +1,4 @@
-"""The wearable set-up (DESIGN.md §7): a sensor's orientation → a target on the instrument's cylinder.
+"""The wearable set-up (docs/design.md §7): a sensor's orientation → a target on the instrument's cylinder.
 
 The sensor points with its +X axis (turning it about its Z axis sweeps the azimuth; tilting it about
 its Y axis, what the chip calls roll, the elevation). Its orientation (BNO055 frame: X forward, Y left,

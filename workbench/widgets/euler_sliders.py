@@ -1,4 +1,4 @@
-"""Euler sliders for joint orientation control (docs/design.md): degrees, the sequence shown beside them."""
+"""Euler sliders for joint orientation control (docs/design.md §4): degrees, the sequence shown beside them."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The instrument's parameters (docs/design.md): coupling, limiter, decay, excitation and its envelope,
+"""The instrument's parameters (docs/design.md §6): coupling, limiter, decay, excitation and its envelope,
 and which joints excite the filters. The sliders come from `PARAMETERS`, the table MIDI and OSC play too."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""enc and int (docs/design.md): passes through the model per step, and in how many the held joint is set."""
+"""enc and int (docs/design.md §4): passes through the model per step, and in how many the held joint is set."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The recording and the playhead (docs/design.md): clip, frame range, increment, play/pause, loop."""
+"""The recording and the playhead (docs/design.md §3): clip, frame range, increment, play/pause, loop."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Joint position control (docs/design.md): which joint, the target (pad + z slider), png and sca."""
+"""Joint position control (docs/design.md §5): which joint, the target (pad + z slider), png and sca."""
 
 from __future__ import annotations
 
