@@ -135,7 +135,7 @@ def main():
             dist[(png, sca)], dev[(png, sca)] = m["target_distance_cm"], m["deviation_cm"]
             baseline = m["baseline_distance_cm"]
     md.append("## 3. Position control: png / sca grid (right hand toward (−60, 0, 0) cm)\n")
-    md.append("The coordinates are DESIGN.md's, in our axes: +X is the DeepMimic dancer's forward, so the target "
+    md.append("The coordinates are the paper's, in our axes: +X is the DeepMimic dancer's forward, so the target "
               "lies 60 cm behind the pelvis, a place the right hand seldom goes in these clips.\n")
     md.append(f"Distance of the right hand to the target (cm; plain stream: {baseline:.1f}):\n")
     md.append(grid_table(dist, "png", pngs, "sca", scas))
@@ -179,7 +179,7 @@ def main():
               f"{deviation[(5, 5)]:.1f} cm at 5, {deviation[(10, 10)]:.1f} cm at 10); the joint following the set "
               f"orientation as int grows {verdict(joint_follows)} (orientation error at enc = 10: {orient_err[(10, 0)]:.1f}° at "
               f"int = 0, {orient_err[(10, 5)]:.1f}° at 5, {orient_err[(10, 9)]:.1f}° at 9, {orient_err[(10, 10)]:.1f}° at 10). "
-              "At enc = int the joint is held in every pass's output, so the stream shows it exactly (DESIGN.md §4); "
+              "At enc = int the joint is overwritten in every pass and in the last output, so the stream shows it exactly (docs/design.md §4); "
               "a single free pass at the end already pulls it most of the way back.")
     md.append(f"3. Positive sca approaches the target, negative moves away: {verdict(approach)} "
               f"(png 20: {dist[(20, 1.0)]:.1f} cm at sca 1, {baseline:.1f} cm plain, {dist[(20, -1.0)]:.1f} cm at sca −1).")

@@ -42,9 +42,10 @@ sliders; press <b>▶ Start sound</b> to hear the dancer play the instrument aro
 
 class LoadingLine(Line):
     """"Loading the model…": shown on its own while the workbench is built (a kernel shows each change
-    at once, so the page has something to say before the dancer appears)."""
+    at once, so the page has something to say before the dancer appears). `puppeteer app` makes one in
+    a cell of its own, before the cell that builds the workbench, so that Voila shows it at once."""
 
-    def __init__(self):
+    def __init__(self, text: str = ""):
         super().__init__()
         self.add_class("workbench-loading")
         try:
@@ -55,9 +56,10 @@ class LoadingLine(Line):
                 display(self)
         except ImportError:
             pass
+        self.say(text)
 
     def say(self, text: str) -> None:
-        self.value = f"<i>{text}</i>"
+        self.value = f"<i>{text}</i>" if text else ""
 
 
 class Workbench(widgets.VBox):
@@ -77,8 +79,9 @@ class Workbench(widgets.VBox):
     >>> bench.engine.set_orientation("right_shoulder", euler=(0, 0, -120))
     """
 
-    def __init__(self, motion="deepmimic:dance_a", model=None, ghost: bool = True, start: bool = True, **kwargs):
-        loading = LoadingLine()
+    def __init__(self, motion="deepmimic:dance_a", model=None, ghost: bool = True, start: bool = True,
+                 loading: LoadingLine | None = None, **kwargs):
+        loading = loading or LoadingLine()
         loading.say("loading the model…")
         model = load_model() if model is None else load_model(model) if isinstance(model, str) else model
         loading.say("reading the recording…")
