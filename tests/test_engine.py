@@ -299,3 +299,18 @@ def test_a_failing_step_holds_the_last_pose_and_the_clock_goes_on(model, dance_a
     assert problem.where == "the dancer's step" and "the model broke" in problem.message
     held = [p for _, p in frames[broke + 10 : broke + 40]]
     assert all(np.array_equal(a, held[0]) for a in held)  # the pose was held while the step failed
+
+
+def test_offline_rendering_and_the_live_clock_cannot_run_at_once(model, dance_a):
+    """Two steppers would share the blender, the playhead and the random walk: the second is refused."""
+    from workbench.core.errors import ClockError
+
+    engine = wb.Engine(model, dance_a)
+    engine.start()
+    try:
+        assert wait_for(lambda: engine.steps > 2)
+        with pytest.raises(ClockError, match=r"stop it \(engine.stop\(\)\)"):
+            engine.render(8)
+    finally:
+        engine.stop()
+    assert len(engine.render(8)) == 8  # once stopped, offline rendering goes on from where the clock left it

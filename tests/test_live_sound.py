@@ -51,4 +51,4 @@ def test_missing_sound_library_is_a_clear_error(engine, monkeypatch):
     sound = LiveSound(engine, Instrument(engine.motion.skeleton))
     with pytest.raises(AudioError, match=r"\[audio\] extra"):
         sound.start()
-    assert not engine.running and engine._listeners == []
+    assert not engine.running and len(engine.listeners) == 0

@@ -86,7 +86,7 @@ def test_the_view_sends_frames_in_chunks_on_the_engine_clock(engine):
     size = len(sent[0]) // 4
     assert [np.frombuffer(chunk, np.float32)[0] for chunk in sent for chunk in [chunk[i * size:(i + 1) * size] for i in range(4)]] == list(range(8))
     view.close()
-    assert view.on_frame not in engine._listeners
+    assert view.on_frame not in engine.listeners
 
 
 class RecordingSound(BrowserSound):
@@ -192,7 +192,7 @@ def test_the_workbench_runs_one_clock_for_view_and_sound_and_stops_it():
     bench = Workbench()
     try:
         assert bench.engine.running and bench.playhead.play.value
-        assert bench.view.on_frame in bench.engine._listeners and bench.sound.on_frame in bench.engine._listeners
+        assert bench.view.on_frame in bench.engine.listeners and bench.sound.on_frame in bench.engine.listeners
         bench.playhead.play.value = False
         assert not bench.engine.running
     finally:

@@ -9,7 +9,6 @@ thread (a widget, the sensor, OSC, MIDI) takes effect at the next step and is ne
 
 from __future__ import annotations
 
-import gc
 import threading
 import time
 from collections import deque
@@ -18,14 +17,16 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .blend import StreamBlender
+from .callbacks import Callbacks
 from .controls import Controls, ControlError, Orientation, Playhead, Reach, check_number, check_vector, check_whole, orientation_quat
-from .errors import SkeletonError
+from .errors import ClockError, SkeletonError
 from .fk import forward_kinematics
 from .index import LatentIndex, window_positions
+from .live_clock import LiveClock
 from .model import WindowCodec
 from .model_file import Model, check_motion_fits
-from .motion import FPS, Motion
-from .problems import Problems, what
+from .motion import Motion
+from .problems import Problems
 
 __all__ = ["Engine", "Frames"]
 
@@ -75,16 +76,13 @@ class Engine:
 
     #: the mean-reversion of the latent random walk per step, so that it wanders but stays near the prior
     WALK_DECAY = 0.98
-    #: after a stall shorter than this the live clock catches up (sound buffers downstream stay whole);
-    #: after a longer one it starts again from now
-    CATCH_UP_S = 0.5
 
     def __init__(self, model: Model, motion: Motion, hop: int = 4, seed: int = 0, cache: bool = True):
         self.model, self.hop, self.cache, self.seed = model, hop, cache, seed
         self.seq_len = model.config.seq_len
         self._check_motion(motion)
         self.motion = motion
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()  # guards the controls, the recording, the indices and the playhead position
         self._controls = Controls(Playhead(0, motion.n_frames, hop, True))
         self._indices: dict[int, LatentIndex] = {}
         self._index_lock = threading.Lock()
@@ -98,17 +96,17 @@ class Engine:
         self.steps = 0
         self.max_step_ms = 0.0
         self.late_frames = 0  # live frames that left more than one 20 ms slot after their time
-        self._live: list[threading.Thread] = []
-        self._stop = threading.Event()
-        self._ready: deque = deque()  # live frames computed, not yet sent: (index, rotations, positions)
-        self._fed = threading.Condition()
-        self._listeners: list = []
-        self._watchers: list = []
-        self._step_listeners: list = []
-        #: the recording frame the latest step's window started at
-        self.playhead_frame = 0
         #: what failed in a listener, a watcher or a live step, the latest per place (the dancer goes on)
         self.problems = Problems()
+        #: told ``(controls)`` after every change of the controls
+        self.watchers = Callbacks(self.problems)
+        #: told ``(index, rotations (J, 4), positions (P, 3))`` for every live frame, on the clock's thread
+        self.listeners = Callbacks(self.problems)
+        #: told ``(frames, motion)`` after every step, live or offline, on the stepping thread
+        self.step_listeners = Callbacks(self.problems)
+        self._clock = LiveClock(self)
+        #: the recording frame the latest step's window started at
+        self.playhead_frame = 0
 
     # ---- controls: each setter validates first, then swaps the whole Controls under the lock ----
     @property
@@ -120,23 +118,16 @@ class Engine:
         so that checks across fields (int ≤ enc) and edits of the reach list hold against other threads."""
         with self._lock:
             self._controls = controls = replace(self._controls, **update(self._controls))
-        self._tell_watchers(controls)
+        self.watchers(controls)
 
     def watch(self, callback) -> None:
-        """Call ``callback(controls)`` after every change of the controls, from whichever thread made it,
-        so that every view of a control (widget, OSC, sensor panel) shows what the engine really uses."""
-        self._watchers.append(callback)
+        """Call ``callback(controls)`` after every change of the controls, on the thread that made it, so
+        that every view of a control (widget, OSC, sensor panel) shows what the engine really uses; a
+        widget hands it on to the kernel's thread (docs/design.md, Threads)."""
+        self.watchers.add(callback)
 
     def unwatch(self, callback) -> None:
-        if callback in self._watchers:
-            self._watchers.remove(callback)
-
-    def _tell_watchers(self, controls) -> None:
-        for callback in list(self._watchers):
-            try:
-                callback(controls)
-            except Exception as exc:  # a broken view must not break the control that was set
-                self.problems.report(what(callback), exc)
+        self.watchers.remove(callback)
 
     def set_playhead(self, start=None, stop=None, increment=None, loop=None) -> None:
         """Read frames ``[start, stop)`` of the recording, moving ``increment`` frames per step."""
@@ -163,7 +154,7 @@ class Engine:
                 p = self._controls.playhead
                 self._controls = controls = replace(self._controls, playhead=Playhead(0, motion.n_frames, p.increment if abs(p.increment) <= motion.n_frames else self.hop, p.loop))
                 self._position = 0
-        self._tell_watchers(controls)
+        self.watchers(controls)
 
     def _check_motion(self, motion: Motion) -> None:
         check_motion_fits(self.model.skeleton, motion)
@@ -312,9 +303,12 @@ class Engine:
     def step(self) -> Frames:
         """Compute the next ``hop`` frames of the stream."""
         began = time.perf_counter()
-        with self._lock:  # one consistent snapshot: controls, recording and indices
+        if self._clock.running and threading.current_thread() is not self._clock.stepper:
+            raise ClockError("the live clock is stepping this engine: stop it (engine.stop()) before stepping or rendering offline")
+        with self._lock:  # one consistent snapshot: controls, recording, indices and where the playhead is
             c, motion, indices = self._controls, self.motion, self._indices
-        start = self._window_start(c.playhead)
+            start = self._window_start(c.playhead)
+            self._advance(c.playhead, start)
         window = motion.rotations[start : start + self.seq_len]
         z = self._latent(c, window)
         if c.reaches:
@@ -333,7 +327,6 @@ class Engine:
         sequence = self._codec.decode(z).astype(np.float64)
         rotations = self._blender.push(self._hold(c, sequence))
         positions = forward_kinematics(rotations, motion.skeleton.offsets, motion.skeleton.parents)
-        self._advance(c.playhead, start)
         self.playhead_frame = start
         ms = (time.perf_counter() - began) * 1e3
         self.step_times_ms.append(ms)
@@ -341,122 +334,46 @@ class Engine:
         self.max_step_ms = max(self.max_step_ms, ms)
         frames = Frames(self._emitted, rotations, positions, start, c, ms)
         self._emitted += len(rotations)
-        for callback in list(self._step_listeners):
-            try:
-                callback(frames, motion)
-            except Exception as exc:  # a broken recorder must not stop the dancer
-                self.problems.report(what(callback), exc)
+        self.step_listeners(frames, motion)
         return frames
+
+    def held(self, pose) -> Frames:
+        """One hop of ``pose`` (rotations, positions; None: the recording's first) again, numbered on: what
+        the live clock plays in place of a step that failed."""
+        if pose is None:
+            rotations = self.motion.rotations[0]
+            pose = rotations, forward_kinematics(rotations, self.motion.skeleton.offsets, self.motion.skeleton.parents)
+        first, self._emitted = self._emitted, self._emitted + self.hop
+        return Frames(first, np.repeat(pose[0][None], self.hop, 0), np.repeat(pose[1][None], self.hop, 0),
+                      self.playhead_frame, self._controls, 0.0)
 
     def render(self, n_frames: int) -> Frames:
         """Run as fast as possible and return the next ``n_frames`` frames of the stream together."""
         return Frames.join([self.step() for _ in range(-(-n_frames // self.hop))], n_frames)
 
-    # ---- live: a 50 fps clock, fed by a stepper thread ----
+    # ---- live: a 50 fps clock, fed by a stepper thread (live_clock.py) ----
     def add_listener(self, callback) -> None:
         """Call ``callback(index, rotations (J, 4), positions (P, 3))`` for every frame, live, at 50 fps."""
-        self._listeners.append(callback)
+        self.listeners.add(callback)
 
     def remove_listener(self, callback) -> None:
-        if callback in self._listeners:
-            self._listeners.remove(callback)
+        self.listeners.remove(callback)
 
     def add_step_listener(self, callback) -> None:
         """Call ``callback(frames, motion)`` after every step (live or offline), on the stepping thread."""
-        self._step_listeners.append(callback)
+        self.step_listeners.add(callback)
 
     def remove_step_listener(self, callback) -> None:
-        if callback in self._step_listeners:
-            self._step_listeners.remove(callback)
+        self.step_listeners.remove(callback)
 
     @property
     def running(self) -> bool:
-        return bool(self._live) and all(t.is_alive() for t in self._live)
+        return self._clock.running
 
     def start(self) -> None:
-        """Start the live clock (one frame every 20 ms) and the stepper that keeps it fed; returns at once.
-
-        The stepper computes the next step while the last frame of the current one is still to go, on a
-        thread of its own, so a slow step (the machine busy elsewhere) has three frame slots before a frame
-        leaves late, and the listeners never wait for the model. Everything loaded so far (the model,
-        torch, the notebook's objects) is moved out of the garbage collector's sight (`gc.freeze`): a full
-        collection over it takes about 0.2 s, long enough to make frames late and sound stutter, and none
-        of it is garbage anyway.
-        """
-        if self.running:
-            return
-        self.stop()
-        gc.collect()
-        gc.freeze()
-        self._stop.clear()
-        self._ready.clear()
-        self._live = [threading.Thread(target=self._run_stepper, name="workbench-stepper", daemon=True),
-                      threading.Thread(target=self._run_live, name="workbench-engine", daemon=True)]
-        for thread in self._live:
-            thread.start()
+        """Start the live clock (one frame every 20 ms) and the stepper that keeps it fed; returns at once."""
+        self._clock.start()
 
     def stop(self) -> None:
         """Stop the live clock and the stepper and wait for their threads."""
-        self._stop.set()
-        with self._fed:
-            self._fed.notify_all()
-        for thread in self._live:
-            thread.join(timeout=2.0)
-        self._live = []
-
-    @staticmethod
-    def _frames_of(frames: Frames):
-        return ((frames.first + k, frames.rotations[k], frames.positions[k]) for k in range(len(frames)))
-
-    def _run_stepper(self) -> None:
-        """Keep the clock's queue fed: the next step as soon as no more than one frame is left in it."""
-        pose = None  # the last frame computed: held if a step fails, so the view and the sound go on
-        while not self._stop.is_set():
-            with self._fed:
-                while len(self._ready) > 1 and not self._stop.is_set():
-                    self._fed.wait()
-            if self._stop.is_set():
-                return
-            try:
-                frames = list(self._frames_of(self.step()))
-                pose = frames[-1][1:]
-            except Exception as exc:
-                self.problems.report("the dancer's step", exc)
-                frames = self._held_frames(pose)
-            with self._fed:
-                self._ready.extend(frames)
-                self._fed.notify_all()
-
-    def _held_frames(self, pose) -> list:
-        """One hop of ``pose`` (rotations, positions) again, numbered on, in place of a step that failed."""
-        if pose is None:
-            rotations = self.motion.rotations[0]
-            pose = rotations, forward_kinematics(rotations, self.motion.skeleton.offsets, self.motion.skeleton.parents)
-        first, self._emitted = self._emitted, self._emitted + self.hop
-        self._stop.wait(self.hop / FPS / 2)  # a step that keeps failing must not spin
-        return [(first + k, *pose) for k in range(self.hop)]
-
-    def _run_live(self) -> None:
-        period = 1.0 / FPS
-        deadline = time.perf_counter()
-        while not self._stop.is_set():
-            with self._fed:
-                while not self._ready and not self._stop.is_set():
-                    self._fed.wait()
-                if self._stop.is_set():
-                    return
-                index, rot, pos = self._ready.popleft()
-                self._fed.notify_all()
-            if time.perf_counter() - deadline > period:  # this frame missed its 20 ms slot
-                self.late_frames += 1
-            for callback in list(self._listeners):
-                try:
-                    callback(index, rot, pos)
-                except Exception as exc:  # a broken view must not stop the dancer
-                    self.problems.report(what(callback), exc)
-            deadline += period
-            late = time.perf_counter() - deadline
-            if late > self.CATCH_UP_S:  # fell far behind (a long stall): start the clock again from now
-                deadline = time.perf_counter()
-            else:
-                self._stop.wait(max(0.0, -late))
+        self._clock.stop()

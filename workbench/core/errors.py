@@ -28,3 +28,7 @@ class ModelFileError(WorkbenchError, ValueError):
     def __init__(self, path, message):
         self.path = str(path)
         super().__init__(f"{self.path}: {message}")
+
+
+class ClockError(WorkbenchError, RuntimeError):
+    """An offline step or render asked of an engine whose live clock is stepping it."""
