@@ -27,8 +27,9 @@ WEIGHTS_NAME = "model.pt"
 CARD_NAME = "card.json"
 CHECKPOINT_NAME = "checkpoint.pt"
 FORMAT = "puppeteering-workbench model 1"
-#: the shipped default model, in the repository's models/ folder
-DEFAULT_MODEL = Path(__file__).resolve().parents[2] / "models" / "default"
+#: the shipped default model: inside the package when installed from a wheel, else the repository's models/
+_PACKAGED_MODEL = Path(__file__).resolve().parents[1] / "models" / "default"
+DEFAULT_MODEL = _PACKAGED_MODEL if _PACKAGED_MODEL.is_dir() else Path(__file__).resolve().parents[2] / "models" / "default"
 
 
 class Model:
@@ -131,7 +132,7 @@ def load_model(path=None) -> Model:
     folder = Path(path) if path is not None else DEFAULT_MODEL
     card_path, weights_path = folder / CARD_NAME, folder / WEIGHTS_NAME
     if not folder.is_dir():
-        hint = "" if path is not None else " (the shipped default lives in the repository's models/; install with pip install -e .)"
+        hint = "" if path is not None else " (the shipped default: models/default in the repository, workbench/models/default in a wheel)"
         raise ModelFileError(folder, "no such model directory" + hint)
     try:
         card = json.loads(card_path.read_text())
