@@ -291,3 +291,44 @@ def test_calls_from_other_threads_run_on_the_kernels_thread_newest_only():
     ran = asyncio.run(kernel())
     assert ran[-1][0] == 99 and len(ran) < 100  # the newest value shown; the ones it replaced were skipped
     assert {thread for _, thread in ran} == {threading.get_ident()}  # all on the loop's thread
+
+
+def test_a_sensor_at_100_hz_and_a_drag_lose_nothing_and_widgets_change_only_on_the_kernels_thread(engine):
+    """The sensor's thread moves the target 100 times a second while a person drags sca in the panel on
+    the kernel's thread: the engine ends with both, the panel shows both, and no widget was set elsewhere."""
+    import traitlets
+
+    engine.index_for("right_hand")
+
+    async def kernel():
+        panel = ReachControls(engine, joint="right_hand")
+        setters = set()
+        for w in (panel.active, panel.joint, panel.pad, panel.z, panel.png, panel.sca, panel.reaching, panel.status):
+            w.observe(lambda change: setters.add(threading.get_ident()), names=traitlets.All)
+        stop, targets = threading.Event(), []
+
+        def sensor():
+            for k in range(1000):
+                if stop.is_set():
+                    break
+                targets.append((30.0 + k % 50, 40.0, 10.0))
+                engine.set_reach("right_hand", targets[-1])  # what SensorDriver.on_reading does
+                time.sleep(0.01)
+
+        worker = threading.Thread(target=sensor)
+        worker.start()
+        await asyncio.sleep(0.2)
+        for sca in np.linspace(1.0, 0.3, 15):  # a drag: the slider's value changes on the kernel's thread
+            panel.sca.value = float(round(sca, 2))
+            await asyncio.sleep(0.02)
+        await asyncio.sleep(0.2)
+        stop.set()
+        worker.join()
+        await asyncio.sleep(0.05)  # the last change reaches the panel
+        return panel, setters, targets
+
+    panel, setters, targets = asyncio.run(kernel())
+    (reach,) = engine.controls.reaches
+    assert reach.sca == pytest.approx(0.3) and tuple(reach.target) == targets[-1]  # neither was lost
+    assert panel.sca.value == pytest.approx(0.3) and (panel.pad.x, panel.pad.y, panel.z.value) == targets[-1]
+    assert setters == {threading.get_ident()}  # every widget change on the kernel's (the loop's) thread

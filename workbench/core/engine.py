@@ -201,15 +201,31 @@ class Engine:
         """Whether ``joint``'s index is built (if not, the first `set_reach` on it builds it: seconds)."""
         return self._joint(joint) in self._indices
 
-    def set_reach(self, joint: str, target, png: int = 20, sca: float = 1.0) -> None:
+    def set_reach(self, joint: str, target=None, png: int | None = None, sca: float | None = None) -> None:
         """Pull ``joint`` toward ``target`` (x, y, z) cm relative to the root; docs/design.md §5.
 
         ``png`` nearest windows are averaged around the current and the target position; their latent
         difference, times ``sca`` in [-1, 1], is added to the step's encoding. Several joints may reach
-        at once; calling again for a joint replaces its reach.
+        at once. What is left out stays as the joint's reach has it (a new reach: png 20, sca 1; a target
+        is needed), merged under the lock, so that a sensor moving the target and a person changing sca
+        at the same moment both keep what they set.
         """
-        reach = self._reach(joint, target, png, sca)
-        self._swap(lambda c: {"reaches": tuple(r for r in c.reaches if r.point != reach.point) + (reach,)})
+        point = self._joint(joint)
+        target = None if target is None else check_vector("target (x, y, z) cm", target, 3)
+        sca = None if sca is None else check_number("sca", sca, -1.0, 1.0)
+        windows = len(self.index_for(joint))  # built (or loaded) before any step uses it
+        png = None if png is None else check_whole("png (neighbours, at most the recording's windows)", png, 1, windows)
+
+        def update(c: Controls) -> dict:
+            old = next((r for r in c.reaches if r.point == point), None)
+            if old is None and target is None:
+                raise ControlError(f"{joint} is not reaching yet: give it a target (x, y, z) cm")
+            reach = Reach(point, joint, old.target if target is None else target,
+                          png if png is not None else old.png if old is not None else min(20, windows),
+                          sca if sca is not None else old.sca if old is not None else 1.0)
+            return {"reaches": tuple(r for r in c.reaches if r.point != point) + (reach,)}
+
+        self._swap(update)
 
     def _reach(self, joint: str, target, png, sca) -> Reach:
         """A checked `Reach` (its joint's index built or loaded on the way)."""

@@ -62,11 +62,6 @@ class Address:
     apply: object
 
 
-def _reach_params(bridge, joint):
-    current = [r for r in bridge.engine.controls.reaches if r.name == joint]
-    return (current[0].png, current[0].sca) if current else (20, 1.0)
-
-
 def _orientation_joint(bridge):
     o = bridge.engine.controls.orientation
     return o.name if o is not None else bridge.orientation_joint
@@ -91,7 +86,7 @@ ADDRESSES = [
     Address("/workbench/reach", "sfffif", "pull a joint toward x y z (cm from the root) with png neighbours and scale sca",
             lambda b, joint, x, y, z, png, sca: b.engine.set_reach(joint, (x, y, z), png=png, sca=sca)),
     Address("/workbench/reach/target", "sfff", "a new target for a joint (its png and sca kept; new: 20 and 1)",
-            lambda b, joint, x, y, z: b.engine.set_reach(joint, (x, y, z), *_reach_params(b, joint))),
+            lambda b, joint, x, y, z: b.engine.set_reach(joint, (x, y, z))),
     Address("/workbench/reach/off", "s", "let one joint go", lambda b, joint: b.engine.clear_reach(joint)),
     Address("/workbench/reach/all_off", "", "let every reaching joint go", lambda b: b.engine.clear_reach()),
     Address("/workbench/latent/offset", "f*", "add this vector to every encoding (as many floats as latent dimensions; none: off)",

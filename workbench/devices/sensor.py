@@ -186,7 +186,8 @@ class SensorDriver:
     """The sensor steers ``joint`` (position control) onto the instrument's grid.
 
     Every reading is mapped (`SensorMapping`: azimuth → angle, elevation → height, the nearest filter)
-    and becomes the joint's target, with ``png`` and ``sca``. ``on_loss``: when readings stop for
+    and becomes the joint's target; ``png`` and ``sca`` start its reach, and what is set later (a
+    panel, OSC) stays. ``on_loss``: when readings stop for
     ``sensor.silence`` seconds, ``"hold"`` keeps the last target, ``"release"`` lets the joint go.
     """
 
@@ -225,7 +226,8 @@ class SensorDriver:
     def on_reading(self, reading: Reading) -> None:
         try:
             self.aim = self.mapping.aim(reading.quat)
-            self.engine.set_reach(self.joint, self.aim.target, png=self.png, sca=self.sca)
+            new = all(r.name != self.joint for r in self.engine.controls.reaches)  # else keep what a person set
+            self.engine.set_reach(self.joint, self.aim.target, png=self.png if new else None, sca=self.sca if new else None)
         except Exception as exc:  # keep the sensor thread alive whatever the engine says
             self.error = exc
 

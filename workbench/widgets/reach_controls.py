@@ -81,7 +81,10 @@ class ReachControls(widgets.VBox):
             if self.active.value:
                 if not self.engine.index_ready(self.joint.value):
                     self.status.value = f"<i>building the index of where the {self.joint.label} goes in the recording…</i>"
-                self.status.run(self.engine.set_reach, self.joint.value, self.target, png=self.png.value, sca=self.sca.value)
+                # png or sca alone leave the target as it is (a sensor may be moving it)
+                moved = change is None or change["owner"] not in (self.png, self.sca)
+                self.status.run(self.engine.set_reach, self.joint.value, self.target if moved else None,
+                                png=self.png.value, sca=self.sca.value)
             else:
                 self.engine.clear_reach(self.joint.value)
         finally:
