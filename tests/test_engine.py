@@ -112,7 +112,7 @@ def test_two_joints_can_reach_at_once_with_orientation_control_on_a_third(model,
     (lambda e: e.set_orientation("right_shoulder", euler=(0, float("nan"), 0)), "euler must be 3 finite numbers"),
     (lambda e: e.set_reach("right_hand", (0, float("inf"), 0)), "target .* must be 3 finite numbers"),
     (lambda e: e.set_reach("right_hand", (0, 0, 0), png=100_000), "png .* from 1 to"),
-    (lambda e: e.set_reach("right_hand", (0, 0, 0), sca=2), "sca must be a number from -1.0 to 1.0"),
+    (lambda e: e.set_reach("right_hand", (0, 0, 0), sca=3.5), "sca must be a number from -3.0 to 3.0"),
     (lambda e: e.set_playhead(start=50, stop=52), "playhead stop"),
     (lambda e: e.set_latent_offset([1, 2]), "latent offset must be 32 finite numbers"),
 ])
@@ -314,3 +314,15 @@ def test_offline_rendering_and_the_live_clock_cannot_run_at_once(model, dance_a)
     finally:
         engine.stop()
     assert len(engine.render(8)) == 8  # once stopped, offline rendering goes on from where the clock left it
+
+
+def test_sca_goes_beyond_one_within_its_range(model, dance_a):
+    """The paper's finding is about sca within ±1 against beyond: ±3 is accepted, more is refused by name."""
+    engine = wb.Engine(model, dance_a)
+    for sca in (-3.0, 2.5, 3.0):
+        engine.set_reach("right_hand", (30, 40, 10), sca=sca)
+        assert engine.controls.reaches[0].sca == sca
+    with pytest.raises(wb.WorkbenchError, match="sca must be a number from -3.0 to 3.0, got -3.01"):
+        engine.set_reach("right_hand", (30, 40, 10), sca=-3.01)
+    assert engine.controls.reaches[0].sca == 3.0  # what was set stays
+

@@ -32,6 +32,8 @@ __all__ = ["Engine", "Frames"]
 
 #: the most autoencoding passes per step the engine accepts (the paper goes to 10)
 MAX_ITERATIONS = 100
+#: how far sca may go either way: the paper's finding is about what happens within ±1 and beyond it
+MAX_SCA = 3.0
 
 
 @dataclass(frozen=True)
@@ -205,14 +207,14 @@ class Engine:
         """Pull ``joint`` toward ``target`` (x, y, z) cm relative to the root; docs/design.md §5.
 
         ``png`` nearest windows are averaged around the current and the target position; their latent
-        difference, times ``sca`` in [-1, 1], is added to the step's encoding. Several joints may reach
+        difference, times ``sca`` (±`MAX_SCA`), is added to the step's encoding. Several joints may reach
         at once. What is left out stays as the joint's reach has it (a new reach: png 20, sca 1; a target
         is needed), merged under the lock, so that a sensor moving the target and a person changing sca
         at the same moment both keep what they set.
         """
         point = self._joint(joint)
         target = None if target is None else check_vector("target (x, y, z) cm", target, 3)
-        sca = None if sca is None else check_number("sca", sca, -1.0, 1.0)
+        sca = None if sca is None else check_number("sca", sca, -MAX_SCA, MAX_SCA)
         windows = len(self.index_for(joint))  # built (or loaded) before any step uses it
         png = None if png is None else check_whole("png (neighbours, at most the recording's windows)", png, 1, windows)
 
@@ -231,7 +233,7 @@ class Engine:
         """A checked `Reach` (its joint's index built or loaded on the way)."""
         point = self._joint(joint)
         target = check_vector("target (x, y, z) cm", target, 3)
-        sca = check_number("sca", sca, -1.0, 1.0)
+        sca = check_number("sca", sca, -MAX_SCA, MAX_SCA)
         png = check_whole("png (neighbours, at most the recording's windows)", png, 1, len(self.index_for(joint)))
         return Reach(point, joint, target, png, sca)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ipywidgets as widgets
 
+from ..core.engine import MAX_SCA
 from .common import KernelThread, Line, Status
 from .joint_selector import JointSelector
 from .target_pad import TargetPad
@@ -31,8 +32,8 @@ class ReachControls(widgets.VBox):
                                      tooltip="The target's sideways place, cm from the hips: + the dancer's right, − its left.")
         self.png = widgets.IntSlider(value=png, min=1, max=50, description="neighbours averaged (png)", style=wide,
                                      tooltip="How many recorded moments near each position are averaged: few reach closer but change the whole body, many change only the limb.")
-        self.sca = widgets.FloatSlider(value=sca, min=-1.0, max=1.0, step=0.05, description="strength (sca)", style=wide,
-                                       tooltip="How strongly the joint is pulled: 1 toward the target, 0 not at all, negative away from it.")
+        self.sca = widgets.FloatSlider(value=sca, min=-MAX_SCA, max=MAX_SCA, step=0.05, description="strength (sca)", style=wide,
+                                       tooltip="How strongly the joint is pulled: 1 toward the target, 0 not at all, negative away from it; beyond ±1 the motion may stop looking real.")
         self.reaching = Line("", tooltip="Every joint reaching now, whoever set it (this panel, code, OSC, the sensor).")
         self.status = Status()
         self._showing = False
@@ -56,7 +57,7 @@ class ReachControls(widgets.VBox):
         motion = self.engine.motion
         point = motion.skeleton.index(self.joint.value)
         self.pad.show_reach(motion.positions()[:, point])
-        self.png.max = max(1, min(50, motion.n_frames - self.engine.seq_len + 1))
+        self.png.max = max(1, motion.n_frames - self.engine.seq_len + 1)  # up to every window of the recording
 
     def _on_joint(self, change) -> None:
         """Let the previous joint go and take hold of the new one (when the panel is reaching)."""
