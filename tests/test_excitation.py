@@ -80,3 +80,19 @@ def test_no_exciting_joint_is_silence_not_a_failure(dance_a):
     audio = instrument.render(np.zeros((4, len(dance_a.skeleton.names), 3)))
     assert audio.shape == (4 * 960, 2) and np.isfinite(audio).all()
     assert instrument.exciter.strengths(np.zeros((0, 3))).shape == (instrument.bank.n_filters,)
+
+
+def test_strike_events_carry_the_joint_that_struck(dance_a):
+    instrument = wb.Instrument(dance_a.skeleton)
+    positions = dance_a.positions()
+    filters = instrument.bank.positions()
+    per_frame = 960
+    for f in range(len(positions)):
+        instrument.render(positions[f : f + 1])
+    events = list(instrument.exciter.events)
+    assert events and {e.joint for e in events} <= set(instrument.exciter.config.joints)
+    for e in events:
+        frame = e.sample // per_frame
+        points = positions[frame, instrument.points]
+        nearest = instrument.exciter.config.joints[int(np.argmin(np.linalg.norm(points - filters[e.filter], axis=1)))]
+        assert e.joint == nearest

@@ -45,11 +45,13 @@ class ExciterConfig:
 
 @dataclass(frozen=True)
 class Event:
-    """A strike: ``filter`` index, ``sample`` (since the exciter started), ``strength`` in (0, 1]."""
+    """A strike: ``filter`` index, ``sample`` (since the exciter started), ``strength`` in (0, 1], and
+    ``joint``, the exciting joint nearest the filter (by the name in ``ExciterConfig.joints``)."""
 
     filter: int
     sample: int
     strength: float
+    joint: str = ""
 
 
 @dataclass
@@ -78,12 +80,18 @@ class Exciter:
 
     def strengths(self, points: np.ndarray) -> np.ndarray:
         """Strength ``(F,)`` of each filter for joint positions ``points (K, 3)``."""
+        return self._nearest(points)[0]
+
+    def _nearest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each filter's strength ``(F,)`` and which of the ``points`` is nearest it ``(F,)``."""
         c = self.config
         points = np.asarray(points).reshape(-1, 3)
         if not len(points):  # no exciting joint: nothing is struck, the filters only ring out
-            return np.zeros(len(self.filter_positions))
-        d = np.linalg.norm(self.filter_positions[:, None] - points[None], axis=-1).min(axis=1)
-        return np.where(d < c.radius_cm, np.clip(1 - d / c.radius_cm, 0, 1) ** c.curve, 0.0)
+            return np.zeros(len(self.filter_positions)), np.zeros(len(self.filter_positions), dtype=int)
+        distances = np.linalg.norm(self.filter_positions[:, None] - points[None], axis=-1)
+        nearest = distances.argmin(axis=1)
+        d = distances[np.arange(len(nearest)), nearest]
+        return np.where(d < c.radius_cm, np.clip(1 - d / c.radius_cm, 0, 1) ** c.curve, 0.0), nearest
 
     def render(self, points_per_frame: np.ndarray) -> np.ndarray:
         """Excitation ``(frames · fs / fps, F)`` for exciting-joint positions ``(frames, K, 3)``."""
@@ -94,11 +102,12 @@ class Exciter:
         out = np.zeros((len(frames) * per_frame, n_filters))
         target = np.zeros((len(frames), n_filters))
         for f, points in enumerate(frames):
-            strength = self.strengths(points) if np.isfinite(points).all() else np.zeros(n_filters)
+            strength, nearest = self._nearest(points) if np.isfinite(points).all() else (np.zeros(n_filters), None)
             start = f * per_frame
             struck = np.flatnonzero((strength > 0) & ~self._near)
             for i in struck:
-                self.events.append(Event(int(i), self.clock + start, float(strength[i])))
+                joint = c.joints[nearest[i]] if nearest[i] < len(c.joints) else ""
+                self.events.append(Event(int(i), self.clock + start, float(strength[i]), joint))
                 self.strikes += 1
                 self.struck.add(int(i))
                 if c.kind == "impulse":
