@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 import workbench as wb
+from workbench.core.bvh import read_bvh
 from workbench.core.quat import quat_angle
 
 
@@ -92,7 +93,7 @@ def test_per_joint_channel_orders_and_layouts(tmp_path, orders, style):
     text, angles = make_bvh(orders, **style)
     path = tmp_path / "chain.bvh"
     path.write_bytes(text.encode())
-    motion = wb.load_motion(path, fps=None, unit="cm")
+    motion = read_motion(path)
     for j, order in enumerate(orders):
         expected = wb.quat.quat_from_euler(angles[:, j], order)
         assert max_angle_deg(motion.rotations[:, j], expected) < 1e-4
@@ -102,7 +103,13 @@ def test_per_joint_channel_orders_and_layouts(tmp_path, orders, style):
     # and back out and in again, keeping each joint's order
     wb.save_bvh(motion, tmp_path / "again.bvh")
     assert f"CHANNELS 3 {' '.join(a + 'rotation' for a in orders[1])}" in (tmp_path / "again.bvh").read_text()
-    assert max_angle_deg(wb.load_motion(tmp_path / "again.bvh", fps=None).rotations, motion.rotations) < 1e-4
+    assert max_angle_deg(read_motion(tmp_path / "again.bvh").rotations, motion.rotations) < 1e-4
+
+
+def read_motion(path):
+    """The reader alone: a three-joint chain is no body to find roles in (load_motion refuses it)."""
+    data = read_bvh(path)
+    return wb.Motion(data["skeleton"], data["rotations"], data["root_positions"], data["fps"])
 
 
 def bad_file(tmp_path, cmu_dir, edit):

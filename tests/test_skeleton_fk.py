@@ -56,17 +56,6 @@ def test_common_names_for_real_skeletons(dance_a, cmu_dir):
     assert set(wb.COMMON_NAMES) <= set(cmu.aliases) and set(wb.COMMON_NAMES) <= set(dance_a.skeleton.aliases)
 
 
-@pytest.mark.parametrize("names, expected", [
-    (["Hips", "mixamorig:RightShoulder", "mixamorig:RightArm", "mixamorig:RightHand"], ("right_shoulder", "mixamorig:RightArm")),
-    (["Pelvis", "RightShoulder", "RightUpperArm", "RightHand"], ("right_shoulder", "RightUpperArm")),  # Xsens
-    (["Hips", "RShoulder", "RUArm", "RHand"], ("right_hand", "RHand")),  # OptiTrack
-])
-def test_common_names_for_exporter_naming(names, expected):
-    n = len(names)
-    skel = Skeleton(tuple(names), tuple(range(-1, n - 1)), np.ones((n, 3)), n)
-    assert skel.aliases[expected[0]] == expected[1]
-
-
 def test_unknown_joint_lists_the_joints(dance_a):
     with pytest.raises(wb.SkeletonError, match="no joint 'tail'.*right_elbow"):
         dance_a.skeleton.index("tail")

@@ -154,8 +154,8 @@ def test_reach_controls_set_the_target_and_show_the_reachable_range(engine, danc
     reach.pad.x, reach.pad.y, reach.z.value, reach.png.value = 30, 40, -40, 10
     (r,) = engine.controls.reaches
     assert r.name == "left_hand" and tuple(r.target) == (30, 40, -40) and r.png == 10
-    reach.png.value = 10_000  # the slider stops at the recording's windows (74 in dance_a), or 50
-    assert engine.controls.reaches[0].png == reach.png.max == 50
+    reach.png.value = 10_000  # the slider stops at the recording's windows (74 in dance_a)
+    assert engine.controls.reaches[0].png == reach.png.max == dance_a.n_frames - 7 == 74
     engine.set_reach("left_hand", (5, 6, 7), png=3)  # e.g. from OSC
     assert (reach.pad.x, reach.pad.y, reach.z.value, reach.png.value) == (5, 6, 7, 3)
     reach.joint.value = "right_hand"  # the panel moves to another joint: the left hand is let go

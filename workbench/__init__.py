@@ -6,6 +6,9 @@
 
 from .core import (
     COMMON_NAMES,
+    ROLES,
+    Roles,
+    find_roles,
     AdversarialAutoencoder,
     BankConfig,
     Event,

@@ -24,6 +24,7 @@ from .core.model import ModelConfig
 from .core.model_file import check_motion_fits, load_model
 from .core.motion import load_motion, save_bvh, windows
 from .core.perform import Orient, ReachTarget, perform, stream_motion
+from .core.roles import body_height
 from .core.session import load_session, replay
 from .core.training import TrainConfig, evaluate, train
 
@@ -133,13 +134,17 @@ def _info(args) -> int:
         return 0
     if not args.motion:
         raise SystemExit("puppeteer info: give a MOTION (a .bvh or DeepMimic .txt file, or a bundled name), or --list")
-    native = load_motion(args.motion, fps=None, unit=args.unit)
+    native = load_motion(args.motion, fps=None, unit=args.unit, up=args.up, roles=args.roles)
     motion = native if args.fps is None else native.resampled(args.fps)
     skel = motion.skeleton
     print(f"motion:   {motion.source}")
     print(f"frames:   {motion.n_frames} at {motion.fps:g} fps ({native.n_frames} at {native.fps:.4g} fps in the source)")
     print(f"duration: {motion.duration:.3f} s")
     print(f"unit:     {native.unit} in the source, shown here in cm")
+    print(f"up:       {native.up} in the source, shown here as +Y")
+    print(f"height:   {body_height(skel, native.roles.joints):.1f} cm (hip to knee to foot, and pelvis to the head's end, along the bones)")
+    print("roles:")
+    print("\n".join("  " + line for line in native.roles.report().splitlines()))
     print(f"skeleton: {skel.n_joints} joints, {len(skel.site_names)} end sites")
     for i, name in enumerate(skel.names):
         kind = "joint" if i < skel.n_joints else "site "
@@ -153,7 +158,7 @@ def _info(args) -> int:
 
 def _train(args) -> int:
     model = train(
-        args.motion, args.out,
+        [load_motion(m, roles=args.roles) for m in deepmimic.expand_all(args.motion)], args.out,
         ModelConfig(seq_len=args.seq_len, latent_dim=args.latent, hidden=args.hidden, lstm_layers=args.layers, dense=args.hidden),
         TrainConfig(epochs=args.epochs, seed=args.seed, mirror=not args.no_mirror, yaw_augment=args.yaw,
                     joint_swap=args.joint_swap, device=args.device, batch_size=args.batch_size, lr=args.lr),
@@ -337,11 +342,13 @@ def _frame_range(text, n_frames):
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="puppeteer", description="Puppeteer an artificial dancer.")
     sub = parser.add_subparsers(dest="command", required=True)
-    info = sub.add_parser("info", help="print a motion's skeleton, frames, frame rate, duration and unit")
+    info = sub.add_parser("info", help="print a motion's skeleton and roles, frames, frame rate, duration, unit, up axis and height")
     info.add_argument("motion", nargs="?", help="a .bvh or DeepMimic .txt file, or a bundled name such as deepmimic:dance_a")
     info.add_argument("--list", action="store_true", help="list the bundled clips")
     info.add_argument("--fps", type=float, default=50.0, help="resample to this frame rate first (default 50)")
-    info.add_argument("--unit", default="auto", help="length unit of a BVH file: m, cm, mm, inch, cmu or auto")
+    info.add_argument("--unit", default="auto", help="length unit of a BVH file: m, cm, mm, inch, ft, cmu or auto (from the body)")
+    info.add_argument("--up", default="auto", help="up axis of a BVH file: +Y, +Z, -Z, +X, -X, -Y or auto (from the poses)")
+    info.add_argument("--roles", metavar="FILE", help="a role file: JSON of role -> joint name, overriding what the body says")
     info.set_defaults(run=_info)
 
     tr = sub.add_parser("train", help="train the autoencoder on motions and write a model directory")
@@ -361,6 +368,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="share of windows in which one joint's rotations come from another window (0 to 1)")
     tr.add_argument("--device", default="auto", help="cpu, cuda or auto (CUDA when present)")
     tr.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+    tr.add_argument("--roles", metavar="FILE", help="a role file: JSON of role -> joint name, overriding what the body says")
     tr.set_defaults(run=_train)
 
     ev = sub.add_parser("eval", help="print a model's metrics on a motion of its skeleton")

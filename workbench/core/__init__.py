@@ -4,7 +4,8 @@ from .blend import StreamBlender, blend_sequences, hann_window
 from .errors import ModelFileError, MotionFileError, SkeletonError, WorkbenchError
 from .fk import forward_kinematics, forward_kinematics_with_rotations
 from .motion import FPS, Motion, load_motion, resample_by_time, save_bvh, windows
-from .skeleton import COMMON_NAMES, Skeleton
+from .roles import COMMON_NAMES, ROLES, Roles, find_roles
+from .skeleton import Skeleton
 from .model import AdversarialAutoencoder, ModelConfig
 from .model_file import Model, check_motion_fits, load_model, save_model
 from .training import TrainConfig, evaluate, train

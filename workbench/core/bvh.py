@@ -2,26 +2,31 @@
 
 The reader takes any hierarchy, End Sites, each joint's own channel order, position channels on any
 joint, any frame time, tabs or spaces and CRLF. Our skeletons are rigid: position channels on a joint
-other than the root set that joint's offset (their mean over the clip). Lengths are converted to
-centimetres; the file's unit is given or guessed from the rest-pose height.
+other than the root set that joint's offset (their mean over the clip). It returns the file's own
+lengths and axes; `workbench.core.motion.load_motion` turns them to centimetres and +Y up (`unit_for_height`,
+`turned`), once the body's roles say how tall it is and which way is up. The writer can write the same
+motion the way other exporters do: other names, channel orders, units and up axes.
 """
 
 from __future__ import annotations
 
 import io
 import re
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from .errors import MotionFileError
-from .fk import forward_kinematics
-from .quat import quat_from_euler, quat_to_euler
+from .quat import quat_conj, quat_from_euler, quat_mul, quat_rotate, quat_to_euler
 from .skeleton import Skeleton
 
 #: centimetres per file unit; "cmu" is the unit of the CMU BVH conversions (inches / 0.45)
-UNITS = {"m": 100.0, "cm": 1.0, "mm": 0.1, "inch": 2.54, "cmu": 2.54 / 0.45}
-_TYPICAL_HEIGHT_CM = 170.0
+UNITS = {"m": 100.0, "cm": 1.0, "mm": 0.1, "inch": 2.54, "ft": 30.48, "cmu": 2.54 / 0.45}
+#: up axes a file may have, and the rotation (w, x, y, z) that turns each to +Y
+UP_AXES = {"+Y": (1.0, 0, 0, 0), "+Z": (0.5**0.5, -(0.5**0.5), 0, 0), "-Z": (0.5**0.5, 0.5**0.5, 0, 0),
+           "+X": (0.5**0.5, 0, 0, 0.5**0.5), "-X": (0.5**0.5, 0, 0, -(0.5**0.5)), "-Y": (0.0, 0, 0, 1.0)}
+_TYPICAL_HEIGHT_CM = 150.0  # an adult's `roles.body_height`: ankles to the head's end, along the bones
 _CHANNEL = re.compile(r"^([xyz])(position|rotation)$", re.IGNORECASE)
 _DEFAULT_ORDER = "ZYX"
 
@@ -171,21 +176,30 @@ def _frame_values(path, lines, first, n_frames, n_channels):
     return values
 
 
-def guess_unit(skeleton_offsets, parents) -> str:
-    """The unit whose rest-pose height in cm is nearest a typical adult's (in log scale)."""
-    pos = forward_kinematics(np.tile([1.0, 0, 0, 0], (len(parents), 1)), np.asarray(skeleton_offsets, float), parents)
-    height = np.ptp(pos[:, 1]) or np.ptp(pos, axis=0).max()
+def unit_for_height(height: float) -> str:
+    """The unit in which a body ``height`` long (in the file's unit) is nearest a typical adult (in log scale)."""
     if not height > 0:
         return "cm"
     return min(UNITS, key=lambda u: abs(np.log(height * UNITS[u] / _TYPICAL_HEIGHT_CM)))
 
 
-def read_bvh(path, unit: str = "auto"):
-    """Read a BVH file at its own frame rate.
+def turned(skeleton: Skeleton, rotations, root_positions, turn):
+    """The same motion seen turned by the rotation ``turn`` (w, x, y, z): offsets and root positions
+    turned, every local rotation conjugated, so that every position comes out turned and the rest pose
+    is turned too. Returns ``(skeleton, rotations, root_positions)``."""
+    turn = np.asarray(turn, dtype=np.float64)
+    conjugate = quat_mul(quat_mul(turn, np.eye(4)), quat_conj(turn))  # row i: turn · e_i · turn⁻¹, linear in e_i
+    rotate = quat_rotate(turn, np.eye(3))  # row i: turn applied to the i-th axis
+    return (replace(skeleton, offsets=skeleton.offsets @ rotate), np.asarray(rotations, dtype=np.float64) @ conjugate,
+            np.asarray(root_positions, dtype=np.float64) @ rotate)
+
+
+def read_bvh(path):
+    """Read a BVH file at its own frame rate, in its own unit and axes.
 
     Returns
     -------
-    dict with ``skeleton``, ``rotations (T, J, 4)``, ``root_positions (T, 3)`` in cm, ``fps`` and ``unit``.
+    dict with ``skeleton``, ``rotations (T, J, 4)``, ``root_positions (T, 3)`` and ``fps``.
     """
     path = Path(path)
     try:
@@ -202,13 +216,6 @@ def read_bvh(path, unit: str = "auto"):
     n_frames, frame_time = _frames_header(path, lines, motion_line)
     n_channels = sum(len(j[3]) for j in joints)
     values = _frame_values(path, lines, motion_line + 3, n_frames, n_channels)
-
-    if unit == "auto":
-        offsets = np.array([j[2] for j in joints] + [s[1] for s in sites])
-        unit = guess_unit(offsets, [j[1] for j in joints] + [s[0] for s in sites])
-    if unit not in UNITS:
-        raise MotionFileError(path, f"unit {unit!r} not known; choose one of {', '.join(UNITS)} or 'auto'")
-    scale = UNITS[unit]
 
     n_joints = len(joints)
     rotations = np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (n_frames, n_joints, 1))
@@ -240,17 +247,18 @@ def read_bvh(path, unit: str = "auto"):
         skeleton = Skeleton(
             names=tuple(j[0] for j in joints) + tuple(f"{joints[p][0]}_end" for p, _ in sites),
             parents=tuple(j[1] for j in joints) + tuple(p for p, _ in sites),
-            offsets=np.concatenate([offsets, np.array([s[1] for s in sites]).reshape(-1, 3)]) * scale,
+            offsets=np.concatenate([offsets, np.array([s[1] for s in sites]).reshape(-1, 3)]),
             n_joints=n_joints,
             rotation_orders=tuple(orders),
         )
     except ValueError as exc:  # e.g. two joints of one name
         raise MotionFileError(path, f"not a usable skeleton: {exc}") from None
-    return dict(skeleton=skeleton, rotations=rotations, root_positions=root_positions * scale, fps=1.0 / frame_time, unit=unit)
+    return dict(skeleton=skeleton, rotations=rotations, root_positions=root_positions, fps=1.0 / frame_time)
 
 
-def bvh_hierarchy(skeleton: Skeleton) -> list[str]:
-    """The HIERARCHY lines of a BVH in centimetres: the root with six channels, every other joint three."""
+def bvh_hierarchy(skeleton: Skeleton, positions_everywhere: bool = False) -> list[str]:
+    """The HIERARCHY lines of a BVH: the root with six channels, every other joint three (six with
+    ``positions_everywhere``), lengths as the skeleton has them."""
     n_joints = skeleton.n_joints
     orders = skeleton.rotation_orders or (_DEFAULT_ORDER,) * n_joints
     children = [[] for _ in skeleton.names]
@@ -278,26 +286,45 @@ def bvh_hierarchy(skeleton: Skeleton) -> list[str]:
             out += [pad + "End Site", pad + "{", f"{pad}\tOFFSET {x:.6f} {y:.6f} {z:.6f}", pad + "}"]
             continue
         out += [pad + ("ROOT " if i == 0 else "JOINT ") + skeleton.names[i], pad + "{", f"{pad}\tOFFSET {x:.6f} {y:.6f} {z:.6f}"]
-        position = "Xposition Yposition Zposition " if i == 0 else ""
-        out.append(f"{pad}\tCHANNELS {6 if i == 0 else 3} {position}{axes(orders[i])}")
+        six = i == 0 or positions_everywhere
+        out.append(f"{pad}\tCHANNELS {6 if six else 3} {'Xposition Yposition Zposition ' if six else ''}{axes(orders[i])}")
         stack.append((i, depth, "close"))
         stack.extend((c, depth + 1, "open") for c in reversed(children[i]))
     return out
 
 
-def bvh_frame_lines(skeleton: Skeleton, rotations, root_positions) -> str:
-    """The MOTION block's frame lines for ``rotations (n, J, 4)`` and ``root_positions (n, 3)`` cm."""
+def bvh_frame_lines(skeleton: Skeleton, rotations, root_positions, positions_everywhere: bool = False) -> str:
+    """The MOTION block's frame lines for ``rotations (n, J, 4)`` and ``root_positions (n, 3)``; with
+    ``positions_everywhere`` every joint's position channels hold its offset."""
     rotations = np.asarray(rotations, dtype=np.float64)
     orders = skeleton.rotation_orders or (_DEFAULT_ORDER,) * skeleton.n_joints
-    columns = [np.asarray(root_positions, dtype=np.float64)]
-    columns += [quat_to_euler(rotations[:, i], orders[i]) for i in range(skeleton.n_joints)]
+    columns = []
+    for i in range(skeleton.n_joints):
+        if i == 0:
+            columns.append(np.asarray(root_positions, dtype=np.float64))
+        elif positions_everywhere:
+            columns.append(np.tile(skeleton.offsets[i], (len(rotations), 1)))
+        columns.append(quat_to_euler(rotations[:, i], orders[i]))
     buffer = io.StringIO()
     np.savetxt(buffer, np.concatenate(columns, axis=1), fmt="%.6f")
     return buffer.getvalue()
 
 
-def write_bvh(path, skeleton: Skeleton, rotations, root_positions, fps: float) -> None:
-    """Write a BVH in centimetres: the root with six channels, every other joint three rotations."""
-    out = bvh_hierarchy(skeleton) + ["MOTION", f"Frames: {len(rotations)}", f"Frame Time: {1.0 / fps:.8f}"]
+def write_bvh(path, skeleton: Skeleton, rotations, root_positions, fps: float, *, names=None, orders=None,
+              positions_everywhere: bool = False, unit: str = "cm", up: str = "+Y") -> None:
+    """Write a BVH; by default in centimetres, +Y up, six channels on the root and three rotations on
+    every other joint, each joint in its own channel order.
+
+    The options write the same motion as other exporters would: ``names`` renames points (own name →
+    written name), ``orders`` gives every joint's Euler channel order, ``positions_everywhere`` puts
+    position channels on every joint, ``unit`` is the written length unit (`UNITS`) and ``up`` the
+    written up axis (`UP_AXES`). Reading it back with that unit and up axis gives the same positions.
+    """
+    if unit not in UNITS or up not in UP_AXES:
+        raise ValueError(f"unit must be one of {', '.join(UNITS)} and up one of {', '.join(UP_AXES)}; got {unit!r}, {up!r}")
+    skeleton, rotations, root_positions = turned(skeleton, rotations, root_positions, quat_conj(np.array(UP_AXES[up])))
+    skeleton = replace(skeleton, names=tuple((names or {}).get(n, n) for n in skeleton.names), aliases={},
+                       offsets=skeleton.offsets / UNITS[unit], rotation_orders=tuple(orders) if orders else skeleton.rotation_orders)
+    out = bvh_hierarchy(skeleton, positions_everywhere) + ["MOTION", f"Frames: {len(rotations)}", f"Frame Time: {1.0 / fps:.8f}"]
     with open(path, "w", newline="\n") as f:
-        f.write("\n".join(out) + "\n" + bvh_frame_lines(skeleton, rotations, root_positions))
+        f.write("\n".join(out) + "\n" + bvh_frame_lines(skeleton, rotations, root_positions / UNITS[unit], positions_everywhere))

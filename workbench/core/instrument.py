@@ -1,4 +1,4 @@
-"""The digital instrument's modal bank (DESIGN.md §6): coupled resonators on a cylinder around the dancer.
+"""The digital instrument's modal bank (docs/design.md §6): coupled resonators on a cylinder around the dancer.
 
 ``rings × per_ring`` two-pole resonators sit on a cylinder centred on the dancer's vertical axis. Each
 filter i is ``y[n] = b0·u[n] + 2R·cos(ω)·y[n−1] − R²·y[n−2]`` with pole radius R = 0.001^(1/(T60·fs))
@@ -31,6 +31,7 @@ from scipy.io import wavfile
 from .controls import ControlError
 from .errors import SkeletonError
 from .excitation import KINDS, Exciter, ExciterConfig
+from .roles import body_height
 
 __all__ = ["BankConfig", "Instrument", "ModalBank", "PARAMETERS", "default_tuning", "pcm16", "play", "reference_render",
            "save_wav"]
@@ -61,6 +62,10 @@ def default_tuning(rings: int, per_ring: int) -> np.ndarray:
     return np.minimum(110.0 * 2 ** ((ring_base + semis[None, :]) / 12), 5000.0)
 
 
+#: `roles.body_height` of the dancer the cylinder's defaults were chosen for (the DeepMimic humanoid)
+REFERENCE_HEIGHT_CM = 146.6
+
+
 @dataclass
 class BankConfig:
     """The instrument's geometry and physics; every field may be changed between blocks."""
@@ -83,6 +88,14 @@ class BankConfig:
     def __post_init__(self):
         if self.rings < 1 or self.per_ring < 3:
             raise ValueError(f"need at least 1 ring of 3 filters, got {self.rings} x {self.per_ring}")
+
+    @classmethod
+    def for_height(cls, height_cm: float) -> "BankConfig":
+        """The default bank with its cylinder (radius, ring heights) scaled to a dancer of this
+        `roles.body_height`, so that a small or a tall dancer reaches the filters as the reference one
+        does; the scale is rounded to 0.1 %, so the reference dancer gets the defaults exactly."""
+        scale, default = round(height_cm / REFERENCE_HEIGHT_CM, 3), cls()
+        return cls(radius_cm=default.radius_cm * scale, bottom_cm=default.bottom_cm * scale, top_cm=default.top_cm * scale)
 
 
 class ModalBank:
@@ -237,12 +250,14 @@ class Instrument:
 
     Its playable state (`PARAMETERS`, the excitation kind, the exciting joints) can be changed from any
     thread (widgets, MIDI, OSC); ``watch(callback)`` is told of every change, so that each view of it
-    shows what the instrument really plays.
+    shows what the instrument really plays. Without a ``bank``, the cylinder fits the dancer's height
+    (`BankConfig.for_height`).
     """
 
     def __init__(self, skeleton, bank: BankConfig | None = None, excitation=None, fps: float = 50.0):
         self.skeleton = skeleton
-        self.bank = ModalBank(bank)
+        height = body_height(skeleton)
+        self.bank = ModalBank(bank if bank is not None or height is None else BankConfig.for_height(height))
         self.exciter = Exciter(self.bank.positions(), excitation or ExciterConfig(), self.bank.config.sample_rate, fps)
         self._watchers: list = []
         joints = self.exciter.config.joints

@@ -11,6 +11,7 @@ from . import bvh, deepmimic
 from .errors import MotionFileError
 from .fk import forward_kinematics
 from .quat import quat_make_continuous, quat_mirror, quat_slerp_shortest
+from .roles import Roles, body_height, find_roles
 from .skeleton import Skeleton
 
 #: the frame rate the model, the engine and the instrument run at
@@ -22,8 +23,9 @@ class Motion:
     """A recording: local joint rotations over time, the root's path, and where it came from.
 
     ``rotations (T, J, 4)`` are unit quaternions (w, x, y, z), local to the parent, made sign-continuous
-    over time; ``root_positions (T, 3)`` in cm, world axes, +Y up. ``unit`` is the length unit of the
-    source file (everything here is already in cm); ``source_fps`` its frame rate.
+    over time; ``root_positions (T, 3)`` in cm, world axes, +Y up. ``unit`` and ``up`` are the length
+    unit and up axis of the source file (everything here is already in cm and +Y up); ``source_fps`` its
+    frame rate; ``roles`` the role table `load_motion` found (the skeleton's aliases come from it).
     """
 
     skeleton: Skeleton
@@ -33,6 +35,8 @@ class Motion:
     source: str = ""
     unit: str = "cm"
     source_fps: float | None = None
+    up: str = "+Y"
+    roles: Roles | None = None
 
     def __post_init__(self):
         rot = np.asarray(self.rotations, dtype=np.float64)
@@ -112,13 +116,21 @@ def resample_by_time(times, rotations, root_positions, fps: float):
     return rot, root
 
 
-def load_motion(source, fps: float | None = FPS, unit: str = "auto") -> Motion:
+def load_motion(source, fps: float | None = FPS, unit: str = "auto", up: str = "auto", roles=None) -> Motion:
     """Load a motion from a ``.bvh`` file, a DeepMimic ``.txt`` file or a bundled name (``deepmimic:dance_a``).
+
+    The skeleton's roles (which joint is the right hand, the left knee...) are found from the body
+    (`workbench.core.roles.find_roles`); a BVH file's unit comes from the body's size along its bones
+    and its up axis from its poses, and it is turned to +Y up.
 
     Parameters
     ----------
     fps : resample to this frame rate (by time); None keeps the source's frames
-    unit : length unit of a BVH file (``m``, ``cm``, ``mm``, ``inch``, ``cmu``), or ``auto`` to guess it
+    unit : length unit of a BVH file (one of `bvh.UNITS`: ``m``, ``cm``, ``mm``, ``inch``, ``ft``, ``cmu``),
+        or ``auto`` to find it
+    up : up axis of a BVH file (``+Y``, ``+Z``, ``-Z``, ``+X``, ``-X``, ``-Y``), or ``auto`` to find it
+    roles : role → own joint name (``{"right_hand": "Hand_R"}``) or the path of a JSON role file of
+        them, overriding what the body says
 
     Examples
     --------
@@ -135,20 +147,34 @@ def load_motion(source, fps: float | None = FPS, unit: str = "auto") -> Motion:
             raise MotionFileError(path, "no such file")
     suffix = path.suffix.lower()
     if suffix == ".bvh":
-        data = bvh.read_bvh(path, unit=unit)
-        motion = Motion(data["skeleton"], data["rotations"], data["root_positions"], data["fps"], name, data["unit"])
+        if unit != "auto" and unit not in bvh.UNITS:
+            raise MotionFileError(path, f"unit {unit!r} not known; choose one of {', '.join(bvh.UNITS)} or 'auto'")
+        if up != "auto" and up not in bvh.UP_AXES:
+            raise MotionFileError(path, f"up axis {up!r} not known; choose one of {', '.join(bvh.UP_AXES)} or 'auto'")
+        data = bvh.read_bvh(path)
+        skeleton, rotations, root = data["skeleton"], data["rotations"], data["root_positions"]
+        found = find_roles(skeleton, rotations, roles, up=None if up == "auto" else up, source=name)
+        skeleton, rotations, root = bvh.turned(skeleton, rotations, root, bvh.UP_AXES[found.up])
+        if unit == "auto":
+            unit = bvh.unit_for_height(body_height(skeleton, found.joints))
+        scale = bvh.UNITS[unit]
+        skeleton = replace(skeleton, offsets=skeleton.offsets * scale, aliases=found.aliases())
+        motion = Motion(skeleton, rotations, root * scale, data["fps"], name, unit, up=found.up, roles=found)
         return motion if fps is None else motion.resampled(fps)
     if suffix in (".txt", ".json"):
         data = deepmimic.read_deepmimic(path)
         times = data["times"]
         source_fps = (len(times) - 1) / times[-1] if len(times) > 1 else FPS
         rotations, root = data["rotations"], data["root_positions"]
+        found = find_roles(data["skeleton"], rotations, roles, up="+Y", source=name)
+        skeleton = replace(data["skeleton"], aliases=found.aliases())
         if fps is not None:
             rotations, root = resample_by_time(times, quat_make_continuous(rotations), root, fps)
-        return Motion(data["skeleton"], rotations, root, fps or source_fps, name, "m", source_fps)
+        return Motion(skeleton, rotations, root, fps or source_fps, name, "m", source_fps, roles=found)
     raise MotionFileError(path, f"unknown motion format {suffix or '(no suffix)'!r}; expected .bvh or a DeepMimic .txt")
 
 
-def save_bvh(motion: Motion, path) -> None:
-    """Write a motion as a BVH file in centimetres that standard readers accept."""
-    bvh.write_bvh(path, motion.skeleton, motion.rotations, motion.root_positions, motion.fps)
+def save_bvh(motion: Motion, path, **options) -> None:
+    """Write a motion as a BVH file that standard readers accept: centimetres and +Y up unless
+    ``options`` (those of `bvh.write_bvh`: names, orders, positions_everywhere, unit, up) say otherwise."""
+    bvh.write_bvh(path, motion.skeleton, motion.rotations, motion.root_positions, motion.fps, **options)

@@ -1,36 +1,21 @@
-"""Skeletons: a tree of rotating joints plus fixed sites, and the common joint names every part agrees on.
+"""Skeletons: a tree of rotating joints plus fixed sites, and the common names of their roles.
 
 A skeleton has ``P`` points. The first ``J`` are joints, each with a local rotation; the rest are sites
 (a BVH End Site, the DeepMimic wrists), fixed points that ride on their parent joint. Point 0 is the root.
 Offsets are in centimetres, in the parent's frame, with the rest pose the identity rotation everywhere.
+``aliases`` maps common names (``right_hand``, ``left_knee``, ``head``: the roles of `workbench.core.roles`,
+found by `load_motion` from the body) to the skeleton's own names.
 """
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .errors import SkeletonError
 from .fk import forward_kinematics
-
-COMMON_NAMES = ("root", "right_shoulder", "right_hand", "left_hand", "right_foot", "left_foot", "head")
-
-# Candidate own names for each common name, normalised (lower case, letters and digits only, any
-# namespace such as "mixamorig:" stripped), most specific first. "{s}" is "right" or "left", "{c}" its
-# initial: CMU and Mixamo call the upper-arm joint "RightArm", Xsens "RightUpperArm", OptiTrack "RUArm".
-_CANDIDATES = {
-    "shoulder": ("{s}arm", "{s}upperarm", "{c}uarm", "{c}humerus", "{s}humerus", "{c}shoulder", "{s}shoulder"),
-    "hand": ("{s}hand", "{s}wrist", "{c}hand", "{c}wrist", "{s}wristend", "{s}forearmend", "{s}elbowend"),
-    "foot": ("{s}foot", "{s}ankle", "{c}foot", "{c}ankle", "{s}ankleend"),
-    "head": ("head", "headend", "neckend", "neck1", "neck"),
-}
-
-
-def normalise_name(name: str) -> str:
-    """Lower case, letters and digits only, without a namespace prefix ("mixamorig:RightArm" → "rightarm")."""
-    return re.sub(r"[^a-z0-9]", "", name.rsplit(":", 1)[-1].lower())
+from .roles import side_and_key
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,6 +29,7 @@ class Skeleton:
     offsets : ``(P, 3)`` offset of each point from its parent, cm
     n_joints : how many of the points are rotating joints
     rotation_orders : per joint, the Euler sequence its source used (kept for writing BVH back)
+    aliases : common name → own name (`Roles.aliases`)
     """
 
     names: tuple[str, ...]
@@ -67,7 +53,6 @@ class Skeleton:
             twice = sorted({n for n in self.names if self.names.count(n) > 1})
             raise ValueError(f"point names must be unique; more than one is called {', '.join(map(repr, twice))}")
         object.__setattr__(self, "offsets", offsets)
-        object.__setattr__(self, "aliases", {**self._find_common_names(), **self.aliases})
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -92,38 +77,35 @@ class Skeleton:
             f"no joint {name!r} in this skeleton; joints: {', '.join(self.names)}; common names: {common or 'none'}"
         )
 
-    def _find_common_names(self) -> dict[str, str]:
-        normal = [(normalise_name(n), n) for n in self.names]
-
-        def lookup(pattern):  # an exact match, else a name that ends with it ("character1rightarm")
-            for match in (str.__eq__, str.endswith):
-                for norm, own in normal:
-                    if match(norm, pattern):
-                        return own
-            return None
-
-        found = {"root": self.names[0]}
-        for common in COMMON_NAMES[1:]:
-            side, _, part = common.rpartition("_")
-            for pattern in _CANDIDATES[part]:
-                own = lookup(pattern.format(s=side, c=side[:1]))
-                if own is not None:
-                    found[common] = own
-                    break
-        return found
-
     def mirror_pairs(self) -> np.ndarray:
-        """Permutation of points that swaps every left point with its right twin (by name)."""
-        lookup = {normalise_name(n): i for i, n in enumerate(self.names)}
+        """Permutation of points that swaps every left point with its right twin: the left and right
+        roles, the points above them up to where the two sides meet and below them child by child, and
+        then any other point by its name with the side mark swapped ("LThumb" and "RThumb")."""
         perm = np.arange(len(self.names))
-        for n, i in lookup.items():
-            if "left" in n or "right" in n:
-                twin = n.replace("left", "#").replace("right", "left").replace("#", "right")
-            elif n[:1] in ("l", "r"):  # CMU's "lhumerus", OptiTrack's "LUArm"
-                twin = {"l": "r", "r": "l"}[n[0]] + n[1:]
-            else:
+        children = [[] for _ in self.names]
+        for i, p in enumerate(self.parents[1:], start=1):
+            children[p].append(i)
+
+        def pair(a, b):
+            perm[a], perm[b] = b, a
+            if len(children[a]) == len(children[b]):
+                for x, y in zip(children[a], children[b]):
+                    if perm[x] == x and perm[y] == y:
+                        pair(x, y)
+
+        for role, own in self.aliases.items():
+            twin = self.aliases.get("right_" + role.removeprefix("left_"))
+            if not role.startswith("left_") or twin is None:
                 continue
-            perm[i] = lookup.get(twin, i)
+            a, b = self.names.index(own), self.names.index(twin)
+            while a != b and perm[a] == a and perm[b] == b:
+                pair(a, b)
+                a, b = self.parents[a], self.parents[b]
+        sided = {side_and_key(n): i for i, n in enumerate(self.names) if perm[i] == i}
+        for (side, key), i in sided.items():
+            j = sided.get(("right", key)) if side == "left" else None
+            if j is not None:
+                perm[i], perm[j] = j, i
         if (perm == np.arange(len(perm))).all():
             raise SkeletonError(f"no left/right joint pairs found to mirror; joints: {', '.join(self.names)}")
         return perm
