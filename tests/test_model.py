@@ -67,7 +67,7 @@ def test_the_window_codec_computes_what_the_network_does(net, dance_windows):
 def tiny(tmp_path_factory, dance_a):
     out = tmp_path_factory.mktemp("tiny")
     model = wb.train([dance_a], out, ModelConfig(hidden=32, dense=32, disc_hidden=32),
-                     wb.TrainConfig(epochs=6, checkpoint_every=3, mirror=False, seed=3, batch_size=8), progress=False)
+                     wb.TrainConfig(epochs=6, checkpoint_every=3, mirror=False, seed=3, batch_size=8, window_stride=1, patience=0), progress=False)
     return model, out
 
 
@@ -77,7 +77,8 @@ def test_training_lowers_the_loss_and_writes_a_full_card(tiny):
     assert history[-1]["rotation"] < 0.8 * history[0]["rotation"]
     assert history[-1]["position"] < history[0]["position"]
     card = json.loads((out / "card.json").read_text())
-    for key in ("skeleton", "model_config", "train_config", "data", "seed", "epochs", "wall_time_s", "metrics", "date"):
+    for key in ("skeleton", "model_config", "train_config", "data", "seed", "epochs", "max_epochs", "best_epoch",
+                "stopped_early", "estimated_time_s", "wall_time_s", "metrics", "date"):
         assert key in card, key
     assert card["data"][0]["validation_frames"] == [69, 81] and card["data"][0]["train_frames"] == [0, 69]
     metrics = card["metrics"]["validation"]
@@ -101,7 +102,7 @@ def test_training_is_deterministic_and_resumes_exactly_after_a_crash(tiny, tmp_p
             raise KeyboardInterrupt  # the kernel dies after epoch 4; the checkpoint holds epoch 3
 
     args = ([dance_a], tmp_path, ModelConfig(hidden=32, dense=32, disc_hidden=32),
-            wb.TrainConfig(epochs=6, checkpoint_every=3, mirror=False, seed=3, batch_size=8))
+            wb.TrainConfig(epochs=6, checkpoint_every=3, mirror=False, seed=3, batch_size=8, window_stride=1, patience=0))
     with pytest.raises(KeyboardInterrupt):
         wb.train(*args, progress=False, on_epoch=crash)
     resumed = wb.train(*args, resume=True, progress=False)

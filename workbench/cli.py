@@ -160,11 +160,16 @@ def _train(args) -> int:
     model = train(
         [load_motion(m, roles=args.roles) for m in deepmimic.expand_all(args.motion)], args.out,
         ModelConfig(seq_len=args.seq_len, latent_dim=args.latent, hidden=args.hidden, lstm_layers=args.layers, dense=args.hidden),
-        TrainConfig(epochs=args.epochs, seed=args.seed, mirror=not args.no_mirror, yaw_augment=args.yaw,
-                    joint_swap=args.joint_swap, device=args.device, batch_size=args.batch_size, lr=args.lr),
+        TrainConfig(epochs=args.epochs, patience=args.patience, window_stride=args.window_stride, seed=args.seed,
+                    mirror=not args.no_mirror, yaw_augment=args.yaw, joint_swap=args.joint_swap, device=args.device,
+                    batch_size=args.batch_size, lr=args.lr, threads=args.threads),
         resume=args.resume, command="puppeteer " + " ".join(sys.argv[1:]),
     )
-    _print_metrics(model.card["metrics"]["validation"], "validation")
+    card = model.card
+    print(f"trained {card['epochs']} epochs in {card['wall_time_s']:.0f} s"
+          + (" (stopped early: the validation error had stopped improving)" if card["stopped_early"] else "")
+          + f"; kept epoch {card['best_epoch']}, which validated best")
+    _print_metrics(card["metrics"]["validation"], "validation")
     print(f"wrote {model.path}")
     return 0
 
@@ -354,7 +359,13 @@ def build_parser() -> argparse.ArgumentParser:
     tr = sub.add_parser("train", help="train the autoencoder on motions and write a model directory")
     tr.add_argument("motion", nargs="+", help="motion files or bundled names; deepmimic:all for every bundled clip")
     tr.add_argument("--out", required=True, help="the model directory to write (weights, card, checkpoint)")
-    tr.add_argument("--epochs", type=int, default=TrainConfig.epochs)
+    tr.add_argument("--epochs", type=int, default=TrainConfig.epochs,
+                    help=f"at most this many epochs (default: sized by the data, {TrainConfig.passes} passes over it "
+                         f"but at most {TrainConfig.windows_seen:,} windows)")
+    tr.add_argument("--patience", type=float, default=TrainConfig.patience,
+                    help="stop when the validation error has not improved for this share of the epochs; 0: never (default %(default)s)")
+    tr.add_argument("--window-stride", type=int, default=TrainConfig.window_stride,
+                    help="an epoch trains on one window in this many, drawn anew each epoch (default %(default)s)")
     tr.add_argument("--seq-len", type=int, default=ModelConfig.seq_len, help="frames per window, at 50 fps")
     tr.add_argument("--latent", type=int, default=ModelConfig.latent_dim, help="latent dimensions")
     tr.add_argument("--hidden", type=int, default=ModelConfig.hidden, help="LSTM units (and dense units)")
@@ -366,6 +377,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--yaw", action="store_true", help="turn each training window about the vertical by a random angle")
     tr.add_argument("--joint-swap", type=float, default=TrainConfig.joint_swap,
                     help="share of windows in which one joint's rotations come from another window (0 to 1)")
+    tr.add_argument("--threads", type=int, default=TrainConfig.threads, help="torch threads (default %(default)s)")
     tr.add_argument("--device", default="auto", help="cpu, cuda or auto (CUDA when present)")
     tr.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
     tr.add_argument("--roles", metavar="FILE", help="a role file: JSON of role -> joint name, overriding what the body says")

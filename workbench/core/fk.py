@@ -1,7 +1,7 @@
 """Forward kinematics: local joint rotations → point positions relative to the root, in world axes.
 
 Pure functions over torch tensors (NumPy accepted), so that the model's position loss and the motion
-data use the same code. The root joint's rotation applies; its translation does not (DESIGN.md).
+data use the same code. The root joint's rotation applies; its translation does not (docs/design.md).
 """
 
 from __future__ import annotations
@@ -42,34 +42,43 @@ def forward_kinematics_with_rotations(rotations, offsets, parents):
             f"got offsets {tuple(offsets.shape)} and {len(parents)} parents"
         )
     plan = _plan(tuple(int(p) for p in parents), n_joints, str(rotations.device))
-    batch = rotations.shape[:-2]
-    pos = rotations.new_zeros(batch + (offsets.shape[0], 3))
-    glob = rotations.new_empty(batch + (n_joints, 4))
-    glob[..., 0, :] = rotations[..., 0, :]
-    # all points of one depth in the tree at once: a few batched steps instead of one per point
-    for points, joints, parents_of_points, parents_of_joints in plan.levels:
-        parent_rot = glob.index_select(-2, parents_of_points)
-        moved = pos.index_select(-2, parents_of_points) + quat_rotate(parent_rot, offsets[points])
-        pos = pos.index_copy(-2, points, moved)
-        if len(joints):
-            turned = quat_mul(glob.index_select(-2, parents_of_joints), rotations.index_select(-2, joints))
-            glob = glob.index_copy(-2, joints, turned)
+    # the global rotations depth by depth, each level from the one above it (a few batched steps instead
+    # of one per joint); then every point's step from its parent at once, summed along the chains by one
+    # matrix product: far fewer operations for the training loss's backward pass than a walk point by point
+    level = rotations[..., :1, :]
+    levels = [level]
+    for joints, parents_in_level_above in plan.levels:
+        level = quat_mul(level.index_select(-2, parents_in_level_above), rotations.index_select(-2, joints))
+        levels.append(level)
+    glob = torch.cat(levels, dim=-2).index_select(-2, plan.joint_order)
+    steps = quat_rotate(glob.index_select(-2, plan.point_parents), offsets[1:])
+    pos = torch.einsum("pq,...qc->...pc", plan.chains.to(rotations.dtype), steps)
     return pos, glob
 
 
 class _Plan:
-    """The points grouped by depth in the tree: each level's points, joints and their parents."""
+    """The tree as index tensors: the joints of each depth with their parents' places in the level above,
+    the joints' order in the levels, each point's parent, and ``chains (P, P - 1)``: 1 where point q
+    (1..P-1) is point p or one of its ancestors."""
 
     def __init__(self, parents: tuple, n_joints: int, device: str):
         depth = [0] * len(parents)
         for i in range(1, len(parents)):
             depth[i] = depth[parents[i]] + 1
-        self.levels = []
-        for d in range(1, max(depth) + 1):
-            points = [i for i in range(len(parents)) if depth[i] == d]
-            joints = [i for i in points if i < n_joints]
-            index = [points, joints, [parents[i] for i in points], [parents[i] for i in joints]]
-            self.levels.append(tuple(torch.tensor(i, dtype=torch.long, device=device) for i in index))
+        self.levels, above, order = [], [0], [0]
+        for d in range(1, max(depth[:n_joints]) + 1):
+            joints = [i for i in range(n_joints) if depth[i] == d]
+            self.levels.append(tuple(torch.tensor(i, dtype=torch.long, device=device)
+                                     for i in (joints, [above.index(parents[i]) for i in joints])))
+            above, order = joints, order + joints
+        self.joint_order = torch.tensor(sorted(range(n_joints), key=order.__getitem__), dtype=torch.long, device=device)
+        self.point_parents = torch.tensor(parents[1:], dtype=torch.long, device=device)
+        chains = torch.zeros(len(parents), len(parents) - 1, device=device)
+        for p in range(1, len(parents)):
+            q = p
+            while q > 0:
+                chains[p, q - 1], q = 1.0, parents[q]
+        self.chains = chains
 
 
 @functools.lru_cache(maxsize=64)

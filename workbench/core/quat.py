@@ -80,9 +80,15 @@ def quat_rotate(q, v):
     _check_last(q, 4, "q")
     _check_last(v, 3, "v")
     u, v = torch.broadcast_tensors(q[..., 1:], v)
-    w = q[..., :1]
-    t = 2.0 * torch.linalg.cross(u, v, dim=-1)
-    return v + w * t + torch.linalg.cross(u, t, dim=-1)
+    t = 2.0 * _cross(u, v)
+    return v + q[..., :1] * t + _cross(u, t)
+
+
+def _cross(a, b):
+    """Cross product over the last axis, written out: torch.linalg.cross's backward is several times slower."""
+    ax, ay, az = a.unbind(-1)
+    bx, by, bz = b.unbind(-1)
+    return torch.stack((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx), dim=-1)
 
 
 @_numpy_or_torch

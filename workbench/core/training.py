@@ -1,12 +1,13 @@
-"""Training the autoencoder: windows split by time, the two-player loop, checkpoints, metrics.
+"""Training the autoencoder: windows split by time, the two-player loop, early stopping, checkpoints, metrics.
 
 The validation split is the last part of every clip, in time, so that no validation frame is ever seen
-in training (random splits of overlapping windows leak). Deterministic for a seed on one machine;
-resumable from the checkpoint it writes.
+in training (random splits of overlapping windows leak). The weights kept are those of the epoch that
+validated best. Deterministic for a seed on one machine; resumable from the checkpoint it writes.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import platform
 import sys
@@ -19,7 +20,7 @@ import numpy as np
 import torch
 
 from . import deepmimic
-from .errors import WorkbenchError
+from .errors import MotionFileError, WorkbenchError
 from .model import AdversarialAutoencoder, ModelConfig, autoencoder_losses, discriminator_loss
 from .model_file import CHECKPOINT_NAME, Model, check_motion_fits, save_model
 from .motion import Motion, load_motion, windows
@@ -30,10 +31,23 @@ __all__ = ["TrainConfig", "split_by_time", "train", "evaluate"]
 
 @dataclass
 class TrainConfig:
-    """How to train; saved in the model card next to the model's own config."""
+    """How to train; saved in the model card next to the model's own config.
 
-    epochs: int = 200
-    batch_size: int = 32
+    The defaults are sized for "record in the morning, puppeteer after lunch": five minutes of mocap,
+    mirrored, trains in under 15 minutes on a 2-core CPU and validates no worse than 200 full epochs
+    did (benchmarks/train_speed.py measures both; models/README.md has the figures). What the model
+    learns grows with the number of batches far more than with their size, so the speed comes from
+    cheap batches and from not passing over the same frames more often than it helps.
+    """
+
+    epochs: int | None = None  # at most this many epochs; None: sized by the data (see `max_epochs`)
+    passes: int = 200  # with epochs None: at most this many passes over every training window, as before #15,
+    windows_seen: int = 1_400_000  # and at most this many windows in all (about 12 minutes on 2 cores)
+    patience: float = 0.25  # stop when the validation error has not improved for this share of the epochs (0: never):
+    #                         one epoch's figure is noisy (±0.5 cm), so only a long stretch means learning has ended
+    window_stride: int = 4  # an epoch trains on one window in this many, drawn anew each epoch: consecutive
+    #                         windows share 7 of 8 frames, so a quarter of them shows every frame twice
+    batch_size: int = 32  # larger batches learned no more per batch and cost more each (benchmarks/train_speed.py)
     lr: float = 1e-3
     lr_final: float = 2e-5  # the learning rate decays from lr to this over the epochs (cosine)
     lr_discriminator: float = 5e-4
@@ -44,8 +58,24 @@ class TrainConfig:
     joint_swap: float = 0.5  # share of windows in which one joint's rotations come from another window
     seed: int = 0
     checkpoint_every: int = 10
+    threads: int = 1  # torch threads: a batch's tensors are too small to share out (two threads were slower at
+    #                   batch 32, and far slower when other work used the cores), and the other cores stay free
     device: str = "auto"  # "cpu", "cuda" or "auto" (CUDA when present)
     sources: list[str] = field(default_factory=list)
+
+    def steps_per_epoch(self, n_windows: int) -> int:
+        return max(1, n_windows // (self.window_stride * self.batch_size))
+
+    def max_epochs(self, n_windows: int) -> int:
+        """``epochs``, or as many as pass ``passes`` times over ``n_windows`` but see at most ``windows_seen``."""
+        if self.epochs is not None:
+            return self.epochs
+        seen = min(self.passes * n_windows, self.windows_seen)
+        return max(1, round(seen / (self.steps_per_epoch(n_windows) * self.batch_size)))
+
+    def patience_epochs(self, n_windows: int) -> int | None:
+        """Epochs without a better validation error after which training stops; None: it never stops early."""
+        return max(1, round(self.patience * self.max_epochs(n_windows))) if self.patience > 0 else None
 
 
 def split_by_time(motion: Motion, seq_len: int, val_fraction: float) -> tuple[tuple[int, int], tuple[int, int]]:
@@ -107,6 +137,78 @@ def _device(name: str) -> torch.device:
     return torch.device(name)
 
 
+class _Trainer:
+    """The network, its two optimizers and their schedules; one `step` is one batch for both players."""
+
+    def __init__(self, net: AdversarialAutoencoder, tc: TrainConfig, max_epochs: int, skeleton, device):
+        self.net, self.tc, self.device, self.parents = net, tc, device, skeleton.parents
+        self.offsets = torch.as_tensor(skeleton.offsets, dtype=torch.float32, device=device)
+        autoencoder_params = [p for n, p in net.named_parameters() if not n.startswith("discriminator")]
+        # fused: one kernel for all parameters instead of several per tensor (a third of the time on CPU)
+        self.opt = torch.optim.Adam(autoencoder_params, lr=tc.lr, fused=True)
+        self.opt_d = torch.optim.Adam(net.discriminator.parameters(), lr=tc.lr_discriminator, fused=True)
+        floor = tc.lr_final / tc.lr
+
+        def cosine(e):  # both players slow down together, so that neither overpowers the other late on
+            return floor + (1 - floor) * 0.5 * (1 + math.cos(math.pi * min(e / max(max_epochs, 1), 1.0)))
+
+        self.schedule = torch.optim.lr_scheduler.LambdaLR(self.opt, cosine)
+        self.schedule_d = torch.optim.lr_scheduler.LambdaLR(self.opt_d, cosine)
+
+    def step(self, x: torch.Tensor, generator: torch.Generator) -> dict:
+        """Train both players on the windows ``x``; returns the losses (detached tensors)."""
+        tc = self.tc
+        if tc.yaw_augment:
+            x = _yaw_turn(x, generator)
+        if tc.joint_swap > 0:
+            x = _swap_joint(x, tc.joint_swap, generator)
+        x = x.to(self.device)
+        loss, parts, z = autoencoder_losses(self.net, x, self.offsets, self.parents)
+        self.opt.zero_grad()
+        loss.backward()
+        self.opt.step()
+        for _ in range(tc.discriminator_steps):
+            d_loss = discriminator_loss(self.net, z, generator)
+            self.opt_d.zero_grad()
+            d_loss.backward()
+            self.opt_d.step()
+        return {**parts, "discriminator": d_loss.detach()}
+
+    def state(self) -> dict:
+        return {"model": self.net.state_dict(), "optimizer": self.opt.state_dict(),
+                "optimizer_discriminator": self.opt_d.state_dict(), "schedule": self.schedule.state_dict(),
+                "schedule_discriminator": self.schedule_d.state_dict()}
+
+    def load(self, state: dict) -> None:
+        self.net.load_state_dict(state["model"])
+        self.opt.load_state_dict(state["optimizer"])
+        self.opt_d.load_state_dict(state["optimizer_discriminator"])
+        self.schedule.load_state_dict(state["schedule"])
+        self.schedule_d.load_state_dict(state["schedule_discriminator"])
+
+
+def _seconds_per_epoch(trainer: _Trainer, skeleton, train_x, val_x, steps: int) -> float:
+    """Time batches (half a second of them) and a validation on a copy of the network: what an epoch will take."""
+    probe = _Trainer(copy.deepcopy(trainer.net), trainer.tc, 1, skeleton, trainer.device)
+    generator = torch.Generator().manual_seed(0)
+    x = train_x[: trainer.tc.batch_size]
+    probe.step(x, generator)  # the first batch sets up kernels and optimizer state
+    began, n = time.perf_counter(), 0
+    while n < 3 or time.perf_counter() - began < 0.5:
+        probe.step(x, generator)
+        n += 1
+    per_step = (time.perf_counter() - began) / n
+    began = time.perf_counter()
+    if len(val_x):
+        evaluate(Model(probe.net, skeleton), val_x)
+    return steps * per_step + time.perf_counter() - began
+
+
+def _duration(seconds: float) -> str:
+    """"about 40 seconds", "about 11 minutes"."""
+    return f"about {max(1, round(seconds))} seconds" if seconds < 90 else f"about {round(seconds / 60)} minutes"
+
+
 def train(
     sources,
     out_dir,
@@ -119,17 +221,17 @@ def train(
 ) -> Model:
     """Train on motions (paths, bundled names, ``deepmimic:all``, or `Motion`\\s of one skeleton); write ``out_dir``.
 
-    ``out_dir`` gets the weights, the model card and a checkpoint; with ``resume`` the run continues from
-    that checkpoint up to ``train_config.epochs``. ``on_epoch(row)``, if given, receives each epoch's
-    losses and validation figures after its checkpoint is written (a notebook can plot learning
-    curves live). Returns the trained `Model`.
+    ``out_dir`` gets the weights of the epoch that validated best, the model card and a checkpoint; with
+    ``resume`` the run continues from that checkpoint. Training stops at the epoch cap or when the
+    validation error has not improved for a ``train_config.patience`` share of them. With ``progress``, the
+    expected time is printed first and a bar shows the validation error. ``on_epoch(row)``, if given,
+    receives each epoch's losses and validation figures after its checkpoint is written (a notebook can
+    plot learning curves live). Returns the trained `Model`.
 
     Examples
     --------
     >>> model = train(["deepmimic:dance_a"], "/tmp/tiny", train_config=TrainConfig(epochs=1), progress=False)  # doctest: +SKIP
     """
-    from tqdm.auto import tqdm
-
     tc = train_config or TrainConfig()
     if isinstance(sources, (str, Path, Motion)):
         sources = [sources]
@@ -142,8 +244,6 @@ def train(
     mc = model_config or ModelConfig()
     mc.n_joints = skeleton.n_joints
     tc.sources = [m.source for m in motions]
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
 
     # the validation split holds the end of every clip the model learns from, mirrored copies included,
     # so that its latent statistics describe the same distribution the prior was matched on
@@ -156,108 +256,113 @@ def train(
             val_by_source[v.source] = windows(v.rotations[c:d], mc.seq_len)
     train_x = torch.from_numpy(np.concatenate(train_parts)).float()
     val_x = np.concatenate(list(val_by_source.values()))
+    if len(train_x) < tc.batch_size:
+        seconds = (tc.batch_size + mc.seq_len) / motions[0].fps / (1 - tc.val_fraction) / (2 if tc.mirror else 1)
+        raise MotionFileError(", ".join(tc.sources), (
+            f"too short to train on: {len(train_x)} training windows of {mc.seq_len} frames, fewer than a batch of "
+            f"{tc.batch_size}; give at least {seconds:.0f} s of motion (a longer recording, or several) or a smaller "
+            f"batch (--batch-size, TrainConfig.batch_size)"))
 
+    threads = torch.get_num_threads()
+    torch.set_num_threads(tc.threads)
+    try:
+        model, card = _fit(skeleton, mc, tc, train_x, val_x, Path(out_dir), resume, progress, on_epoch)
+    finally:
+        torch.set_num_threads(threads)
+    card.update(data=ranges, command=command or " ".join(sys.argv))
+    card["metrics"]["validation_by_source"] = {
+        source: {k: v for k, v in evaluate(model, part).items() if k in ("windows", "position_error_cm", "rotation_error_deg")}
+        for source, part in val_by_source.items() if len(part)}
+    save_model(model, out_dir, card)
+    return model
+
+
+def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, resume, progress, on_epoch):
+    """The training loop: epochs of random windows, validation, the best epoch kept, checkpoints."""
+    from tqdm.auto import tqdm
+
+    max_epochs, patience = tc.max_epochs(len(train_x)), tc.patience_epochs(len(train_x))
+    steps = tc.steps_per_epoch(len(train_x))
     torch.manual_seed(tc.seed)
     generator = torch.Generator().manual_seed(tc.seed)
     device = _device(tc.device)
-    net = AdversarialAutoencoder(mc)
+    net = AdversarialAutoencoder(mc).to(device)
     model = Model(net, skeleton)
-    offsets = torch.as_tensor(skeleton.offsets, dtype=torch.float32, device=device)
-    parents = skeleton.parents
-    autoencoder_params = [p for n, p in net.named_parameters() if not n.startswith("discriminator")]
-    opt = torch.optim.Adam(autoencoder_params, lr=tc.lr)
-    opt_d = torch.optim.Adam(net.discriminator.parameters(), lr=tc.lr_discriminator)
-    floor = tc.lr_final / tc.lr
+    trainer = _Trainer(net, tc, max_epochs, skeleton, device)
+    val_check = val_x[:: tc.window_stride]  # validation windows overlap as training windows do
+    history, epoch, wall = [], 0, 0.0
+    best = {"epoch": 0, "val_position_cm": math.inf, "model": None}
 
-    def cosine(e):  # both players slow down together, so that neither overpowers the other late on
-        return floor + (1 - floor) * 0.5 * (1 + math.cos(math.pi * min(e / max(tc.epochs, 1), 1.0)))
-
-    schedule = torch.optim.lr_scheduler.LambdaLR(opt, cosine)
-    schedule_d = torch.optim.lr_scheduler.LambdaLR(opt_d, cosine)
-    history, start_epoch, wall = [], 0, 0.0
-
+    out.mkdir(parents=True, exist_ok=True)
     checkpoint = out / CHECKPOINT_NAME
     if resume:
         if not checkpoint.is_file():
             raise WorkbenchError(f"{checkpoint}: no checkpoint to resume from")
-        state = torch.load(checkpoint, weights_only=True)
-        net.load_state_dict(state["model"])
-        opt.load_state_dict(state["optimizer"])
-        opt_d.load_state_dict(state["optimizer_discriminator"])
-        schedule.load_state_dict(state["schedule"])
-        schedule_d.load_state_dict(state["schedule_discriminator"])
+        state = torch.load(checkpoint, map_location="cpu", weights_only=True)
+        trainer.load(state)
         generator.set_state(state["generator"])
         torch.set_rng_state(state["torch_rng"])
-        history, start_epoch, wall = state["history"], state["epoch"], state["wall_s"]
-    net.to(device)
+        history, epoch, wall = state["history"], state["epoch"], state["wall_s"]
+        best = state.get("best") or {**best, "epoch": epoch, "model": state["model"]}  # a checkpoint of before #15
 
-    bar = tqdm(range(start_epoch, tc.epochs), desc="training", disable=not progress, initial=start_epoch, total=tc.epochs)
-    for epoch in bar:
+    def done(e):
+        return e >= max_epochs or (patience is not None and len(val_x) > 0 and e - best["epoch"] >= patience)
+
+    estimate = 0.0 if done(epoch) else (max_epochs - epoch) * _seconds_per_epoch(trainer, skeleton, train_x, val_check, steps)
+    if progress and not done(epoch):
+        stop = f", sooner if the validation error stops improving for {patience} epoch{'s' * (patience > 1)}" if patience and len(val_x) else ""
+        print(f"training on {len(train_x)} windows, {steps * tc.batch_size} an epoch, validated on one window in "
+              f"{tc.window_stride} after each: at most {max_epochs} epochs{stop}, {_duration(estimate)}", flush=True)
+    bar = tqdm(desc="training", disable=not progress, initial=epoch, total=max_epochs, unit="epoch")
+    while not done(epoch):
         began = time.perf_counter()
         net.train()
         order = torch.randperm(len(train_x), generator=generator)
         sums = {}
-        for k in range(0, len(order), tc.batch_size):
-            x = train_x[order[k : k + tc.batch_size]]
-            if tc.yaw_augment:
-                x = _yaw_turn(x, generator)
-            if tc.joint_swap > 0:
-                x = _swap_joint(x, tc.joint_swap, generator)
-            x = x.to(device)
-            loss, parts, z = autoencoder_losses(net, x, offsets, parents)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            for _ in range(tc.discriminator_steps):
-                d_loss = discriminator_loss(net, z, generator)
-                opt_d.zero_grad()
-                d_loss.backward()
-                opt_d.step()
-            for key, value in {**parts, "discriminator": d_loss.detach()}.items():
-                sums[key] = sums.get(key, 0.0) + float(value) * len(x)
-        schedule.step()
-        schedule_d.step()
+        for k in range(steps):
+            for key, value in trainer.step(train_x[order[k * tc.batch_size : (k + 1) * tc.batch_size]], generator).items():
+                sums[key] = sums.get(key, 0.0) + value
+        trainer.schedule.step()
+        trainer.schedule_d.step()
         net.eval()
-        row = {"epoch": epoch + 1, **{k: v / len(train_x) for k, v in sums.items()}}
-        if len(val_x):
-            metrics = evaluate(model, val_x)
+        epoch += 1
+        row = {"epoch": epoch, **{k: float(v) / steps for k, v in sums.items()}}
+        if len(val_check):
+            metrics = evaluate(model, val_check)
             row["val_position_cm"], row["val_rotation_deg"] = metrics["position_error_cm"], metrics["rotation_error_deg"]
+        if row.get("val_position_cm", -math.inf) < best["val_position_cm"] or not len(val_check):
+            best = {"epoch": epoch, "val_position_cm": row.get("val_position_cm", math.nan),
+                    "model": {k: v.detach().cpu().clone() for k, v in net.state_dict().items()}}
         history.append({k: round(v, 5) if isinstance(v, float) else v for k, v in row.items()})
         wall += time.perf_counter() - began
-        bar.set_postfix(rot=f"{row['rotation']:.4f}", pos=f"{row['position']:.4f}", prior=f"{row['prior']:.3f}",
-                        val_cm=f"{row.get('val_position_cm', float('nan')):.2f}")
-        if (epoch + 1) % tc.checkpoint_every == 0 or epoch + 1 == tc.epochs:
-            net.cpu()
-            torch.save({"model": net.state_dict(), "optimizer": opt.state_dict(),
-                        "optimizer_discriminator": opt_d.state_dict(), "schedule": schedule.state_dict(),
-                        "schedule_discriminator": schedule_d.state_dict(), "generator": generator.get_state(),
-                        "torch_rng": torch.get_rng_state(), "history": history, "epoch": epoch + 1, "wall_s": wall},
-                       checkpoint)
-            net.to(device)
+        bar.update(1)
+        bar.set_postfix_str(f"validation {row.get('val_position_cm', math.nan):.2f} cm (best {best['val_position_cm']:.2f}"
+                            f" at epoch {best['epoch']}), rotation loss {row['rotation']:.4f}")
+        if epoch % tc.checkpoint_every == 0 or done(epoch):
+            torch.save({**trainer.state(), "generator": generator.get_state(), "torch_rng": torch.get_rng_state(),
+                        "history": history, "epoch": epoch, "wall_s": wall, "best": best}, checkpoint)
         if on_epoch is not None:
             on_epoch(history[-1])
+    bar.close()
+    net.load_state_dict(best["model"])
     net.cpu().eval()
-
     card = {
         "skeleton": None,  # filled in by save_model
         "model_config": asdict(mc),
         "train_config": asdict(tc),
-        "data": ranges,
         "training_windows": int(len(train_x)),
+        "windows_per_epoch": steps * tc.batch_size,
         "validation_windows": int(len(val_x)),
         "seed": tc.seed,
         "epochs": len(history),
+        "max_epochs": max_epochs,
+        "best_epoch": best["epoch"],
+        "stopped_early": len(history) < max_epochs,
+        "estimated_time_s": round(estimate, 1),
         "wall_time_s": round(wall, 1),
-        "command": command or " ".join(sys.argv),
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "machine": f"{platform.machine()}, torch {torch.__version__}, {torch.get_num_threads()} threads, {device.type}",
-        "metrics": {"validation": evaluate(model, val_x) if len(val_x) else None,
-                    "validation_by_source": {}},
+        "metrics": {"validation": evaluate(model, val_x) if len(val_x) else None},
         "history": history,
     }
-    for source, part in val_by_source.items():
-        if len(part):
-            card["metrics"]["validation_by_source"][source] = {
-                k: v for k, v in evaluate(model, part).items() if k in ("windows", "position_error_cm", "rotation_error_deg")}
-    save_model(model, out, card)
-    return model
+    return model, card

@@ -1,0 +1,52 @@
+"""Training that fits a lunch break (#15): early stopping keeps the best epoch, the estimate is printed and
+holds, a recording too short to train on is refused before anything is written."""
+
+import re
+
+import numpy as np
+import pytest
+
+import workbench as wb
+from workbench.core.model import ModelConfig
+
+SMALL = ModelConfig(hidden=32, dense=32, disc_hidden=32)
+
+
+def test_training_stops_when_validation_stops_improving_and_keeps_the_best_epoch(dance_a, tmp_path):
+    config = wb.TrainConfig(epochs=250, patience=0.02, window_stride=1, batch_size=16, mirror=False, seed=1)
+    model = wb.train([dance_a], tmp_path, SMALL, config, progress=False)
+    card, history = model.card, model.card["history"]
+    assert card["stopped_early"] and len(history) < 250 and card["max_epochs"] == 250
+    errors = [row["val_position_cm"] for row in history]
+    assert card["best_epoch"] == int(np.argmin(errors)) + 1 == len(history) - 5
+    (a, b), (c, d) = wb.core.training.split_by_time(dance_a, 8, config.val_fraction)
+    again = wb.evaluate(wb.load_model(tmp_path), wb.windows(dance_a.rotations[c:d], 8))
+    assert again["position_error_cm"] == pytest.approx(min(errors), abs=1e-4) and min(errors) < errors[-1]
+    assert card["metrics"]["validation"]["position_error_cm"] == pytest.approx(min(errors), abs=1e-4)
+    resumed = wb.train([dance_a], tmp_path, SMALL, config, resume=True, progress=False)
+    assert len(resumed.card["history"]) == len(history), "a run that stopped stays stopped"
+    assert resumed.card["weights"]["sha256"] == card["weights"]["sha256"]
+
+
+def test_the_estimate_is_printed_before_training_and_holds(cmu_dir, tmp_path, capsys):
+    clip = wb.load_motion(cmu_dir / "01_01.bvh")
+    model = wb.train([clip], tmp_path, train_config=wb.TrainConfig(epochs=15, patience=0), progress=True)
+    printed = capsys.readouterr()
+    line = next(line for line in printed.out.splitlines() if "about" in line)
+    assert re.search(r"at most 15 epochs, about \d+ seconds$", line), line
+    estimate, real = model.card["estimated_time_s"], model.card["wall_time_s"]
+    assert 1 / 2.5 < estimate / real < 2.5, (estimate, real)
+    assert "validation" in printed.err and " cm (best " in printed.err, "the progress bar shows the validation error"
+
+
+def test_a_recording_too_short_to_train_on_is_refused_and_nothing_is_lost(cmu_dir, tmp_path):
+    short = tmp_path / "short.bvh"
+    clip = wb.load_motion(cmu_dir / "01_01.bvh")
+    wb.save_bvh(type(clip)(clip.skeleton, clip.rotations[:20], clip.root_positions[:20], clip.fps), short)
+    out = tmp_path / "model"
+    wb.train([clip], out, SMALL, wb.TrainConfig(epochs=1, mirror=False), progress=False)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    with pytest.raises(wb.MotionFileError, match=r"short\.bvh: too short to train on: \d+ training windows .* "
+                                                 r"fewer than a batch of 32; give at least \d+ s .*--batch-size"):
+        wb.train([short], out, SMALL, progress=False)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
