@@ -202,6 +202,7 @@ class SensorDriver:
         self.active = False
         self.error: Exception | None = None
         self._watchdog: threading.Thread | None = None
+        self._lock = threading.Lock()  # a reading in flight on the sensor's thread finishes before `stop` lets go
 
     def start(self) -> "SensorDriver":
         self.engine.index_for(self.joint)  # build (or load) the KD-tree now, not on the sensor's thread
@@ -214,8 +215,9 @@ class SensorDriver:
 
     def stop(self) -> None:
         """The sensor no longer drives the target; the joint is let go."""
-        self.active = False
-        self.sensor.remove_listener(self.on_reading)
+        with self._lock:
+            self.active = False
+            self.sensor.remove_listener(self.on_reading)
         self.engine.clear_reach(self.joint)
 
     def set_zero(self) -> None:
@@ -224,6 +226,11 @@ class SensorDriver:
             self.mapping.set_zero(self.sensor.latest.quat)
 
     def on_reading(self, reading: Reading) -> None:
+        with self._lock:
+            if self.active:
+                self._drive(reading)
+
+    def _drive(self, reading: Reading) -> None:
         try:
             self.aim = self.mapping.aim(reading.quat)
             new = all(r.name != self.joint for r in self.engine.controls.reaches)  # else keep what a person set
