@@ -2,6 +2,7 @@
 holds, a recording too short to train on is refused before anything is written."""
 
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -35,18 +36,21 @@ def test_the_estimate_is_printed_before_training_and_holds(cmu_dir, tmp_path, ca
     line = next(line for line in printed.out.splitlines() if "about" in line)
     assert re.search(r"at most 15 epochs, about \d+ seconds$", line), line
     estimate, real = model.card["estimated_time_s"], model.card["wall_time_s"]
-    assert 1 / 2.5 < estimate / real < 2.5, (estimate, real)
+    assert 0.4 < estimate / real < 2.5, (estimate, real)
     assert "validation" in printed.err and " cm (best " in printed.err, "the progress bar shows the validation error"
 
 
-def test_a_recording_too_short_to_train_on_is_refused_and_nothing_is_lost(cmu_dir, tmp_path):
+@pytest.mark.parametrize("frames, message", [
+    (20, r"10 training windows of 8 frames, fewer than a batch of 32; give at least 0.5 s of motion .*--batch-size"),
+    (12, r"12 frames are too few for windows of 8 on both sides of the split; give at least 16 frames"),
+])
+def test_a_recording_too_short_to_train_on_is_refused_and_nothing_is_lost(cmu_dir, tmp_path, frames, message):
     short = tmp_path / "short.bvh"
     clip = wb.load_motion(cmu_dir / "01_01.bvh")
-    wb.save_bvh(type(clip)(clip.skeleton, clip.rotations[:20], clip.root_positions[:20], clip.fps), short)
+    wb.save_bvh(replace(clip, rotations=clip.rotations[:frames], root_positions=clip.root_positions[:frames]), short)
     out = tmp_path / "model"
     wb.train([clip], out, SMALL, wb.TrainConfig(epochs=1, mirror=False), progress=False)
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    with pytest.raises(wb.MotionFileError, match=r"short\.bvh: too short to train on: \d+ training windows .* "
-                                                 r"fewer than a batch of 32; give at least \d+ s .*--batch-size"):
+    with pytest.raises(wb.MotionFileError, match=r"short\.bvh: too short to train on: " + message):
         wb.train([short], out, SMALL, progress=False)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
