@@ -72,7 +72,6 @@ function render({ model, el }) {
   status.className = "workbench-view-status";
   status.style.cssText = "position:absolute;left:6px;top:4px;font:11px monospace;color:#555;pointer-events:none";
   const renderer = new THREE.WebGLRenderer({ antialias: false });
-  renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
   renderer.setClearColor(0xf4f4f0);
   const canvas = renderer.domElement;
   canvas.style.cssText = "display:block;margin:0 auto";
@@ -104,6 +103,9 @@ function render({ model, el }) {
     const width = root.clientWidth;
     if (width < 10) return; // not laid out yet
     const height = Math.round(Math.min(width / aspect, window.innerHeight * model.get("max_height")));
+    // at most 640 x 480 drawn pixels, scaled up to the box: a computer without a GPU draws every pixel itself
+    const ratio = Math.min(window.devicePixelRatio || 1, 2, Math.sqrt((640 * 480) / (height * aspect * height)));
+    renderer.setPixelRatio(ratio);
     renderer.setSize(Math.round(height * aspect), height);
     renderer.render(scene, camera);
   };
