@@ -85,8 +85,8 @@ def main():
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
         trained = wb.train(clips, out, ModelConfig(), wb.TrainConfig(epochs=1), progress=False)
-        print(f"training: one epoch on all {len(clips)} bundled clips (with mirroring, "
-              f"{trained.card['training_windows']} windows): {trained.card['wall_time_s']:.1f} s"
+        print(f"training: one epoch on all {len(clips)} bundled clips (with mirroring, {trained.card['windows_per_epoch']} "
+              f"of {trained.card['training_windows']} windows): {trained.card['wall_time_s']:.1f} s"
               f" ({time.perf_counter() - start:.1f} s with loading), {torch.get_num_threads()} thread")
 
 

@@ -42,15 +42,16 @@ class TrainConfig:
 
     epochs: int | None = None  # at most this many epochs; None: sized by the data (see `max_epochs`)
     passes: int = 200  # with epochs None: at most this many passes over every training window, as before #15,
-    windows_seen: int = 1_400_000  # and at most this many windows in all (about 12 minutes on 2 cores)
-    patience: float = 0.25  # stop when the validation error has not improved for this share of the epochs (0: never):
-    #                         one epoch's figure is noisy (±0.5 cm), so only a long stretch means learning has ended
+    windows_seen: int = 1_200_000  # and at most this many windows in all (about 14 minutes on 2 cores)
+    patience: float = 0.5  # stop when the validation error has not improved for this share of the epochs (0: never):
+    #                        while the learning rate is high a run that went on learning went 54 of 217 epochs
+    #                        without a new best, so only a longer stretch means learning has ended
     window_stride: int = 4  # an epoch trains on one window in this many, drawn anew each epoch: consecutive
     #                         windows share 7 of 8 frames, so a quarter of them shows every frame twice
     batch_size: int = 32  # larger batches learned no more per batch and cost more each (benchmarks/train_speed.py)
-    lr: float = 1e-3
+    lr: float = 2e-3  # on five minutes of mocap in as many batches: 1e-3 validated 3.98 cm, 2e-3 3.77, 3e-3 3.93
     lr_final: float = 2e-5  # the learning rate decays from lr to this over the epochs (cosine)
-    lr_discriminator: float = 5e-4
+    lr_discriminator: float = 5e-4  # a stronger discriminator (2e-3) made the game unstable (models/README.md)
     discriminator_steps: int = 1  # discriminator updates per autoencoder update
     val_fraction: float = 0.15
     mirror: bool = True  # add every clip mirrored left/right
@@ -84,7 +85,10 @@ def split_by_time(motion: Motion, seq_len: int, val_fraction: float) -> tuple[tu
     if val_fraction > 0:
         cut = min(cut, motion.n_frames - seq_len)
     if cut < seq_len:
-        raise WorkbenchError(f"{motion.source}: {motion.n_frames} frames are too few for windows of {seq_len} on both sides of the split")
+        need = seq_len * (2 if val_fraction > 0 else 1)
+        raise MotionFileError(motion.source, f"too short to train on: {motion.n_frames} frames are too few for windows of "
+                                             f"{seq_len} on both sides of the split; give at least {need} frames "
+                                             f"({need / motion.fps:.2f} s)")
     return (0, cut), (cut, motion.n_frames)
 
 
@@ -206,7 +210,7 @@ def _seconds_per_epoch(trainer: _Trainer, skeleton, train_x, val_x, steps: int) 
 
 def _duration(seconds: float) -> str:
     """"about 40 seconds", "about 11 minutes"."""
-    return f"about {max(1, round(seconds))} seconds" if seconds < 90 else f"about {round(seconds / 60)} minutes"
+    return f"about {max(2, round(seconds))} seconds" if seconds < 90 else f"about {round(seconds / 60)} minutes"
 
 
 def train(
@@ -257,10 +261,10 @@ def train(
     train_x = torch.from_numpy(np.concatenate(train_parts)).float()
     val_x = np.concatenate(list(val_by_source.values()))
     if len(train_x) < tc.batch_size:
-        seconds = (tc.batch_size + mc.seq_len) / motions[0].fps / (1 - tc.val_fraction) / (2 if tc.mirror else 1)
+        seconds = (tc.batch_size / (2 if tc.mirror else 1) + mc.seq_len - 1) / (1 - tc.val_fraction) / motions[0].fps
         raise MotionFileError(", ".join(tc.sources), (
             f"too short to train on: {len(train_x)} training windows of {mc.seq_len} frames, fewer than a batch of "
-            f"{tc.batch_size}; give at least {seconds:.0f} s of motion (a longer recording, or several) or a smaller "
+            f"{tc.batch_size}; give at least {seconds:.1f} s of motion (a longer recording, or several) or a smaller "
             f"batch (--batch-size, TrainConfig.batch_size)"))
 
     threads = torch.get_num_threads()
@@ -338,9 +342,10 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
         bar.update(1)
         bar.set_postfix_str(f"validation {row.get('val_position_cm', math.nan):.2f} cm (best {best['val_position_cm']:.2f}"
                             f" at epoch {best['epoch']}), rotation loss {row['rotation']:.4f}")
-        if epoch % tc.checkpoint_every == 0 or done(epoch):
+        if epoch % tc.checkpoint_every == 0 or done(epoch):  # written aside, then renamed: a kill never leaves half
             torch.save({**trainer.state(), "generator": generator.get_state(), "torch_rng": torch.get_rng_state(),
-                        "history": history, "epoch": epoch, "wall_s": wall, "best": best}, checkpoint)
+                        "history": history, "epoch": epoch, "wall_s": wall, "best": best}, checkpoint.with_suffix(".tmp"))
+            checkpoint.with_suffix(".tmp").replace(checkpoint)
         if on_epoch is not None:
             on_epoch(history[-1])
     bar.close()
