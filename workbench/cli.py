@@ -72,7 +72,8 @@ def _app(args) -> int:
             threading.Thread(target=webbrowser.open, args=(Path(path).as_uri(),), daemon=True).start()
 
     argv = [str(APP_NOTEBOOK), f"--Voila.ip={args.ip}", f"--port={args.port}", "--Voila.port_retries=0",
-            f"--token={token}", "--show_tracebacks=True"]
+            f"--token={token}", "--show_tracebacks=True",
+            "--VoilaConfiguration.progressive_rendering=True"]  # the loading line shows while the workbench is built
     if args.no_browser:
         argv.append("--no-browser")
     PuppeteerApp.launch_instance(argv=argv)
