@@ -24,7 +24,12 @@ if not shutil.which(CHROMIUM):
 def page(tmp_path_factory):
     home = tmp_path_factory.mktemp("browser")
     with app_server(home) as url, chromium_page(home) as page:
-        page.goto(url)
+        page.goto(url, wait_until="commit")
+        # what the page says while the workbench is being built, before the dancer is on screen
+        page.said_while_loading = page.wait_for_function(
+            "() => { const line = document.querySelector('.workbench-loading');"
+            " return line && line.innerText.trim() && !document.querySelector('.workbench-view canvas') && line.innerText; }",
+            timeout=120_000, polling=100).json_value()
         page.wait_for_selector(".workbench-view canvas", timeout=120_000)
         page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 50", timeout=60_000)
         yield page
@@ -36,6 +41,11 @@ def view_stats(page):
 
 def sound_stats(page):
     return page.evaluate("({...window.__workbench_sounds[0]})")
+
+
+def test_the_page_says_what_it_is_loading_before_the_dancer_appears(page):
+    assert page.said_while_loading.endswith("…"), page.said_while_loading  # e.g. "preparing the instrument…"
+    assert page.locator(".workbench-loading").inner_text() == ""  # and says nothing once the dancer dances
 
 
 def test_sound_waits_for_a_click(page):
