@@ -3,10 +3,11 @@
     python benchmarks/browser_rate.py [--seconds S] [--sound]
 
 Starts `puppeteer app` (Voila) on loopback, opens it in headless Chromium (Debian's /usr/bin/chromium,
-driven by Playwright), optionally presses Start sound, and counts inside the page for S seconds:
-distinct frames drawn per second (goal ≥ 45 of the engine's 50), frames the page skipped, and,
-with sound, the jitter buffer's underruns. CPU is read from /proc for the kernel process and for all of
-Chromium's processes over the same seconds (100 % = one core).
+driven by Playwright), optionally presses Start sound, and counts inside the page for S seconds, first
+with the view as it is (the body with volume, lights, shadows) and then, in the same page, with the plain
+stick figure (the view's "stick figure" box): distinct frames drawn per second (goal ≥ 45 of the engine's
+50), frames the page skipped, and, with sound, the jitter buffer's underruns. CPU is read from /proc for
+the kernel process and for all of Chromium's processes over the same seconds (100 % = one core).
 """
 
 from __future__ import annotations
@@ -44,29 +45,35 @@ def main() -> int:
     parser.add_argument("--sound", action="store_true", help="press Start sound first and count underruns")
     args = parser.parse_args()
     home = Path(tempfile.mkdtemp(prefix="browser-rate-"))
+    stats = "({...window.__workbench_views[0], pose: null, screen: null, sound: window.__workbench_sounds[0]})"
     with app_server(home) as url, chromium_page(home) as page:
         page.goto(url)
         page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 50", timeout=120_000)
         if args.sound:
             page.locator(".workbench-sound-start").click()
             page.wait_for_function("window.__workbench_sounds[0].playing === true", timeout=20_000)
-        page.wait_for_timeout(2000)
-        stats = "({...window.__workbench_views[0], sound: window.__workbench_sounds[0]})"
-        before, kernel0, chrome0, t0 = page.evaluate(stats), cpu_seconds("ipykernel"), cpu_seconds("chromium"), time.monotonic()
-        page.wait_for_timeout(args.seconds * 1000)
-        after, kernel1, chrome1, t1 = page.evaluate(stats), cpu_seconds("ipykernel"), cpu_seconds("chromium"), time.monotonic()
+        runs = {}
+        for name in ("body", "stick figure"):
+            if name == "stick figure":
+                page.locator(".workbench-simple input").check()
+            page.wait_for_timeout(2000)
+            before, kernel0, chrome0, t0 = page.evaluate(stats), cpu_seconds("ipykernel"), cpu_seconds("chromium"), time.monotonic()
+            page.wait_for_timeout(args.seconds * 1000)
+            after, kernel1, chrome1, t1 = page.evaluate(stats), cpu_seconds("ipykernel"), cpu_seconds("chromium"), time.monotonic()
+            runs[name] = (before, after, t1 - t0, kernel1 - kernel0, chrome1 - chrome0)
         problems = list(page.problems)
-    wall = t1 - t0
-    drawn = after["drawn"] - before["drawn"]
-    print(f"seconds            {wall:.1f}")
-    print(f"frames drawn/s     {drawn / wall:.1f}   (goal >= 45 of 50; {drawn} distinct frames)")
-    print(f"frames skipped     {after['skipped'] - before['skipped']}   (two due within one animation frame)")
-    print(f"kernel CPU         {100 * (kernel1 - kernel0) / wall:.0f} %")
-    print(f"browser CPU        {100 * (chrome1 - chrome0) / wall:.0f} %   (all Chromium processes, software WebGL)")
+    print(f"{'':20}{'body (new)':>14}{'stick figure (old)':>20}")
+    rows = {"seconds": lambda b, a, wall, k, c: f"{wall:.1f}",
+            "frames drawn/s": lambda b, a, wall, k, c: f"{(a['drawn'] - b['drawn']) / wall:.1f}",
+            "frames skipped": lambda b, a, wall, k, c: f"{a['skipped'] - b['skipped']}",
+            "kernel CPU %": lambda b, a, wall, k, c: f"{100 * k / wall:.0f}",
+            "browser CPU %": lambda b, a, wall, k, c: f"{100 * c / wall:.0f}"}
     if args.sound:
-        s0, s1 = before["sound"], after["sound"]
-        print(f"sound underruns    {s1['underruns'] - s0['underruns']}   (chunks lost: {s1['lost']}, buffered {s1['fill'] * 1000:.0f} ms)")
-    print(f"page errors        {len(problems)}")
+        rows["sound underruns"] = lambda b, a, wall, k, c: f"{a['sound']['underruns'] - b['sound']['underruns']}"
+    for row, value in rows.items():
+        print(f"{row:20}{value(*runs['body']):>14}{value(*runs['stick figure']):>20}")
+    print("goal: >= 45 frames drawn/s of the engine's 50; browser CPU is all Chromium's processes (software WebGL), 100 % = one core")
+    print(f"page errors         {len(problems)}")
     return 0
 
 

@@ -2,18 +2,36 @@
 //
 // The kernel sends the engine's frames (50 fps) a few at a time as one binary `frames` value: for each
 // frame, Float32 values
-//   [index, P, ghost (0/1), K (targets), F (filters),
-//    dancer P×3, ghost P×3 (if ghost), box 8 (centre x y z, rotation w x y z, length; NaN: no box), targets K×3, levels F]
+//   [index, P, ghost (0/1), K (targets), F (filters), S (strikes), held (joint or −1), trail (point or −1),
+//    dancer P×3, ghost P×3 (if ghost), box 8 (centre x y z, rotation w x y z, length; NaN: no box),
+//    targets K×4 (point, x y z), lights F (0..1), strikes S×2 (filter, the point that struck it)]
 // in cm, +Y up, relative to the root. Messages arrive in bursts, so the page plays the frames out on its
 // own clock, `delay` ms behind their arrival, at 50 per second (a jitter buffer for motion); each
 // animation frame draws the frame due then. `drawn` counts distinct frames drawn, the figure the browser
-// tests hold to ≥ 45 per second.
+// tests hold to ≥ 45 per second. Drags and clicks in the view go back as messages (js/hands.js); the
+// figure is js/figure.js, the filters, trail and controls js/marks.js, the framing js/camera.js.
 import * as THREE from "three";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
+import { PRESETS, frame, inView } from "./camera.js";
+import { Body, LIGHT, Shadow, Stick } from "./figure.js";
+import { attachHands } from "./hands.js";
+import { Controls3D, Filters, Glows, Trail } from "./marks.js";
 
-const HEADER = 5;
-
+const HEADER = 8;
 const FRAME_MS = 20;
+const X = new THREE.Vector3(1, 0, 0);
+
+// Stage mode: the view (and, in a Workbench, the sound and a strip of the main controls) full screen.
+const STAGE_CSS = `
+.workbench-stage-strip { display: none !important; }
+.workbench-stage:fullscreen { background: #fff; padding: 8px; box-sizing: border-box; display: flex; flex-direction: column; gap: 4px; }
+.workbench-stage:fullscreen .workbench-stage-strip { display: flex !important; }
+.workbench-stage:fullscreen > .workbench-view-host { flex: 1 1 0 !important; min-height: 0; }
+.workbench-view.staged { height: 100%; display: flex; flex-direction: column; background: #fff; }
+.workbench-view.staged > .workbench-view-stage { flex: 1 1 0; min-height: 0; overflow: hidden; }
+.workbench-view.staged .workbench-view-bar { font-size: 15px; }
+.workbench-view-bar button { font: inherit; padding: 1px 7px; }
+`;
 
 function parseFrames(view) {
   const buffer = view.buffer.slice(view.byteOffset, view.byteOffset + view.byteLength);
@@ -22,49 +40,48 @@ function parseFrames(view) {
   let at = 0;
   const take = (n) => a.subarray(at, (at += n));
   while (at + HEADER <= a.length) {
-    const [index, P, ghost, K, F] = take(HEADER);
-    frames.push({ index, dancer: take(P * 3), ghost: ghost ? take(P * 3) : null,
-                  box: take(8), targets: take(K * 3), levels: take(F) });
+    const [index, P, ghost, K, F, S, held, trail] = take(HEADER);
+    frames.push({ index, held, trail, dancer: take(P * 3), ghost: ghost ? take(P * 3) : null,
+                  box: take(8), targets: take(K * 4), levels: take(F), strikes: take(S * 2) });
   }
   return frames;
 }
 
-function stick(bones, colour, opacity) {
-  const geometry = new THREE.BufferGeometry();
-  geometry.setAttribute("position", new THREE.BufferAttribute(new Float32Array(bones.length * 3), 3));
-  const material = new THREE.LineBasicMaterial({ color: colour, transparent: opacity < 1, opacity });
-  const lines = new THREE.LineSegments(geometry, material);
-  lines.frustumCulled = false;
-  return lines;
+function button(text, title, className) {
+  const b = document.createElement("button");
+  b.textContent = text;
+  b.title = title;
+  b.className = className;
+  return b;
 }
 
-function setStick(lines, bones, points) {
-  const out = lines.geometry.attributes.position.array;
-  for (let k = 0; k < bones.length; k++) {
-    const p = bones[k] * 3;
-    out[k * 3] = points[p];
-    out[k * 3 + 1] = points[p + 1];
-    out[k * 3 + 2] = points[p + 2];
-  }
-  lines.geometry.attributes.position.needsUpdate = true;
-}
-
-function joints(count, colour, radius) {
-  const mesh = new THREE.InstancedMesh(new THREE.SphereGeometry(radius, 8, 6),
-    new THREE.MeshStandardMaterial({ color: colour }), count);
-  mesh.frustumCulled = false;
-  return mesh;
+function toggle(text, title, className, checked) {
+  const label = document.createElement("label");
+  label.title = title;
+  label.className = className;
+  const box = document.createElement("input");
+  box.type = "checkbox";
+  box.checked = checked;
+  label.append(box, " " + text);
+  return [label, box];
 }
 
 function render({ model, el }) {
   const aspect = model.get("width") / model.get("height"); // the view keeps this shape at any width
   const bones = model.get("bones"); // flat pairs of point indices: child, parent, child, parent, ...
-  const nPoints = model.get("n_points");
-  const filters = model.get("filters"); // flat F×3
-  const nFilters = filters.length / 3;
+  const radii = model.get("radii");
+  const filterPositions = model.get("filters"); // flat F×3
+  const ghostOffset = model.get("ghost_offset");
+  if (!document.getElementById("workbench-view-css")) {
+    const style = document.createElement("style");
+    style.id = "workbench-view-css";
+    style.textContent = STAGE_CSS;
+    document.head.append(style);
+  }
 
   // The view takes the width its container gives it (a cell, a page, a column beside the panels), at
-  // most `max_height` of the window tall, and keeps its aspect; the canvas is centred in that box.
+  // most `max_height` of the window tall, and keeps its aspect; the canvas is centred in that box. Text
+  // and buttons are in the bar under it: nothing lies over the canvas that could catch a finger.
   const root = document.createElement("div");
   root.className = "workbench-view";
   root.style.cssText = "position:relative;width:100%;min-width:0";
@@ -74,121 +91,200 @@ function render({ model, el }) {
   const renderer = new THREE.WebGLRenderer({ antialias: false });
   renderer.setClearColor(0xf4f4f0);
   const canvas = renderer.domElement;
-  canvas.style.cssText = "display:block;margin:0 auto";
+  canvas.style.cssText = "display:block;margin:0 auto;touch-action:none";
   const stage = document.createElement("div");
+  stage.className = "workbench-view-stage";
   stage.style.cssText = "position:relative;width:100%";
   stage.append(canvas, status);
   const bar = document.createElement("div");
-  bar.style.cssText = "display:flex;gap:8px;align-items:center;font:12px sans-serif;color:#444;padding:2px 0";
-  const resetCamera = document.createElement("button");
-  resetCamera.className = "workbench-camera-reset";
-  resetCamera.textContent = "reset camera";
-  resetCamera.title = "Turn the camera back to where it started: drag in the view to orbit, scroll to zoom.";
-  const hint = document.createElement("span");
-  hint.textContent = "drag to turn the camera, scroll to zoom";
-  bar.append(resetCamera, hint);
+  bar.className = "workbench-view-bar";
+  bar.style.cssText = "display:flex;flex-wrap:wrap;gap:4px 8px;align-items:center;font:12px sans-serif;color:#444;padding:3px 0";
+  const hint = document.createElement("div");
+  hint.className = "workbench-view-hint";
+  hint.style.cssText = "flex:1 1 100%;min-height:1.3em";
+  const presets = ["front", "side", "top", "orbit"].map((name) => button(name,
+    name === "orbit" ? "Circle slowly around the dancer." : `Look at the dancer from the ${name === "top" ? "top" : name}, framing everything.`,
+    `workbench-camera-${name}`));
+  const resetCamera = button("reset camera", "Turn the camera back to where it started: drag in the view to orbit, scroll to zoom.", "workbench-camera-reset");
+  const stageButton = button("stage (full screen)", "The view full screen, for a projector, with a strip of the main controls; Esc leaves.", "workbench-stage-button");
+  const [trailLabel, trailBox] = toggle("trail", "Show where the controlled joint went over the last second.", "workbench-trail", model.get("trail"));
+  const [simpleLabel, simpleBox] = toggle("stick figure", "Draw the plain stick figure (lighter for a slow computer).", "workbench-simple", model.get("simple"));
+  bar.append(hint, ...presets, resetCamera, stageButton, trailLabel, simpleLabel);
   root.append(stage, bar);
   el.append(root);
+
   const scene = new THREE.Scene();
-  scene.add(new THREE.HemisphereLight(0xffffff, 0x888877, 2.0));
-  const camera = new THREE.PerspectiveCamera(45, aspect, 1, 5000);
-  const controls = new OrbitControls(camera, canvas);
-  const homeCamera = () => {
-    camera.position.set(...model.get("camera"));
-    controls.target.set(0, 0, 0);
-    controls.update();
+  scene.add(new THREE.HemisphereLight(LIGHT.sky, LIGHT.ground, LIGHT.hemisphere));
+  const sun = new THREE.DirectionalLight(0xffffff, LIGHT.sun);
+  sun.position.fromArray(LIGHT.from);
+  scene.add(sun);
+  const camera = new THREE.PerspectiveCamera(40, aspect, 1, 5000);
+
+  const floorY = model.get("floor_y");
+  const floor = new THREE.GridHelper(400, 16, 0x999999, 0xcccccc);
+  floor.position.y = floorY;
+  scene.add(floor);
+
+  const shape = { bones, radii, head: model.get("head") };
+  const body = new Body({ ...shape, colour: 0x2f5f98 });
+  const shadow = new Shadow(radii, floorY);
+  const ghostBody = new Body({ ...shape, colour: 0x86a3c8, opacity: 0.35, detail: 0.6 });
+  const ghostShadow = new Shadow(radii, floorY);
+  const stick = new Stick(bones, model.get("n_points"), 0x1a1a1a);
+  const ghostStick = new Stick(bones, model.get("n_points"), 0x6d8fb3, 0.45);
+  for (const ghost of [ghostBody.group, ghostStick.group]) ghost.position.fromArray(ghostOffset);
+  const filters = new Filters(filterPositions);
+  const glows = new Glows(radii);
+  const trail = new Trail();
+  scene.add(body.group, shadow.mesh, ghostBody.group, ghostShadow.mesh, stick.group, ghostStick.group, filters.dots.points, glows.dots.points, trail.dots.points);
+  const marks = new Controls3D(scene, model.get("box_thickness"));
+  const showModes = () => {
+    const simple = model.get("simple");
+    body.group.visible = shadow.mesh.visible = !simple;
+    stick.group.visible = simple;
+    trail.dots.points.visible = model.get("trail");
+    simpleBox.checked = simple;
+    trailBox.checked = model.get("trail");
   };
-  homeCamera();
+
+  const stats = { received: 0, drawn: 0, skipped: 0, last: -1, started: performance.now(), sent: 0, strikes: 0 };
+  (window.__workbench_views = window.__workbench_views || []).push(stats);
+  let dirty = true;
+  // what hands.js reads and sets: the drawn pose, the controls, the drags' overrides
+  const view = { points: null, marks, labels: model.get("labels"), holds: model.get("holds"), held: -1, reaching: -1,
+                 moved: null, aim: null, stats, changed: () => { dirty = true; } };
+  let noteUntil = 0;
+  const say = (text) => { if (performance.now() > noteUntil) hint.textContent = text; };
+  const note = (text) => { hint.textContent = text; noteUntil = performance.now() + 5000; };
+  const send = (message) => model.send(message);
+  const hands = attachHands({ canvas, camera, view, send, say }); // before the camera's controls: a grab stops them
+  const controls = new OrbitControls(camera, canvas);
+  controls.autoRotateSpeed = 1.0; // a turn a minute
+
+  // camera: "home" (the `camera` direction), a preset, "orbit", or "free" once the user turned it; all
+  // but free keep the framing when the view is resized or a target leaves what is framed
+  const staticBounds = new THREE.Box3(new THREE.Vector3(...model.get("bounds").slice(0, 3)), new THREE.Vector3(...model.get("bounds").slice(3)));
+  const framed = staticBounds.clone();
+  let mode = "home";
+  const setCamera = (name) => {
+    mode = name;
+    framed.copy(staticBounds);
+    for (const ball of marks.balls) if (ball.visible) framed.expandByPoint(ball.position);
+    const direction = name === "orbit" ? camera.position.clone().sub(controls.target).toArray() : PRESETS[name] || model.get("camera");
+    frame(camera, controls, framed, direction, name === "orbit");
+    controls.autoRotate = name === "orbit";
+    dirty = true;
+  };
+  let turning = false; // the user is turning or zooming the camera (a click on a joint is not)
+  controls.addEventListener("start", () => { turning = true; });
+  controls.addEventListener("end", () => { turning = false; });
+  controls.addEventListener("change", () => { dirty = true; if (turning && mode !== "orbit") mode = "free"; });
+  presets.forEach((b, i) => b.addEventListener("click", () => setCamera(["front", "side", "top", "orbit"][i])));
+  resetCamera.addEventListener("click", () => setCamera("home"));
+
+  const staged = () => document.fullscreenElement !== null && document.fullscreenElement.contains(root);
   const fit = () => {
-    const width = root.clientWidth;
-    if (width < 10) return; // not laid out yet
-    const height = Math.round(Math.min(width / aspect, window.innerHeight * model.get("max_height")));
+    root.classList.toggle("staged", staged());
+    stageButton.textContent = staged() ? "leave stage" : "stage (full screen)";
+    let width, height;
+    if (staged()) {
+      width = stage.clientWidth;
+      height = stage.clientHeight;
+    } else {
+      height = Math.round(Math.min(root.clientWidth / aspect, window.innerHeight * model.get("max_height")));
+      width = Math.round(height * aspect);
+    }
+    if (width < 10 || height < 10) return; // not laid out yet
     // at most 640 x 480 drawn pixels, scaled up to the box: a computer without a GPU draws every pixel itself
-    const ratio = Math.min(window.devicePixelRatio || 1, 2, Math.sqrt((640 * 480) / (height * aspect * height)));
-    renderer.setPixelRatio(ratio);
-    renderer.setSize(Math.round(height * aspect), height);
-    renderer.render(scene, camera);
+    renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2, Math.sqrt((640 * 480) / (width * height))));
+    renderer.setSize(width, height);
+    for (const sprites of [body, ghostBody, filters.dots, glows.dots, trail.dots]) sprites.fit(height * renderer.getPixelRatio(), camera.fov);
+    camera.aspect = width / height;
+    camera.updateProjectionMatrix();
+    if (mode !== "free") setCamera(mode);
+    dirty = true;
   };
   const resized = new ResizeObserver(fit);
   resized.observe(root);
   window.addEventListener("resize", fit);
-  resetCamera.addEventListener("click", () => { homeCamera(); renderer.render(scene, camera); });
+  document.addEventListener("fullscreenchange", fit);
+  stageButton.addEventListener("click", () => {
+    if (staged()) document.exitFullscreen();
+    else (root.closest(".workbench-stage") || root).requestFullscreen().catch((e) => note(`no full screen here: ${e.message}`));
+  });
+  trailBox.addEventListener("change", () => { model.set("trail", trailBox.checked); model.save_changes(); });
+  simpleBox.addEventListener("change", () => { model.set("simple", simpleBox.checked); model.save_changes(); });
+  const onModes = () => { showModes(); dirty = true; };
+  const onMessage = (message) => { if (message.kind === "note") note(message.text); };
+  model.on("change:simple", onModes);
+  model.on("change:trail", onModes);
+  model.on("msg:custom", onMessage);
+  showModes();
 
-  const floor = new THREE.GridHelper(400, 16, 0x999999, 0xcccccc);
-  floor.position.y = model.get("floor_y");
-  scene.add(floor);
-
-  const dancer = stick(bones, 0x1a1a1a, 1);
-  const dancerJoints = joints(nPoints, 0x333333, 2.2);
-  const ghost = stick(bones, 0x6d8fb3, 0.45);
-  ghost.position.set(...model.get("ghost_offset"));
-  scene.add(dancer, dancerJoints, ghost);
-
-  const red = new THREE.MeshStandardMaterial({ color: 0xd62020 });
-  const box = new THREE.Mesh(new THREE.BoxGeometry(1, 1, 1), red);
-  const thick = model.get("box_thickness");
-  box.visible = false;
-  scene.add(box);
-  const targets = [];
-
-  const lights = joints(nFilters, 0xffffff, 3.0);
-  const matrix = new THREE.Matrix4();
-  for (let i = 0; i < nFilters; i++) {
-    matrix.makeTranslation(filters[i * 3], filters[i * 3 + 1], filters[i * 3 + 2]);
-    lights.setMatrixAt(i, matrix);
-  }
-  const dim = new THREE.Color(0x8aa0b8), lit = new THREE.Color(0xffb000), colour = new THREE.Color();
-  const setLevels = (levels) => {
-    for (let i = 0; i < nFilters; i++) lights.setColorAt(i, colour.copy(dim).lerp(lit, Math.min(1, levels[i] || 0)));
-    if (lights.instanceColor) lights.instanceColor.needsUpdate = true;
-  };
-  setLevels(new Float32Array(nFilters));
-  scene.add(lights);
-
-  const stats = { received: 0, drawn: 0, skipped: 0, last: -1, started: performance.now() };
-  (window.__workbench_views = window.__workbench_views || []).push(stats);
   const queue = [];
   const delay = model.get("delay_ms");
   let anchor = null; // {index, time}: when frame `index` is due; the others follow every 20 ms
+  let glowing = 0;
+  const toScreen = (p) => {
+    const q = p.clone().project(camera);
+    return [(q.x + 1) / 2 * canvas.clientWidth, (1 - q.y) / 2 * canvas.clientHeight];
+  };
 
-  const apply = (f) => {
-    setStick(dancer, bones, f.dancer);
-    for (let p = 0; p < nPoints; p++) {
-      matrix.makeTranslation(f.dancer[p * 3], f.dancer[p * 3 + 1], f.dancer[p * 3 + 2]);
-      dancerJoints.setMatrixAt(p, matrix);
+  const apply = (f, now) => {
+    view.points = f.dancer;
+    if (model.get("simple")) stick.update(f.dancer);
+    else { body.update(f.dancer); shadow.update(f.dancer); }
+    const ghosted = f.ghost !== null;
+    ghostBody.group.visible = ghostShadow.mesh.visible = ghosted && !model.get("simple");
+    ghostStick.group.visible = ghosted && model.get("simple");
+    if (ghosted) {
+      if (model.get("simple")) ghostStick.update(f.ghost);
+      else { ghostBody.update(f.ghost); ghostShadow.update(f.ghost, ghostOffset); }
     }
-    dancerJoints.instanceMatrix.needsUpdate = true;
-    ghost.visible = f.ghost !== null;
-    if (f.ghost) setStick(ghost, bones, f.ghost);
-    box.visible = !Number.isNaN(f.box[0]);
-    if (box.visible) {
-      box.position.set(f.box[0], f.box[1], f.box[2]);
-      box.quaternion.set(f.box[4], f.box[5], f.box[6], f.box[3]); // three.js takes x, y, z, w
-      box.scale.set(f.box[7], thick, thick);
+    view.held = f.held;
+    view.reaching = f.targets.length ? f.targets[f.targets.length - 4] : -1;
+    const dragging = hands.dragging();
+    const { moved, aim } = view;
+    if (moved && !dragging) { // dropped: until the engine's frames show the target there
+      const i = Array.from({ length: f.targets.length / 4 }, (_, k) => k).find((k) => f.targets[k * 4] === moved.point);
+      const there = i !== undefined && moved.position.distanceTo(new THREE.Vector3(...f.targets.subarray(i * 4 + 1, i * 4 + 4))) < 0.5;
+      if (there || i === undefined || now > moved.until) view.moved = null;
     }
-    const k = f.targets.length / 3;
-    while (targets.length < k) {
-      const ball = new THREE.Mesh(new THREE.SphereGeometry(5, 16, 12), red);
-      targets.push(ball);
-      scene.add(ball);
-    }
-    targets.forEach((ball, i) => {
-      ball.visible = i < k;
-      if (ball.visible) ball.position.set(f.targets[i * 3], f.targets[i * 3 + 1], f.targets[i * 3 + 2]);
-    });
-    setLevels(f.levels);
+    marks.setBox(f.box, aim && aim.joint === f.held ? aim.direction : null, f.held >= 0 ? radii[f.held] : 0);
+    const boxDirection = Number.isNaN(f.box[0]) ? null : X.clone().applyQuaternion(new THREE.Quaternion(f.box[4], f.box[5], f.box[6], f.box[3]));
+    if (aim && !dragging && (aim.joint !== f.held || now > aim.until || (boxDirection && boxDirection.angleTo(aim.direction) < 0.05))) view.aim = null;
+    marks.setTargets(f.targets, view.moved);
+    filters.set(f.levels);
+    for (let s = 0; s < f.strikes.length; s += 2) glows.strike(f.strikes[s + 1], now);
+    stats.strikes += f.strikes.length / 2;
+    glowing = stats.glowing = glows.update(f.dancer, now);
+    trail.add(f.trail, f.dancer);
+    if (mode !== "free" && !dragging && marks.balls.some((b) => b.visible && !framed.containsPoint(b.position))) setCamera(mode);
+    // what the tests read: the pose drawn and where things are on the canvas (CSS pixels)
+    stats.pose = f.dancer;
+    stats.held = f.held;
+    stats.targets = Array.from(f.targets);
+    stats.boxDirection = boxDirection && boxDirection.toArray();
+    stats.lit = f.levels.reduce((n, level) => n + (level > 0.3), 0);
+    stats.trail = model.get("trail") ? trail.count : 0;
+    stats.screen = {
+      points: Array.from({ length: f.dancer.length / 3 }, (_, p) => toScreen(new THREE.Vector3().fromArray(f.dancer, p * 3))),
+      targets: marks.balls.filter((b) => b.visible).map((b) => [b.userData.point, ...toScreen(b.position)]),
+      ring: marks.ring.visible ? toScreen(marks.ring.position) : null,
+    };
   };
 
   const onFrames = () => {
-    const view = model.get("frames");
-    if (!view || view.byteLength < HEADER * 4) return;
+    const data = model.get("frames");
+    if (!data || data.byteLength < HEADER * 4) return;
     const now = performance.now();
-    for (const f of parseFrames(view)) {
+    for (const f of parseFrames(data)) {
       const due = anchor && anchor.time + (f.index - anchor.index) * FRAME_MS;
       // (re)start the clock on the first frame, after a gap, a jump, or when it has drifted too far
       if (!anchor || due < now - 4 * FRAME_MS || due > now + delay + 10 * FRAME_MS) anchor = { index: f.index, time: now + delay };
       queue.push(f);
       stats.received++;
+      stats.targetsReceived = Array.from(f.targets); // the engine's targets as the kernel sent them last
     }
   };
   model.on("change:frames", onFrames);
@@ -204,11 +300,20 @@ function render({ model, el }) {
       due = queue.shift();
     }
     if (due) {
-      apply(due);
+      apply(due, now);
       stats.last = due.index;
-      stats.pose = due.dancer; // the positions drawn last, for tests and benchmarks
       stats.drawn++;
+      dirty = true;
+    } else if (glowing && view.points) {
+      glowing = stats.glowing = glows.update(view.points, now);
+      dirty = true;
+    }
+    if (controls.autoRotate) controls.update();
+    if (dirty) {
       renderer.render(scene, camera);
+      dirty = false;
+      stats.mode = mode;
+      stats.inView = inView(camera, framed);
     }
     if (now - lastReport > 1000) {
       const rate = (stats.drawn - (stats.drawnAtReport || 0)) / ((now - lastReport) / 1000);
@@ -219,7 +324,7 @@ function render({ model, el }) {
       lastReport = now;
     }
   };
-  controls.addEventListener("change", () => renderer.render(scene, camera));
+  setCamera("home");
   fit();
   loop();
 
@@ -227,7 +332,12 @@ function render({ model, el }) {
     cancelAnimationFrame(raf);
     resized.disconnect();
     window.removeEventListener("resize", fit);
+    document.removeEventListener("fullscreenchange", fit);
     model.off("change:frames", onFrames);
+    model.off("change:simple", onModes);
+    model.off("change:trail", onModes);
+    model.off("msg:custom", onMessage);
+    hands.dispose();
     controls.dispose();
     renderer.dispose();
     const all = window.__workbench_views;

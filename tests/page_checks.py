@@ -1,4 +1,4 @@
-"""What a person would check on a workbench page, as functions over a Playwright page."""
+"""What a person would check and do on a workbench page, as functions over a Playwright page."""
 
 from __future__ import annotations
 
@@ -41,3 +41,47 @@ def layout_problems(page) -> list[str]:
 def canvas_aspect(page) -> float:
     box = page.locator(".workbench-view canvas").first.bounding_box()
     return box["width"] / box["height"]
+
+
+def view_stats(page, i: int = 0) -> dict:
+    """What the view drew last (`window.__workbench_views[i]`, see js/view.js), the pose as a list."""
+    return page.evaluate(f"(() => {{ const s = window.__workbench_views[{i}]; return {{...s, pose: Array.from(s.pose)}}; }})()")
+
+
+def on_page(page, xy) -> tuple[float, float]:
+    """A point of the view's canvas (CSS pixels, as the view's stats give them) in page coordinates."""
+    box = page.locator(".workbench-view canvas").bounding_box()
+    return box["x"] + xy[0], box["y"] + xy[1]
+
+
+def click_point(page, point: int, tries: int = 4) -> None:
+    """Click where the view draws ``point`` now (again if the dancer moved and the view picked another)."""
+    for _ in range(tries):
+        page.mouse.click(*on_page(page, view_stats(page)["screen"]["points"][point]))
+        if view_stats(page).get("selected") == point:
+            return
+        page.wait_for_timeout(200)
+    raise AssertionError(f"the view never picked point {point}: {view_stats(page).get('selected')}")
+
+
+def drag(page, start, end, steps: int = 12) -> None:
+    """A mouse drag from ``start`` to ``end`` (page coordinates) in ``steps`` moves."""
+    page.mouse.move(*start)
+    page.mouse.down()
+    page.mouse.move(*end, steps=steps)
+    page.mouse.up()
+
+
+def playhead_speed(page, speed: int) -> None:
+    """Set the playhead panel's speed (frames per step) with the keyboard, as a person would; 0 holds the
+    dancer in place (breathing through the model), so that a click lands on the joint it was aimed at
+    although a round trip to the page takes a while."""
+    page.get_by_text("the recording (playhead)").click()
+    slider = page.locator(".widget-hslider", has=page.locator(".widget-label", has_text="speed (frames/step)"))
+    slider.locator(".noUi-handle").focus()
+    now = int(slider.locator(".widget-readout").inner_text().replace("\u2212", "-"))
+    for _ in range(abs(now - speed)):
+        page.keyboard.press("ArrowLeft" if now > speed else "ArrowRight")
+    assert slider.locator(".widget-readout").inner_text().replace("\u2212", "-") == str(speed)
+    page.get_by_text("hold a joint (orientation control)").click()  # the panel open as the page opened
+    page.wait_for_timeout(1000)

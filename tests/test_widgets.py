@@ -35,17 +35,18 @@ def engine(model, dance_a):
 def unpack(data: bytes, n_points: int, n_filters: int, ghost: bool, targets: int):
     """Read one frame the way js/view.js does."""
     a = np.frombuffer(data, np.float32)
-    header, at = a[:5], 5
-    assert list(header[1:]) == [n_points, ghost, targets, n_filters]
+    header, at = a[:8], 8
+    assert list(header[1:5]) == [n_points, ghost, targets, n_filters]
 
     def take(n):
         nonlocal at
         at += n
         return a[at - n : at]
 
-    out = {"index": header[0], "dancer": take(3 * n_points).reshape(-1, 3)}
+    out = {"index": header[0], "held": int(header[6]), "trail": int(header[7]), "dancer": take(3 * n_points).reshape(-1, 3)}
     out["ghost"] = take(3 * n_points).reshape(-1, 3) if ghost else None
-    out["box"], out["targets"], out["levels"] = take(8), take(3 * targets).reshape(-1, 3), take(n_filters)
+    out["box"], out["targets"], out["levels"] = take(8), take(4 * targets).reshape(-1, 4), take(n_filters)
+    out["strikes"] = take(2 * int(header[5])).reshape(-1, 2).astype(int)
     assert at == len(a)
     return out
 
@@ -63,17 +64,116 @@ def test_the_view_packs_pose_box_targets_and_lit_filters(engine, dance_a):
     f = unpack(view.pack(7, frames.rotations[0], positions), len(positions), instrument.bank.n_filters, True, 1)
     assert f["index"] == 7
     np.testing.assert_allclose(f["dancer"], positions, atol=1e-4)
-    np.testing.assert_allclose(f["targets"][0], (40, 10, 50))
+    np.testing.assert_allclose(f["targets"][0], (hand, 40, 10, 50))
     assert f["levels"][near] == pytest.approx(1.0) and f["levels"].max() <= 1.0
+    assert [near, hand] in f["strikes"].tolist()  # which joint struck it
     np.testing.assert_allclose(f["ghost"], dance_a.positions()[engine.playhead_frame], atol=1e-4)
     # the box lies along the held joint's bone: its +X turned by its rotation points shoulder → elbow
     shoulder, elbow = dance_a.skeleton.index("right_shoulder"), dance_a.skeleton.index("right_elbow")
+    assert (f["held"], f["trail"]) == (shoulder, elbow)  # the trail follows the held bone's end
     bone = positions[elbow] - positions[shoulder]
     along = quat_rotate(f["box"][3:7].astype(float), np.array([1.0, 0.0, 0.0]))
     np.testing.assert_allclose(along, bone / np.linalg.norm(bone), atol=1e-4)
     assert f["box"][7] == pytest.approx(np.linalg.norm(bone), rel=1e-4)
     engine.clear_orientation()
-    assert np.isnan(unpack(view.pack(8, frames.rotations[0], positions), len(positions), 100, True, 1)["box"]).all()
+    f = unpack(view.pack(8, frames.rotations[0], positions), len(positions), 100, True, 1)
+    assert np.isnan(f["box"]).all() and (f["held"], f["trail"]) == (-1, hand)  # now the reaching hand's trail
+
+
+def test_a_struck_filter_lights_with_the_strike_and_fades_over_its_t60(engine, dance_a):
+    instrument = wb.Instrument(dance_a.skeleton)
+    view = DancerView(engine, instrument, ghost=False)
+    rotations, positions = engine.motion.rotations[0], dance_a.positions()[0].copy()
+    foot, filters = dance_a.skeleton.index("left_foot"), instrument.bank.positions()
+    for p in instrument.points:
+        positions[p] = (0.0, 200.0, 0.0)  # far from every filter
+    frame = lambda: unpack(view.pack(0, rotations, positions), len(positions), len(filters), False, 0)
+    assert frame()["levels"].max() == 0
+    radius = instrument.exciter.config.radius_cm
+    positions[foot] = filters[42] + (0.0, 0.0, radius / 2)  # half the strike radius away: half strength
+    struck = frame()
+    assert struck["levels"][42] == pytest.approx(0.5, abs=1e-6) and [42, foot] in struck["strikes"].tolist()
+    assert set(struck["strikes"][:, 1]) == {foot}  # the foot struck it (and its neighbours in the rings above and below)
+    staying = frame()  # still near: no new strike, the light fades as the filter rings
+    assert staying["strikes"].size == 0 and staying["levels"][42] == pytest.approx(0.5 - 0.5 / (1.5 * 50))
+    instrument.set_parameter("t60", 0.5)  # a shorter ring fades faster
+    assert frame()["levels"][42] == pytest.approx(0.5 - 0.5 / (1.5 * 50) - 0.5 / (0.5 * 50))
+    for _ in range(25):
+        f = frame()
+    assert f["levels"].max() == 0
+
+
+def test_dragging_the_red_ball_moves_the_reach_and_the_panel_shows_it(engine, dance_a):
+    view, panel = DancerView(engine), ReachControls(engine, joint="left_hand")
+    hand = dance_a.skeleton.index("left_hand")
+    engine.set_reach("left_hand", (30, 40, -40), png=10, sca=0.5)
+    view._on_msg(view, {"kind": "reach", "point": hand, "target": [35.0, 45.0, -20.0]}, [])
+    (r,) = engine.controls.reaches
+    assert tuple(r.target) == (35, 45, -20) and (r.png, r.sca) == (10, 0.5)  # png and sca as they were
+    assert (panel.pad.x, panel.pad.y, panel.z.value) == (35, 45, -20)
+    view.move_target(dance_a.skeleton.index("right_hand"), (0, 0, 0))  # a ball let go meanwhile: nothing
+    assert [r.name for r in engine.controls.reaches] == ["left_hand"]
+
+
+def test_dragging_the_ring_points_the_held_bone_where_it_was_dragged(engine, dance_a):
+    view, sliders = DancerView(engine), EulerSliders(engine)
+    skeleton = dance_a.skeleton
+    shoulder, elbow = skeleton.index("right_shoulder"), skeleton.index("right_elbow")
+    engine.set_orientation("right_shoulder", euler=(10, 20, 30))
+    frames = engine.step()
+    view.on_frame(0, frames.rotations[-1], frames.positions[-1])
+    aim = np.array([0.2, 0.9, -0.3]) / np.linalg.norm([0.2, 0.9, -0.3])
+    view._on_msg(view, {"kind": "turn", "joint": shoulder, "direction": aim.tolist()}, [])
+    rotations = frames.rotations[-1].copy()
+    rotations[shoulder] = engine.controls.orientation.quat  # the held local orientation, in today's parents
+    points = wb.forward_kinematics(rotations, skeleton.offsets, skeleton.parents)
+    bone = points[elbow] - points[shoulder]
+    np.testing.assert_allclose(bone / np.linalg.norm(bone), aim, atol=1e-6)
+    assert [s.value for s in sliders.sliders] != [10, 20, 30]  # the sliders show the turned orientation
+    view.turn(elbow, aim)  # not the held joint (a stale message): nothing
+    assert engine.controls.orientation.joint == shoulder
+
+
+def test_clicking_a_joint_makes_it_the_controlled_one(engine, dance_a):
+    view, reach, sliders = DancerView(engine), ReachControls(engine), EulerSliders(engine)
+    skeleton = dance_a.skeleton
+    frames = engine.step()
+    view.on_frame(0, frames.rotations[-1], frames.positions[-1])
+    right, left = skeleton.index("right_hand"), skeleton.index("left_hand")
+    view.select(right)  # nothing held: the hand reaches for where it is, a ball to drag
+    (r,) = engine.controls.reaches
+    assert r.point == right and np.allclose(r.target, frames.positions[-1][right]) and reach.joint.value == "right_hand"
+    view.select(left)  # the reach moves to the left hand, its target kept
+    (r2,) = engine.controls.reaches
+    assert r2.point == left and np.allclose(r2.target, r.target) and reach.joint.value == "left_hand"
+    engine.set_orientation("right_shoulder", euler=(0, 0, -90))
+    view._on_msg(view, {"kind": "select", "point": left}, [])  # a hand is a site: the joint it turns with is held
+    o = engine.controls.orientation
+    assert o.joint == skeleton.index("left_elbow") and sliders.joint.value == "left_elbow"
+    np.testing.assert_allclose(o.quat, frames.rotations[-1][o.joint], atol=1e-6)  # from where it is: nothing jumps
+
+
+def test_a_refused_drag_is_said_in_the_view(engine, dance_a):
+    view = DancerView(engine)
+    said = []
+    view.send = lambda content, buffers=None: said.append(content)
+    engine.set_reach("left_hand", (30, 40, -40))
+    view._on_msg(view, {"kind": "reach", "point": dance_a.skeleton.index("left_hand"), "target": [float("nan"), 0, 0]}, [])
+    assert said and said[0]["kind"] == "note" and "target" in said[0]["text"]
+    view._on_msg(view, {"kind": "unknown"}, [])  # not ours: ignored
+    assert len(said) == 1
+
+
+def test_the_body_is_thick_where_a_body_is_and_the_head_largest(dance_a, cmu_dir):
+    from workbench.widgets.view import body_shape
+
+    for skeleton in (dance_a.skeleton, wb.load_motion(cmu_dir / "01_01.bvh").skeleton):
+        radii, (head, a, b, t) = body_shape(skeleton, 170.0)
+        index = lambda name: skeleton.index(name)
+        assert head == index("head") and radii[head] == max(radii) and 0 < t <= 1
+        assert radii[index("spine")] > radii[index("right_knee")] > radii[index("right_elbow")] > radii[index("right_hand")] > 0
+        inside = [i for i, p in enumerate(skeleton.parents) if p == head]
+        assert all(radii[i] == 0 for i in inside) and sum(r == 0 for r in radii) == len(inside)
 
 
 def test_the_view_sends_frames_in_chunks_on_the_engine_clock(engine):

@@ -13,6 +13,7 @@ from .common import Line
 from .euler_sliders import EulerSliders
 from .instrument_controls import InstrumentControls
 from .iterations import IterationControls
+from .joint_selector import JointSelector
 from .playhead import PlayheadControls
 from .problem_line import ProblemLine
 from .reach_controls import ReachControls
@@ -34,8 +35,9 @@ HEADER = f"""
 </style>
 <h2 style="margin:0.2em 0">Puppeteering workbench</h2>
 <div>An artificial dancer that a model keeps moving: take hold of one joint and the model moves the rest
-of the body around your choice. <b>What to try:</b> open <i>hold a joint</i>, tick the box and move the
-sliders; press <b>▶ Start sound</b> to hear the dancer play the instrument around it.
+of the body around your choice. <b>What to try:</b> click the dancer's hand in the view and drag its red
+ball; or open <i>hold a joint</i>, tick the box and drag the ring in the view or move the sliders; press
+<b>▶ Start sound</b> to hear the dancer play the instrument around it.
 <a href="{NOTEBOOKS}" target="_blank" rel="noopener">Help: the teaching notebooks</a>.</div>
 """
 
@@ -108,7 +110,8 @@ class Workbench(widgets.VBox):
                                            "record and download"),
                                    selected_index=1, layout=widgets.Layout(flex="1 1 340px", min_width="240px", max_width="560px"))
         panels.add_class("workbench-panels")
-        stage = widgets.VBox([self.view, self.sound], layout=widgets.Layout(flex="3 1 420px", min_width="240px"))
+        stage = widgets.VBox([self.view, self.sound, self._stage_strip()], layout=widgets.Layout(flex="3 1 420px", min_width="240px"))
+        stage.add_class("workbench-stage")  # what the view's stage mode shows full screen
         body = widgets.Box([stage, panels], layout=widgets.Layout(display="flex", flex_flow="row wrap", align_items="flex-start",
                                                                  width="100%", grid_gap="12px"))
         super().__init__([Line(HEADER), self.problems, body], **kwargs)
@@ -118,6 +121,24 @@ class Workbench(widgets.VBox):
             self.engine.start()
             self.playhead.play.value = True
         loading.say("")  # kept on the page, empty: a page that renders after the cell (Voila) still finds it
+
+    def _stage_strip(self) -> widgets.HBox:
+        """The main controls in one line, shown only in the view's stage mode (full screen): hold a joint,
+        reach with one, each linked to its panel's own control."""
+        skeleton = self.engine.motion.skeleton
+        hold = widgets.Checkbox(description="hold", indent=False, layout=widgets.Layout(width="auto"),
+                                tooltip="Take hold of the joint beside: drag the ring at the red box's end to turn it.")
+        held = JointSelector(skeleton, self.orientation.joint.value, joints_only=True, description="", layout=widgets.Layout(width="150px"))
+        reach = widgets.Checkbox(description="reach", indent=False, layout=widgets.Layout(width="auto"),
+                                 tooltip="Pull the joint beside toward the red ball: drag the ball to move the target.")
+        reaching = JointSelector(skeleton, self.reach.joint.value, description="", layout=widgets.Layout(width="150px"))
+        for mine, theirs in ((hold, self.orientation.active), (held, self.orientation.joint),
+                             (reach, self.reach.active), (reaching, self.reach.joint)):
+            widgets.link((theirs, "value"), (mine, "value"))
+        strip = widgets.HBox([hold, held, reach, reaching],
+                             layout=widgets.Layout(align_items="center", grid_gap="8px", flex_flow="row wrap"))
+        strip.add_class("workbench-stage-strip")
+        return strip
 
     def close(self):
         self.engine.stop()

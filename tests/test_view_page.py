@@ -1,0 +1,178 @@
+"""The 3D view in a real browser: `puppeteer app` (Voila) in headless Chromium, driven by Playwright.
+
+One page for the module, the tests in order, as a person would go: the body is drawn with volume
+(pixels, against the stick figure), a strike lights its filter, a click on the hand makes it reach, a
+drag of the red ball moves the engine's target (read back from the kernel within 200 ms), a drag of the
+ring turns the held joint, a click moves the hold, the camera presets frame everything, and the stage
+mode fills the screen. (The minute-long frame-rate test is in test_browser.py, over the same view.)
+"""
+
+import io
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from browser import CHROMIUM, app_server, chromium_page
+from page_checks import click_point, drag, on_page, playhead_speed, view_stats
+
+if not shutil.which(CHROMIUM):
+    if os.environ.get("WORKBENCH_REQUIRE_BROWSER"):
+        pytest.fail(f"{CHROMIUM} is missing and WORKBENCH_REQUIRE_BROWSER is set", pytrace=False)
+    pytest.skip(f"{CHROMIUM} is missing (apt-get install chromium)", allow_module_level=True)
+
+
+@pytest.fixture(scope="module")
+def page(tmp_path_factory):
+    home = tmp_path_factory.mktemp("view-page")
+    with app_server(home) as url, chromium_page(home) as page:
+        page.goto(url)
+        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 50", timeout=120_000)
+        yield page
+
+
+def canvas_pixels(page) -> np.ndarray:
+    from PIL import Image
+
+    shot = page.locator(".workbench-view canvas").screenshot()
+    return np.asarray(Image.open(io.BytesIO(shot)).convert("RGB"), dtype=int)
+
+
+def reaching_line(page) -> str:
+    return page.evaluate("[...document.querySelectorAll('.workbench-panels .widget-html')]"
+                         ".map(e => e.textContent).find(t => t.startsWith('reaching now')) || ''")
+
+
+def test_the_body_has_volume_where_the_stick_figure_has_lines(page):
+    from scipy.ndimage import binary_erosion
+
+    def thick_body(pixels):
+        r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+        body = (b - r > 40) & (r < 120)  # the body's blue, lit or in shade (not the pale ghost, not the grey filters)
+        return binary_erosion(body, np.ones((5, 5))).mean()  # only where it is at least 5 px across
+
+    assert thick_body(canvas_pixels(page)) > 0.003
+    page.locator(".workbench-simple input").check()
+    page.wait_for_timeout(500)
+    assert thick_body(canvas_pixels(page)) == 0  # lines and dots: nothing 5 px across
+    page.locator(".workbench-simple input").uncheck()
+    page.wait_for_timeout(500)
+    assert thick_body(canvas_pixels(page)) > 0.003
+
+
+def test_a_strike_lights_its_filter_and_the_joint_that_struck_glows(page):
+    page.wait_for_function("window.__workbench_views[0].strikes > 0 && window.__workbench_views[0].glowing > 0", timeout=20_000)
+    for _ in range(20):
+        pixels = canvas_pixels(page)
+        r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+        amber = (r > 200) & (g > 100) & (g < 200) & (b < 90)  # a lit filter (the quiet ones are pale grey)
+        if amber.sum() >= 20:
+            break
+        page.wait_for_timeout(250)
+    assert amber.sum() >= 20, amber.sum()
+    assert view_stats(page)["lit"] > 0
+
+
+def test_clicking_a_joint_with_nothing_held_makes_it_reach(page, dance_a):
+    hand = dance_a.skeleton.index("right_hand")
+    playhead_speed(page, 0)  # the dancer stays in place, so that a click lands where it is aimed
+    assert "right hand" not in reaching_line(page)
+    click_point(page, hand)
+    page.wait_for_function(f"(window.__workbench_views[0].targets || []).some((v, i) => i % 4 == 0 && v == {hand})", timeout=20_000)
+    assert "right hand" in reaching_line(page)  # the panel shows what the engine does
+
+
+def test_dragging_the_red_ball_moves_the_reach_target_within_200_ms(page, dance_a):
+    hand = dance_a.skeleton.index("right_hand")
+    page.wait_for_function("window.__workbench_views[0].screen.targets.length > 0")
+    page.evaluate("""() => {
+      const line = [...document.querySelectorAll('.workbench-panels .widget-html')].find(e => e.textContent.startsWith('reaching now'));
+      window.__reach_changed = null;
+      new MutationObserver(() => { window.__reach_changed = window.__reach_changed || performance.now(); })
+        .observe(line, {subtree: true, childList: true, characterData: true});
+    }""")
+    before, (start,) = reaching_line(page), np.reshape(view_stats(page)["targets"], (-1, 4))
+    _, x, y = view_stats(page)["screen"]["targets"][0]
+    x, y = on_page(page, (x, y))
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + 4, y - 3)  # the first move sends the first target
+    page.wait_for_function("window.__reach_changed !== null", timeout=5_000)
+    latency = page.evaluate("window.__reach_changed - window.__workbench_views[0].firstSend")
+    assert 0 < latency < 200, f"the kernel's reach line changed {latency:.0f} ms after the drag sent its target"
+    page.mouse.move(x + 80, y - 60, steps=12)
+    page.mouse.up()
+    assert reaching_line(page) != before
+    page.wait_for_timeout(1500)
+    s = view_stats(page)
+    (point, *target), = np.reshape(s["targetsReceived"], (-1, 4))  # the engine's, as the kernel sends it
+    assert point == hand and np.linalg.norm(np.subtract(target, start[1:])) > 10
+    assert f"({target[0]:.0f}, {target[1]:.0f}, {target[2]:.0f})" in reaching_line(page).replace("\u2212", "-")
+    np.testing.assert_allclose(s["targets"], s["targetsReceived"], atol=0.01)  # the ball is drawn where the engine has it
+
+
+def slider_angles(page):
+    sliders = page.locator(".widget-hslider", has=page.locator(".widget-label", has_text="turn"))
+    return [float(t.replace("\u2212", "-")) for t in sliders.locator(".widget-readout").all_inner_texts()]
+
+
+def test_dragging_the_ring_turns_the_held_joint(page, dance_a):
+    shoulder = dance_a.skeleton.index("right_shoulder")
+    page.get_by_text("reach for a target (position control)").click()  # let the hand go: its reach turns the chest
+    page.get_by_text("reach for a target", exact=True).click()
+    page.wait_for_function("window.__workbench_views[0].targets.length === 0", timeout=10_000)
+    page.get_by_text("hold a joint (orientation control)").click()
+    page.get_by_text("hold this joint").click()
+    page.wait_for_function(f"window.__workbench_views[0].held === {shoulder} && window.__workbench_views[0].screen.ring", timeout=10_000)
+    assert slider_angles(page) == [0, 0, 0]
+    page.wait_for_timeout(1000)  # the arm settles where it is held
+    x, y = on_page(page, view_stats(page)["screen"]["ring"])
+    drag(page, (x, y), (x - 70, y - 90))
+    page.wait_for_timeout(500)
+    assert max(abs(a) for a in slider_angles(page)) > 10, slider_angles(page)  # the sliders show the held orientation
+    page.wait_for_timeout(2000)  # the model takes a few steps to show the set orientation
+    s = view_stats(page)
+    aimed = np.asarray(page.evaluate("window.__workbench_views[0].aim"))
+    turned = np.degrees(np.arccos(np.clip(np.dot(s["boxDirection"], aimed), -1, 1)))
+    assert turned < 25, f"the upper arm points {turned:.0f}° away from where it was dragged"
+    assert s["trail"] > 10  # the trail of the held bone's end
+
+
+def test_clicking_a_joint_while_one_is_held_moves_the_hold(page, dance_a):
+    elbow = dance_a.skeleton.index("left_elbow")
+    click_point(page, elbow)
+    page.wait_for_function(f"window.__workbench_views[0].held === {elbow}", timeout=10_000)
+    chosen = page.evaluate("[...document.querySelectorAll('.workbench-panels select')].map(s => s.selectedOptions[0]?.textContent)")
+    assert "left elbow" in [c.replace("\xa0", " ") for c in chosen], chosen
+
+
+@pytest.mark.parametrize("preset", ["front", "side", "top", "orbit", "reset"])
+def test_every_camera_preset_frames_the_dancer_ghost_filters_and_targets(page, preset):
+    page.locator(f".workbench-camera-{preset}").click()
+    page.wait_for_timeout(300)
+    s = view_stats(page)
+    assert s["mode"] == ("home" if preset == "reset" else preset)
+    assert s["inView"]
+
+
+def test_the_stage_mode_fills_the_screen(page):
+    from page_checks import canvas_aspect, layout_problems
+
+    page.locator(".workbench-stage-button").click()
+    page.wait_for_function("document.fullscreenElement && document.fullscreenElement.classList.contains('workbench-stage')", timeout=5_000)
+    page.wait_for_timeout(500)
+    screen = page.evaluate("({width: window.innerWidth, height: window.innerHeight})")
+    box = page.locator(".workbench-view canvas").bounding_box()
+    assert box["width"] >= 0.95 * screen["width"] - 20 and box["height"] >= 0.7 * screen["height"], (box, screen)
+    assert page.locator(".workbench-stage-strip").get_by_text("hold").is_visible()  # the main controls in a strip
+    assert page.locator(".workbench-sound-start, .workbench-sound-stop").first.is_visible()
+    page.locator(".workbench-stage-button").click()  # "leave stage"
+    page.wait_for_function("document.fullscreenElement === null", timeout=5_000)
+    page.wait_for_timeout(500)
+    assert not page.locator(".workbench-stage-strip").is_visible()
+    assert abs(canvas_aspect(page) - 4 / 3) < 0.02 and layout_problems(page) == []
+
+
+def test_the_page_logged_no_errors_of_ours(page):
+    assert page.problems == []
