@@ -59,6 +59,22 @@ def test_train_then_eval_from_the_command_line(tmp_path):
     assert "rotation error" in evaluated.stdout and "latent std" in evaluated.stdout
 
 
+def test_train_writes_its_progress_for_a_program_to_follow_and_resumes(tmp_path):
+    import json
+
+    out, progress = tmp_path / "model", tmp_path / "progress.jsonl"
+    args = ("train", "deepmimic:dance_a", "--out", str(out), "--hidden", "16", "--progress", str(progress), "--patience", "0")
+    assert puppeteer(*args, "--epochs", "2", "--checkpoint-every", "1").returncode == 0
+    rows = [json.loads(line) for line in progress.read_text().splitlines()]
+    assert rows[0]["plan"]["max_epochs"] == 2 and rows[0]["plan"]["epoch"] == 0 and rows[0]["plan"]["estimated_s"] >= 0
+    assert [r["epoch"]["epoch"] for r in rows[1:]] == [1, 2]
+    assert all(r["epoch"]["val_position_cm"] > 0 and r["epoch"]["wall_s"] > 0 for r in rows[1:])
+    progress.unlink()
+    assert puppeteer(*args, "--epochs", "3", "--resume").returncode == 0
+    rows = [json.loads(line) for line in progress.read_text().splitlines()]
+    assert rows[0]["plan"]["epoch"] == 2 and len(rows[0]["plan"]["history"]) == 2 and rows[1]["epoch"]["epoch"] == 3
+
+
 def test_eval_refuses_a_motion_of_another_skeleton(tmp_path, cmu_dir):
     out = tmp_path / "model"
     assert puppeteer("train", "deepmimic:dance_a", "--out", str(out), "--epochs", "1", "--hidden", "8").returncode == 0

@@ -157,13 +157,15 @@ def _info(args) -> int:
 
 
 def _train(args) -> int:
+    progress = _ProgressFile(args.progress) if args.progress else None
     model = train(
-        [load_motion(m, roles=args.roles) for m in deepmimic.expand_all(args.motion)], args.out,
+        [load_motion(m, unit=args.unit, up=args.up, roles=args.roles) for m in deepmimic.expand_all(args.motion)], args.out,
         ModelConfig(seq_len=args.seq_len, latent_dim=args.latent, hidden=args.hidden, lstm_layers=args.layers, dense=args.hidden),
         TrainConfig(epochs=args.epochs, patience=args.patience, window_stride=args.window_stride, seed=args.seed,
                     mirror=not args.no_mirror, yaw_augment=args.yaw, joint_swap=args.joint_swap, device=args.device,
-                    batch_size=args.batch_size, lr=args.lr, threads=args.threads),
+                    batch_size=args.batch_size, lr=args.lr, threads=args.threads, checkpoint_every=args.checkpoint_every),
         resume=args.resume, command="puppeteer " + " ".join(sys.argv[1:]),
+        on_plan=progress and progress.plan, on_epoch=progress and progress.epoch,
     )
     card = model.card
     print(f"trained {card['epochs']} epochs in {card['wall_time_s']:.0f} s"
@@ -172,6 +174,24 @@ def _train(args) -> int:
     _print_metrics(card["metrics"]["validation"], "validation")
     print(f"wrote {model.path}")
     return 0
+
+
+class _ProgressFile:
+    """``--progress FILE``: one JSON line for the plan, then one per epoch, each flushed as it is written,
+    so that another process (the workbench's "your own dancer" panel) can follow the training."""
+
+    def __init__(self, path):
+        self.file = open(path, "a", encoding="utf-8")
+
+    def _write(self, row: dict) -> None:
+        self.file.write(json.dumps(row) + "\n")
+        self.file.flush()
+
+    def plan(self, plan: dict) -> None:
+        self._write({"plan": plan})
+
+    def epoch(self, row: dict) -> None:
+        self._write({"epoch": row})
 
 
 def _print_metrics(metrics, title):
@@ -381,6 +401,12 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--device", default="auto", help="cpu, cuda or auto (CUDA when present)")
     tr.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
     tr.add_argument("--roles", metavar="FILE", help="a role file: JSON of role -> joint name, overriding what the body says")
+    tr.add_argument("--unit", default="auto", help="length unit of a BVH file: m, cm, mm, inch, ft, cmu or auto (from the body)")
+    tr.add_argument("--up", default="auto", help="up axis of a BVH file: +Y, +Z, -Z, +X, -X, -Y or auto (from the poses)")
+    tr.add_argument("--checkpoint-every", type=int, default=TrainConfig.checkpoint_every,
+                    help="write the checkpoint every this many epochs (default %(default)s)")
+    tr.add_argument("--progress", metavar="FILE", help="append one JSON line with the plan (max_epochs, estimated_s) "
+                    "and one per epoch (losses, val_position_cm, wall_s) to FILE, for a program following the training")
     tr.set_defaults(run=_train)
 
     ev = sub.add_parser("eval", help="print a model's metrics on a motion of its skeleton")

@@ -222,6 +222,7 @@ def train(
     progress: bool = True,
     command: str | None = None,
     on_epoch=None,
+    on_plan=None,
 ) -> Model:
     """Train on motions (paths, bundled names, ``deepmimic:all``, or `Motion`\\s of one skeleton); write ``out_dir``.
 
@@ -229,8 +230,11 @@ def train(
     ``resume`` the run continues from that checkpoint. Training stops at the epoch cap or when the
     validation error has not improved for a ``train_config.patience`` share of them. With ``progress``, the
     expected time is printed first and a bar shows the validation error. ``on_epoch(row)``, if given,
-    receives each epoch's losses and validation figures after its checkpoint is written (a notebook can
-    plot learning curves live). Returns the trained `Model`.
+    receives each epoch's losses and validation figures after its checkpoint is written, with the
+    training time so far (``wall_s``) and the best epoch (a notebook can plot learning curves live);
+    ``on_plan(plan)``, if given, receives the plan before the first epoch: ``max_epochs``, the ``epoch``
+    it starts from, ``estimated_s`` for the rest and, when resuming, the ``history`` so far (what a
+    panel following another process needs to show the time left). Returns the trained `Model`.
 
     Examples
     --------
@@ -270,7 +274,7 @@ def train(
     threads = torch.get_num_threads()
     torch.set_num_threads(tc.threads)
     try:
-        model, card = _fit(skeleton, mc, tc, train_x, val_x, Path(out_dir), resume, progress, on_epoch)
+        model, card = _fit(skeleton, mc, tc, train_x, val_x, Path(out_dir), resume, progress, on_epoch, on_plan)
     finally:
         torch.set_num_threads(threads)
     card.update(data=ranges, command=command or " ".join(sys.argv))
@@ -281,7 +285,7 @@ def train(
     return model
 
 
-def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, resume, progress, on_epoch):
+def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, resume, progress, on_epoch, on_plan):
     """The training loop: epochs of random windows, validation, the best epoch kept, checkpoints."""
     from tqdm.auto import tqdm
 
@@ -317,6 +321,8 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
         stop = f", sooner if the validation error stops improving for {patience} epoch{'s' * (patience > 1)}" if patience and len(val_x) else ""
         print(f"training on {len(train_x)} windows, {steps * tc.batch_size} an epoch, validated on one window in "
               f"{tc.window_stride} after each: at most {max_epochs} epochs{stop}, {_duration(estimate)}", flush=True)
+    if on_plan is not None:
+        on_plan({"max_epochs": max_epochs, "epoch": epoch, "estimated_s": round(estimate, 1), "history": history})
     bar = tqdm(desc="training", disable=not progress, initial=epoch, total=max_epochs, unit="epoch")
     while not done(epoch):
         began = time.perf_counter()
@@ -347,7 +353,7 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
                         "history": history, "epoch": epoch, "wall_s": wall, "best": best}, checkpoint.with_suffix(".tmp"))
             checkpoint.with_suffix(".tmp").replace(checkpoint)
         if on_epoch is not None:
-            on_epoch(history[-1])
+            on_epoch({**history[-1], "wall_s": round(wall, 3), "best_epoch": best["epoch"]})
     bar.close()
     net.load_state_dict(best["model"])
     net.cpu().eval()
