@@ -14,6 +14,7 @@ from .euler_sliders import EulerSliders
 from .instrument_controls import InstrumentControls
 from .iterations import IterationControls
 from .joint_selector import JointSelector
+from .own_dancer import OwnDancerPanel
 from .playhead import PlayheadControls
 from .problem_line import ProblemLine
 from .reach_controls import ReachControls
@@ -71,7 +72,8 @@ class Workbench(widgets.VBox):
     One engine clock (a thread, 50 fps) drives the motion, the view and the sound, so the kernel stays
     free and the controls can be moved while the dancer moves. Every part is an attribute and can also
     be used on its own: ``engine``, ``instrument``, ``view``, ``sound``, ``playhead``, ``orientation``,
-    ``iterations``, ``reach``, ``instrument_controls``, ``sensor``, ``record``, ``problems``.
+    ``iterations``, ``reach``, ``instrument_controls``, ``sensor``, ``record``, ``problems``, ``own_dancer``;
+    `play` swaps in another model and recording (your own dancer's).
 
     Examples
     --------
@@ -88,12 +90,32 @@ class Workbench(widgets.VBox):
         model = load_model() if model is None else load_model(model) if isinstance(model, str) else model
         loading.say("reading the recording…")
         motion = load_motion(motion) if isinstance(motion, str) else motion
-        self.engine = Engine(model, motion)
-        self.engine.set_iterations(enc=5, int=5)  # the paper's setting, so that a held joint shows
-        loading.say("preparing the instrument…")
+        self.ghost, self.engine, self._panels = ghost, None, None
+        self.own_dancer = OwnDancerPanel(play=self.play)  # made once: it holds the training, whatever is played
+        super().__init__([], **kwargs)
+        self.add_class("workbench")
+        self._build(model, motion, start, loading.say)
+        loading.say("")  # kept on the page, empty: a page that renders after the cell (Voila) still finds it
+
+    def play(self, model, motion, start: bool = True) -> None:
+        """Dance ``motion`` through ``model`` from now on, a skeleton of another size or shape too: the
+        engine, the instrument (its cylinder sized to the new dancer), the view, the sound and the panels
+        are built anew around them; the "your own dancer" panel stays. A model that does not fit the
+        recording is refused before anything changes."""
+        self._build(model, motion, start)
+
+    def _build(self, model, motion, start: bool, say=lambda text: None) -> None:
+        """Build the engine and everything that shows or plays it, replacing what there was."""
+        engine = Engine(model, motion)  # refuses a model that does not fit the recording, before the old is let go
+        engine.set_iterations(enc=5, int=5)  # the paper's setting, so that a held joint shows
+        opened = self._panels.selected_index if self._panels is not None else 1
+        if self.engine is not None:
+            self._close_parts()
+        self.engine = engine
+        say("preparing the instrument…")
         self.instrument = Instrument(motion.skeleton)
-        loading.say("building the panels…")
-        self.view = DancerView(self.engine, self.instrument, ghost=ghost, layout=widgets.Layout(width="100%"))
+        say("building the panels…")
+        self.view = DancerView(self.engine, self.instrument, ghost=self.ghost, layout=widgets.Layout(width="100%"))
         self.sound = BrowserSound(self.engine, self.instrument)
         self.playhead = PlayheadControls(self.engine)
         self.orientation = EulerSliders(self.engine)
@@ -103,24 +125,22 @@ class Workbench(widgets.VBox):
         self.sensor = SensorPanel(self.engine, mapping=SensorMapping(self.instrument.bank.config))
         self.record = RecordPanel(self.engine, self.instrument)
         self.problems = ProblemLine(self.engine)
-        panels = widgets.Accordion(children=[self.playhead, widgets.VBox([self.orientation, self.iterations]), self.reach,
-                                             self.instrument_controls, self.sensor, self.record],
-                                   titles=("the recording (playhead)", "hold a joint (orientation control)",
-                                           "reach for a target (position control)", "the instrument", "live sensor",
-                                           "record and download"),
-                                   selected_index=1, layout=widgets.Layout(flex="1 1 340px", min_width="240px", max_width="560px"))
-        panels.add_class("workbench-panels")
+        self._panels = widgets.Accordion(
+            children=[self.playhead, widgets.VBox([self.orientation, self.iterations]), self.reach,
+                      self.instrument_controls, self.sensor, self.record, self.own_dancer],
+            titles=("the recording (playhead)", "hold a joint (orientation control)", "reach for a target (position control)",
+                    "the instrument", "live sensor", "record and download", "your own dancer"),
+            selected_index=opened, layout=widgets.Layout(flex="1 1 340px", min_width="240px", max_width="560px"))
+        self._panels.add_class("workbench-panels")
         stage = widgets.VBox([self.view, self.sound, self._stage_strip()], layout=widgets.Layout(flex="3 1 420px", min_width="240px"))
         stage.add_class("workbench-stage")  # what the view's stage mode shows full screen
-        body = widgets.Box([stage, panels], layout=widgets.Layout(display="flex", flex_flow="row wrap", align_items="flex-start",
-                                                                 width="100%", grid_gap="12px"))
-        super().__init__([Line(HEADER), self.problems, body], **kwargs)
-        self.add_class("workbench")
+        body = widgets.Box([stage, self._panels], layout=widgets.Layout(display="flex", flex_flow="row wrap", align_items="flex-start",
+                                                                       width="100%", grid_gap="12px"))
+        self.children = [Line(HEADER), self.problems, body]
         if start:
-            loading.say("starting the dancer…")
+            say("starting the dancer…")
             self.engine.start()
             self.playhead.play.value = True
-        loading.say("")  # kept on the page, empty: a page that renders after the cell (Voila) still finds it
 
     def _stage_strip(self) -> widgets.HBox:
         """The main controls in one line, shown only in the view's stage mode (full screen): hold a joint,
@@ -140,8 +160,13 @@ class Workbench(widgets.VBox):
         strip.add_class("workbench-stage-strip")
         return strip
 
-    def close(self):
+    def _close_parts(self) -> None:
+        """Stop the engine and close what was built around it (not the "your own dancer" panel)."""
         self.engine.stop()
         for part in (self.view, self.sound, self.sensor, self.record, self.problems):
             part.close()
+
+    def close(self):
+        self._close_parts()
+        self.own_dancer.close()
         super().close()
