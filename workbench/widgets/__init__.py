@@ -4,6 +4,7 @@ from .euler_sliders import EulerSliders
 from .instrument_controls import InstrumentControls
 from .iterations import IterationControls
 from .joint_selector import JointSelector
+from .own_dancer import OwnDancerPanel
 from .playhead import PlayheadControls
 from .reach_controls import ReachControls
 from .record_panel import RecordPanel
@@ -14,4 +15,4 @@ from .view import DancerView
 from .app import Workbench
 
 __all__ = ["BrowserSound", "DancerView", "EulerSliders", "InstrumentControls", "IterationControls", "JointSelector",
-           "PlayheadControls", "ReachControls", "RecordPanel", "SensorPanel", "TargetPad", "Workbench", "rendered_audio"]
+           "OwnDancerPanel", "PlayheadControls", "ReachControls", "RecordPanel", "SensorPanel", "TargetPad", "Workbench", "rendered_audio"]
