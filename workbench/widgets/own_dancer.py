@@ -94,7 +94,8 @@ def curves_svg(history: list[dict], max_epochs: int, width: int = 320, height: i
         ys = [6 + (height - pad - 6) * (1 - v / top) for v in values]
         path = " ".join(f"{a:.1f},{b:.1f}" for a, b, v in zip(xs, ys, values) if np.isfinite(v))
         parts.append(f"<polyline points='{path}' fill='none' stroke='{colour}' stroke-width='2'/>")
-        parts.append(f"<text x='{pad + 4}' y='{20 + 14 * k}' fill='{colour}'>{name}: {shown[-1]:.3g} (top {top:.3g})</text>")
+        parts.append(f"<text x='{width - pad - 4}' y='{20 + 14 * k}' text-anchor='end' fill='{colour}'>{name}: "
+                     f"{shown[-1]:.3g} (from {top:.3g})</text>")
     return (f"<svg class='workbench-curves' width='{width}' height='{height}' style='font:11px sans-serif'>"
             f"{''.join(parts)}</svg>")
 
@@ -142,8 +143,8 @@ class OwnDancerPanel(widgets.VBox):
         self.still = widgets.HTML()
         self.table = widgets.VBox()
         self.length = widgets.ToggleButtons(options=LENGTHS, value="full", description="training", style=wide,
-                                            tooltips=["Train until the validation error stops improving (a few minutes "
-                                                      "a minute of motion, 15 at most for five minutes).",
+                                            tooltips=["Train until the validation error stops improving: about 15 "
+                                                      "minutes for five minutes of motion, less for less.",
                                                       "A few epochs, to see the whole path in a minute: the dancer will "
                                                       "move only roughly like the recording."])
         self.train_button = widgets.Button(description="Train", icon="play", disabled=True,
