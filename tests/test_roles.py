@@ -226,6 +226,10 @@ def test_unit_and_up_overrides(tmp_path, ref):
     assert np.allclose(as_cm.skeleton.offsets * 100, auto.skeleton.offsets)
     with pytest.raises(wb.MotionFileError, match=r"zup.bvh: up axis 'sideways' not known; choose one of \+Y, \+Z"):
         wb.load_motion(path, up="sideways")
+    with pytest.raises(wb.SkeletonError, match=r"zup.bvh: up axis -Z makes no sense here: with -Z up the dancer stands on "
+                                               r"its head; its poses stand along \+Z \(give --up \+Z or auto"):
+        wb.load_motion(path, up="-Z")
+    assert wb.load_motion(path, up="+X").up == "+X"  # a dancer lying down (or crawling) is the user's to say
 
 
 def test_the_body_sets_the_unit_where_the_rest_pose_cannot(tmp_path, ref):

@@ -165,6 +165,14 @@ class _NotFound(Exception):
         self.what, self.role, self.reason = what, role, reason
 
 
+class _WrongUp(Exception):
+    """An up axis given by the user along which the recording's body does not stand."""
+
+    def __init__(self, given, found):
+        super().__init__(given, found)
+        self.given, self.found = given, found
+
+
 class _Tree:
     """A skeleton's tree: children, and the bone length from the root to every point."""
 
@@ -283,8 +291,7 @@ class _Body(_Tree):
         leg_roles = [self.limb(pelvis, e, "leg") for e in legs]
         arm_roles = [self.limb(chest, e, "arm") for e in arms]
         leg = np.mean([self.distance(r["hip"], r["knee"]) + self.distance(r["knee"], r["foot"]) for r in leg_roles])
-        if up is None:
-            up = self.up_axis(base, pelvis, legs, head_end, leg)
+        up = self.up_axis(base, pelvis, legs, head_end, leg, up)
         u = _axis_vector(up)
 
         # the neck is where the arms leave the spine if that is at shoulder height (3ds Max's Biped hangs
@@ -337,17 +344,27 @@ class _Body(_Tree):
                                                      f"at {names[chest]!r}, not on the way from the pelvis to the head")
         return base, [e for e in ends if e not in upper], list(arms), head_end
 
-    def up_axis(self, base, pelvis, legs, head_end, leg) -> str:
-        """The axis the head is above the feet along, on average; refused where the body does not stand."""
-        up = _nearest_axis((self.pos[:, head_end] - 0.5 * (self.pos[:, legs[0]] + self.pos[:, legs[1]])).mean(axis=0))
-        u = _axis_vector(up)
-        feet = np.mean([(self.pos[:, e] - self.pos[:, pelvis]) @ u for e in legs]) / leg
-        head = ((self.pos[:, head_end] - self.pos[:, base]) @ u).mean() / self.distance(base, head_end)
-        if feet > -0.4 or head < 0.4:
-            raise _NotFound("up axis", "head", f"it does not stand: with {up} up, its feet are not below its hips or its "
+    def up_axis(self, base, pelvis, legs, head_end, leg, given: str | None = None) -> str:
+        """The axis the head is above the feet along, on average; refused where the body does not stand. An
+        axis ``given`` is taken as it is (a crawl stands along no axis as clearly as a dance does), unless the
+        body would stand on its head."""
+
+        def stands(axis: str) -> bool:
+            u = _axis_vector(axis)
+            feet = np.mean([(self.pos[:, e] - self.pos[:, pelvis]) @ u for e in legs]) / leg
+            head = ((self.pos[:, head_end] - self.pos[:, base]) @ u).mean() / self.distance(base, head_end)
+            return feet <= -0.4 and head >= 0.4
+
+        found = _nearest_axis((self.pos[:, head_end] - 0.5 * (self.pos[:, legs[0]] + self.pos[:, legs[1]])).mean(axis=0))
+        if given is not None:
+            if stands(("-" if given[0] == "+" else "+") + given[1]):
+                raise _WrongUp(given, found)
+            return given
+        if not stands(found):
+            raise _NotFound("up axis", "head", f"it does not stand: with {found} up, its feet are not below its hips or its "
                                                f"head not above them (a quadruped? a person lying down? then give the up "
                                                f"axis: --up, load_motion(up=...))")
-        return up
+        return found
 
     def mismatch(self, a, b) -> float:
         """How unlike two limbs are, bone by bone from where they meet (twin arms: nearly 0)."""
@@ -424,6 +441,9 @@ def find_roles(skeleton, rotations, given=None, up: str | None = None, source: s
         how = _confirm(joints, _name_roles(skeleton.names))
         if by_names:
             how.update({r: "names (the body cannot tell left from right)" for r in joints if r.startswith(SIDES)})
+    except _WrongUp as exc:
+        raise SkeletonError(f"{source}: up axis {exc.given} makes no sense here: with {exc.given} up the dancer stands on its "
+                            f"head; its poses stand along {exc.found} (give --up {exc.found} or auto, load_motion(up=...))") from None
     except _NotFound as exc:
         missing = [r for r in ROLES if r in COMMON_NAMES and r not in given and r != "root"]
         if missing:

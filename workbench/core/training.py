@@ -42,7 +42,7 @@ class TrainConfig:
 
     epochs: int | None = None  # at most this many epochs; None: sized by the data (see `max_epochs`)
     passes: int = 200  # with epochs None: at most this many passes over every training window, as before #15,
-    windows_seen: int = 1_200_000  # and at most this many windows in all (about 14 minutes on 2 cores)
+    windows_seen: int = 1_600_000  # and at most this many windows in all (about 12.5 minutes on 2 quiet cores)
     patience: float = 0.5  # stop when the validation error has not improved for this share of the epochs (0: never):
     #                        while the learning rate is high a run that went on learning went 54 of 217 epochs
     #                        without a new best, so only a longer stretch means learning has ended
@@ -208,7 +208,7 @@ def _seconds_per_epoch(trainer: _Trainer, skeleton, train_x, val_x, steps: int) 
     return steps * per_step + time.perf_counter() - began
 
 
-def _duration(seconds: float) -> str:
+def duration_in_words(seconds: float) -> str:
     """"about 40 seconds", "about 11 minutes"."""
     return f"about {max(2, round(seconds))} seconds" if seconds < 90 else f"about {round(seconds / 60)} minutes"
 
@@ -320,7 +320,7 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
     if progress and not done(epoch):
         stop = f", sooner if the validation error stops improving for {patience} epoch{'s' * (patience > 1)}" if patience and len(val_x) else ""
         print(f"training on {len(train_x)} windows, {steps * tc.batch_size} an epoch, validated on one window in "
-              f"{tc.window_stride} after each: at most {max_epochs} epochs{stop}, {_duration(estimate)}", flush=True)
+              f"{tc.window_stride} after each: at most {max_epochs} epochs{stop}, {duration_in_words(estimate)}", flush=True)
     if on_plan is not None:
         on_plan({"max_epochs": max_epochs, "epoch": epoch, "estimated_s": round(estimate, 1), "history": history})
     bar = tqdm(desc="training", disable=not progress, initial=epoch, total=max_epochs, unit="epoch")

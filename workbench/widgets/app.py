@@ -9,7 +9,7 @@ from ..core.instrument import Instrument
 from ..core.model_file import load_model
 from ..core.motion import load_motion
 from ..core.sensor_mapping import SensorMapping
-from .common import Line
+from .common import Line, close_tree
 from .euler_sliders import EulerSliders
 from .instrument_controls import InstrumentControls
 from .iterations import IterationControls
@@ -163,8 +163,8 @@ class Workbench(widgets.VBox):
     def _close_parts(self) -> None:
         """Stop the engine and close what was built around it (not the "your own dancer" panel)."""
         self.engine.stop()
-        for part in (self.view, self.sound, self.sensor, self.record, self.problems):
-            part.close()
+        for part in self.children:
+            close_tree(part, keep=(self.own_dancer,))
 
     def close(self):
         self._close_parts()

@@ -17,6 +17,15 @@ from ..core.errors import WorkbenchError
 STATIC = Path(__file__).parent / "static"
 
 
+def close_tree(widget: widgets.Widget, keep=()) -> None:
+    """Close ``widget`` and every widget inside it but those in ``keep``: each part's own ``close`` stops
+    what it runs (a view's frames, a panel's thread), and none is left behind in the kernel."""
+    for child in getattr(widget, "children", ()):
+        if child not in keep:
+            close_tree(child, keep)
+    widget.close()
+
+
 class KernelThread:
     """Hands calls made on other threads to the kernel's event loop, the only thread that touches widgets.
 

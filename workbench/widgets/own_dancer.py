@@ -25,6 +25,7 @@ from ..core.errors import WorkbenchError
 from ..core.model_file import CHECKPOINT_NAME, load_model
 from ..core.motion import load_motion
 from ..core.roles import ROLES, body_height
+from ..core.training import duration_in_words
 from ..core.training_process import TrainingProcess
 from .common import KernelThread, Line, Status
 
@@ -38,10 +39,6 @@ RED = "#b00020"
 
 def _error(text: str) -> str:
     return f"<span style='color:{RED}'>{html.escape(text)}</span>"
-
-
-def _minutes(seconds: float) -> str:
-    return f"about {max(2, round(seconds))} seconds" if seconds < 90 else f"about {round(seconds / 60)} minutes"
 
 
 def skeleton_svg(motion, frame: int | None = None, size: int = 220) -> str:
@@ -104,7 +101,7 @@ def card_words(card: dict) -> str:
     """A trained model's card in plain words."""
     v = card["metrics"]["validation"] or {}
     stopped = ", stopping early when the validation error had stopped improving" if card.get("stopped_early") else ""
-    return (f"Trained {card['epochs']} epochs in {_minutes(card['wall_time_s'])}{stopped}; kept epoch "
+    return (f"Trained {card['epochs']} epochs in {duration_in_words(card['wall_time_s'])}{stopped}; kept epoch "
             f"{card['best_epoch']}, which validated best. On the end of the recording, which it never trained on, the "
             f"dancer's joints are on average {v.get('position_error_cm', math.nan):.1f} cm from where the recording has "
             f"them, turned {v.get('rotation_error_deg', math.nan):.0f}° from the recording's.")
@@ -298,7 +295,7 @@ class OwnDancerPanel(widgets.VBox):
         if run.plan is None:
             return
         left = run.seconds_left()
-        soon = f", {_minutes(left)} left at most" if left is not None and run.state == "running" else ""
+        soon = f", {duration_in_words(left)} left at most" if left is not None and run.state == "running" else ""
         self.progress.value = f"Training on {name}: epoch {run.epoch} of {run.plan['max_epochs']}{soon}."
         if run.history:
             self.curves.value = curves_svg(run.history, run.plan["max_epochs"])
