@@ -140,7 +140,7 @@ def test_the_page_speaks_plain_words(page):
     assert page.locator("h2", has_text="Puppeteering workbench").is_visible()
     assert page.get_by_text("What to try").is_visible()
     assert page.locator("a", has_text="teaching notebooks").count() == 1
-    assert page.locator('[title="null"]').count() == 0
+    assert page.locator('[title="null"]').evaluate_all("els => els.map(e => e.outerHTML.slice(0, 200))") == []
     page.get_by_text("hold a joint (orientation control)").click() if not page.get_by_text("passes through the model (enc)").is_visible() else None
     assert page.get_by_text("passes through the model (enc)").is_visible()
     options = page.locator(".widget-dropdown select").first.locator("option").all_inner_texts()

@@ -129,7 +129,8 @@ class OwnDancerPanel(widgets.VBox):
         self.upload = widgets.FileUpload(accept=".bvh", multiple=False, description="upload a BVH",
                                          tooltip="A BVH file of a humanoid dancer, from any motion-capture system.")
         self.upload.add_class("workbench-own-upload")
-        self.file = widgets.Text(placeholder="or a path on this computer: my_dance.bvh", layout=widgets.Layout(flex="1 1 auto"))
+        self.file = widgets.Text(placeholder="or a path on this computer: my_dance.bvh", layout=widgets.Layout(flex="1 1 auto"),
+                                 tooltip="The path of a BVH file on the computer that runs the workbench; then press read.")
         self.read = widgets.Button(description="read", tooltip="Read the file at this path.", layout=widgets.Layout(width="70px"))
         self.unit = widgets.Dropdown(options=["auto", *UNITS], value="auto", description="unit", style=wide,
                                      tooltip="The file's length unit: auto finds it from the body's size.")
@@ -137,9 +138,10 @@ class OwnDancerPanel(widgets.VBox):
                                    tooltip="The file's up axis: auto finds it from the poses (the head above the feet).")
         self.summary = Line("Upload a BVH file of your dancer, or give its path: the workbench finds its joints' roles, "
                             "its unit and its up axis, then trains a model on it.")
-        self.still = widgets.HTML()
+        self.still = Line()
         self.table = widgets.VBox()
         self.length = widgets.ToggleButtons(options=LENGTHS, value="full", description="training", style=wide,
+                                            tooltip="How long to train: until the model has learned the recording, or a quick try.",
                                             tooltips=["Train until the validation error stops improving: about 15 "
                                                       "minutes for five minutes of motion, less for less.",
                                                       "A few epochs, to see the whole path in a minute: the dancer will "
@@ -151,7 +153,7 @@ class OwnDancerPanel(widgets.VBox):
                                             tooltip="Stop training; the last checkpoint is kept and Train resumes from it.")
         self.progress = Line()
         self.progress.add_class("workbench-own-progress")
-        self.curves = widgets.HTML()
+        self.curves = Line()
         self.result = Line()
         self.play_button = widgets.Button(description="▶ Play", button_style="success", layout=widgets.Layout(display="none"),
                                           tooltip="Put the new model and its recording into the workbench.")
