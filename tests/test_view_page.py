@@ -112,6 +112,26 @@ def test_dragging_the_red_ball_moves_the_reach_target_within_200_ms(page, dance_
     np.testing.assert_allclose(s["targets"], s["targetsReceived"], atol=0.01)  # the ball is drawn where the engine has it
 
 
+def test_a_finger_drags_the_red_ball_as_the_mouse_does(page):
+    """A tablet: the same drag by touch (Chromium's touch input, which reaches the view as pointer events)."""
+    before = np.reshape(view_stats(page)["targetsReceived"], (-1, 4))[0, 1:]
+    _, x, y = view_stats(page)["screen"]["targets"][0]
+    x, y = on_page(page, (x, y))
+    cdp = page.context.new_cdp_session(page)
+
+    def touch(kind, points=()):
+        cdp.send("Input.dispatchTouchEvent", {"type": kind, "touchPoints": [{"x": px, "y": py} for px, py in points]})
+
+    touch("touchStart", [(x, y)])
+    for k in range(1, 13):
+        touch("touchMove", [(x - 6 * k, y + 4 * k)])
+        page.wait_for_timeout(30)
+    touch("touchEnd")
+    page.wait_for_timeout(1500)
+    after = np.reshape(view_stats(page)["targetsReceived"], (-1, 4))[0, 1:]
+    assert np.linalg.norm(after - before) > 10, (before, after)
+
+
 def slider_angles(page):
     sliders = page.locator(".widget-hslider", has=page.locator(".widget-label", has_text="turn"))
     return [float(t.replace("\u2212", "-")) for t in sliders.locator(".widget-readout").all_inner_texts()]
