@@ -1,6 +1,6 @@
 """Soak: the whole live chain, headless, at real-time pace, for N minutes.
 
-    python benchmarks/soak.py --minutes N
+    python benchmarks/soak.py --minutes N [--beside-training] [--beside-page]
 
 Running together: the engine at 50 fps on dance_b; joint orientation control on the left shoulder whose
 Euler angles (and enc/int) change every second along a scripted path; the BNO055 simulator on a pty,
@@ -12,7 +12,9 @@ loopback listener that checks every frame arrives; a MIDI controller on a pty (r
 minute a progress line goes to stderr; the last line on stdout is one JSON object: minutes, steps,
 late_steps (live frames that missed their 20 ms slot), max_step_ms (both after the first 2 s), nan_or_inf (anywhere in poses or
 audio), audio_peak, audio_underruns, rss_start_mb, rss_end_mb, threads_start, threads_end,
-sensor_reconnects, midi_messages, midi_reconnects, osc_sent, osc_dropped.
+sensor_reconnects, midi_messages, midi_reconnects, osc_sent, osc_dropped. Beside it, optionally: the
+your-own-dancer panel's training (its state and epochs are added) and `puppeteer app` open in Chromium
+with its sound started (its frames drawn per second and underruns are added).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import sys
 import tempfile
 import threading
 import time
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -194,7 +197,61 @@ class LiveChain:
         self.listener.stop()
 
 
-def soak(minutes: float, progress=sys.stderr) -> dict:
+@contextmanager
+def training_beside(folder: Path):
+    """The your-own-dancer panel's training (`TrainingProcess`: niced, one torch thread) at full length on
+    the CMU file where this machine has it, else a bundled clip written as BVH; yields the run."""
+    from workbench.core.training_process import TrainingProcess
+
+    source = Path("/usr/share/assimp/models/BVH/01_01.bvh")  # Debian's assimp-testmodels
+    if not source.is_file():
+        source = folder / "dance_b.bvh"
+        wb.save_bvh(wb.load_motion("deepmimic:dance_b"), source)
+    run = TrainingProcess(source, folder / "model")
+    try:
+        yield run
+    finally:
+        run.poll()
+        run.cancel()
+
+
+@contextmanager
+def page_beside(folder: Path):
+    """`puppeteer app` open in headless Chromium with the sound started (a second live engine, drawn in
+    software WebGL); yields a function that returns the page's figures (drawn frames, sound underruns)."""
+    sys.path.insert(0, str(Path(__file__).parents[1] / "tests"))
+    from browser import app_server, chromium_page
+
+    with app_server(folder) as url, chromium_page(folder) as page:
+        page.goto(url)
+        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 50", timeout=120_000)
+        page.locator(".workbench-sound-start").click()
+        page.wait_for_function("window.__workbench_sounds[0].playing === true", timeout=20_000)
+        stats = "({drawn: window.__workbench_views[0].drawn, underruns: window.__workbench_sounds[0].underruns})"
+        first, began = page.evaluate(stats), time.monotonic()
+
+        def figures() -> dict:
+            now = page.evaluate(stats)
+            return {"page_drawn_per_s": round((now["drawn"] - first["drawn"]) / (time.monotonic() - began), 1),
+                    "page_underruns": now["underruns"] - first["underruns"], "page_errors": len(page.problems)}
+
+        yield figures
+
+
+def soak(minutes: float, progress=sys.stderr, training: bool = False, page: bool = False) -> dict:
+    with tempfile.TemporaryDirectory(prefix="soak-beside-") as folder, ExitStack() as beside:
+        run = beside.enter_context(training_beside(Path(folder))) if training else None
+        figures = beside.enter_context(page_beside(Path(folder))) if page else None
+        result = _soak(minutes, progress)
+        if run is not None:
+            run.poll()
+            result.update(training_state=run.state, training_epochs=run.epoch, training_error=run.error)
+        if figures is not None:
+            result.update(figures())
+    return result
+
+
+def _soak(minutes: float, progress) -> dict:
     chain = LiveChain().start()
     end, next_report = chain.began + minutes * 60, chain.began + 60
     try:
@@ -215,8 +272,10 @@ def soak(minutes: float, progress=sys.stderr) -> dict:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--minutes", type=float, default=2.0)
+    parser.add_argument("--beside-training", action="store_true", help="with the your-own-dancer panel's training running")
+    parser.add_argument("--beside-page", action="store_true", help="with `puppeteer app` open in Chromium, its sound started")
     args = parser.parse_args()
-    print(json.dumps(soak(args.minutes)))
+    print(json.dumps(soak(args.minutes, training=args.beside_training, page=args.beside_page)))
     return 0
 
 

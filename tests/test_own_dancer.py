@@ -136,6 +136,8 @@ def test_quick_training_runs_in_its_own_process_and_play_swaps_the_workbenchs_sk
         panel.length.value = "quick"
         panel.train()
         assert panel.run.process.pid != os.getpid() and os.getpriority(os.PRIO_PROCESS, panel.run.process.pid) > os.nice(0)
+        if hasattr(os, "sched_getscheduler"):  # Linux: only what the live chain leaves idle
+            assert os.sched_getscheduler(panel.run.process.pid) == os.SCHED_IDLE
         assert panel.cancel_button.disabled is False and panel.train_button.disabled
         assert bench.engine.running  # the dancer goes on while it trains
         assert panel.wait(120) == "done", panel.status.value

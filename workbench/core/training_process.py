@@ -2,8 +2,8 @@
 followed through its ``--progress`` file.
 
 Training in the kernel's process would compete with the live dancer for the GIL and the cores; in a
-process of its own, niced, it takes what the live clock leaves (issue #15 measured a training process
-beside the live chain: no late frames). Its checkpoint is written every epoch, aside then renamed, so
+process of its own, in the idle class, it takes only what the live clock, the sound and the browser
+leave (benchmarks/soak.py --beside-training measures it; the figures are in models/README.md). Its checkpoint is written every epoch, aside then renamed, so
 that a process stopped at any moment leaves one to resume from.
 """
 
@@ -20,11 +20,15 @@ from pathlib import Path
 __all__ = ["TrainingProcess"]
 
 #: how much lower than the kernel the training runs (os.nice): the live clock comes first
-NICENESS = 10
+NICENESS = 19
 
 
 def _lower_priority() -> None:  # in the child, before it runs python
+    """The lowest priority there is: on Linux the idle class, which runs only on a core nothing else wants,
+    so that the live clock, the sound and the browser are never kept waiting by the training."""
     os.nice(NICENESS)
+    if hasattr(os, "sched_setscheduler"):
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
 
 
 class TrainingProcess:
