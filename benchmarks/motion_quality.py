@@ -1,0 +1,111 @@
+"""Does the dancer move like the dancer? Smoothness of the stream, reconstruction and the latent prior.
+
+    python benchmarks/motion_quality.py [--model DIR ...] [--frames 1000]
+
+For each model (default: the shipped one), on each bundled dance clip and, for a model of another
+skeleton, on the clips it was trained on that fit it: 1000 frames of the stream (enc = 1, no control;
+then orientation control at enc = int = 10; then position control at png 20, sca 1), against the
+whole recording it plays, in positions relative to the root (cm):
+
+- the mean joint acceleration (cm/s², every point and frame) and its ratio to the recording's
+  (goal #16: within 1.15x plain, 1.5x with a control);
+- the share of the velocity's energy within 1 Hz of the hop frequency (12.5 Hz at hop 4, where the
+  blender's overlapping windows wobble when they disagree) and its ratio to the recording's (goal: 2x).
+
+Then the model's validation figures as its card computed them (the last 15 % of every clip, never trained
+on): position and rotation error, and the range over dimensions of the latent mean and standard deviation
+(goals: 3 cm, 5 degrees, mean within +-0.25, std within 0.6 .. 1.4), recomputed here from the same windows.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+import workbench as wb
+from workbench.core.motion import windows
+from workbench.core.training import evaluate, split_by_time
+
+FPS = 50.0
+HOP = 4
+
+
+def acceleration(positions: np.ndarray) -> float:
+    """Mean |second difference| of ``positions (T, P, 3)`` in cm/s²."""
+    return float(np.linalg.norm(np.diff(positions, 2, axis=0), axis=-1).mean() * FPS**2)
+
+
+def hop_band_share(positions: np.ndarray, hop: int = HOP, half_width: float = 1.0) -> float:
+    """The share of the velocity's energy within ``half_width`` Hz of the hop frequency."""
+    velocity = np.diff(positions, axis=0).reshape(len(positions) - 1, -1)
+    velocity = velocity - velocity.mean(0)
+    power = np.abs(np.fft.rfft(velocity * np.hanning(len(velocity))[:, None], axis=0)) ** 2
+    freqs = np.fft.rfftfreq(len(velocity), 1 / FPS)
+    band = np.abs(freqs - FPS / hop) <= half_width
+    return float(power[band].sum() / power[1:].sum())
+
+
+def stream(model, motion, frames: int, control: str) -> np.ndarray:
+    """``frames`` of the stream's positions under ``control``."""
+    engine = wb.Engine(model, motion, hop=HOP)
+    aliases = motion.skeleton.aliases
+    if control == "plain":
+        engine.set_iterations(enc=1, int=0)
+    elif control == "orientation":
+        engine.set_orientation(aliases.get("right_shoulder", motion.skeleton.names[1]), euler=(0, 0, -120), enc=10, int=10)
+    elif control == "position":
+        engine.set_iterations(enc=1, int=0)
+        hand = aliases.get("right_hand", motion.skeleton.names[-1])
+        reach = motion.positions()[:, motion.skeleton.index(hand)].mean(0) + (0.0, 30.0, 20.0)
+        engine.set_reach(hand, target=reach, png=20, sca=1.0)
+    return engine.render(frames).positions
+
+
+def validation(model) -> dict:
+    """The model's validation windows as its card's training made them, and their metrics."""
+    tc = model.card["train_config"]
+    seq = model.config.seq_len
+    parts = []
+    for source in tc["sources"]:
+        motion = wb.load_motion(source)
+        _, (a, b) = split_by_time(motion, seq, tc["val_fraction"])
+        parts.append(windows(motion.rotations[a:b], seq))
+    return evaluate(model, np.concatenate(parts))
+
+
+def clips_for(model) -> list:
+    sources = model.card["train_config"]["sources"]
+    dances = [s for s in sources if "dance" in s] or sources[:2]
+    return [wb.load_motion(s) for s in dances]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", action="append", help="a model directory (default: the shipped model); may be repeated")
+    parser.add_argument("--frames", type=int, default=1000)
+    args = parser.parse_args()
+    for path in args.model or [None]:
+        model = wb.load_model(path) if path else wb.load_model()
+        print(f"model {model.path}")
+        for motion in clips_for(model):
+            recorded = motion.positions()  # the whole clip once (the stream's loops would add a jump each)
+            acc_rec, band_rec = acceleration(recorded), hop_band_share(recorded)
+            for control in ("plain", "orientation", "position"):
+                generated = stream(model, motion, args.frames, control)
+                acc, band = acceleration(generated), hop_band_share(generated)
+                print(f"  {motion.source:<22} {control:<12} acceleration {acc:7.0f} / {acc_rec:7.0f} cm/s2 = {acc / acc_rec:5.2f}x"
+                      f"   hop band {band:.4f} / {band_rec:.4f} = {band / band_rec:6.1f}x", flush=True)
+        v = validation(model)
+        mean, std = np.asarray(v["latent_mean"]), np.asarray(v["latent_std"])
+        print(f"  validation ({v['windows']} windows): {v['position_error_cm']:.2f} cm, {v['rotation_error_deg']:.1f} deg;"
+              f" latent mean {mean.min():+.2f} .. {mean.max():+.2f}, std {std.min():.2f} .. {std.max():.2f}"
+              f" (card: {model.card['metrics']['validation']['position_error_cm']:.2f} cm)")
+    print("goals (#16): acceleration <= 1.15x plain, <= 1.5x with a control; hop band <= 2x; validation <= 3 cm, <= 5 deg;"
+          " latent mean within +-0.25, std 0.6 .. 1.4")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
