@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from .core import deepmimic
-from .core.errors import WorkbenchError
+from .core.errors import OptionError, WorkbenchError
 from .core.instrument import play, save_wav
 from .core.model import ModelConfig
 from .core.model_file import check_motion_fits, load_model
@@ -44,13 +44,13 @@ def _app(args) -> int:
         raise SystemExit("puppeteer app needs Voila: pip install 'puppeteering-workbench[app]'") from None
     token = secrets.token_urlsafe(16) if args.token is None else args.token
     if not token:
-        raise WorkbenchError("--token '': an empty token would let anyone who can reach the port run the workbench")
+        raise OptionError("--token '': an empty token would let anyone who can reach the port run the workbench")
     with socket.socket(socket.AF_INET6 if ":" in args.ip else socket.AF_INET) as probe:
         probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as the server's own socket does
         try:
             probe.bind((args.ip, args.port))
         except OSError as exc:  # Voila would move to another port, and the address printed would be wrong
-            raise WorkbenchError(f"cannot listen on {args.ip} port {args.port} ({exc.strerror}); "
+            raise OptionError(f"cannot listen on {args.ip} port {args.port} ({exc.strerror}); "
                                  f"choose another with --port") from None
     host = socket.gethostname() if args.ip in ("", "0.0.0.0") else f"[{args.ip}]" if ":" in args.ip else args.ip
     url = f"http://{host}:{args.port}/?token={token}"
@@ -83,6 +83,7 @@ def _app(args) -> int:
 def _sensor(args) -> int:
     """Connect to a sensor and print what it says: what a user runs to check the wiring before a show."""
     from .core.sensor_mapping import SensorMapping
+    from .devices.background import DeviceStatus
     from .devices.sensor import Sensor
 
     mapping = SensorMapping()
@@ -93,7 +94,7 @@ def _sensor(args) -> int:
             if sensor.status != status:
                 status = sensor.status
                 print(f"status: {status}{' (' + sensor.detail + ')' if sensor.detail else ''}", flush=True)
-                if status == "connected":
+                if status == DeviceStatus.CONNECTED:
                     chip = f", chip id 0x{sensor.chip_id:02X}" if sensor.active_protocol == "uart" else ""
                     print(f"protocol: {sensor.active_protocol}{chip}", flush=True)
             reading = sensor.latest
@@ -267,7 +268,7 @@ def _host_port(text: str, option: str) -> tuple[str, int]:
     try:
         return host or "127.0.0.1", int(port)
     except ValueError:
-        raise WorkbenchError(f"{option} {text!r}: expected HOST:PORT, for example 127.0.0.1:9004") from None
+        raise OptionError(f"{option} {text!r}: expected HOST:PORT, for example 127.0.0.1:9004") from None
 
 
 def _stream_osc(motion, send) -> int:
@@ -357,10 +358,10 @@ def _frame_range(text, n_frames):
     try:
         a, b = (int(v) if v else None for v in text.split(":"))
     except ValueError:
-        raise WorkbenchError(f"--frames {text!r}: expected A:B, whole frame numbers at 50 fps") from None
+        raise OptionError(f"--frames {text!r}: expected A:B, whole frame numbers at 50 fps") from None
     a, b = slice(a, b).indices(n_frames)[:2]
     if b <= a:
-        raise WorkbenchError(f"--frames {text!r}: an empty range of a motion of {n_frames} frames")
+        raise OptionError(f"--frames {text!r}: an empty range of a motion of {n_frames} frames")
     return a, b
 
 

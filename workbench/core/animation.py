@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import WorkbenchError
+from .errors import ExportError
 
 __all__ = ["draw_stick", "pyplot", "save_animation"]
 
@@ -21,7 +21,7 @@ def pyplot():
     try:
         import matplotlib
     except ImportError:
-        raise WorkbenchError("drawing needs matplotlib: pip install 'puppeteering-workbench[docs]'") from None
+        raise ExportError("drawing needs matplotlib: pip install 'puppeteering-workbench[docs]'") from None
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -46,9 +46,9 @@ def save_animation(positions: np.ndarray, skeleton, path, fps: float = 50.0, eve
     """Animate positions ``(frames, P, 3)`` into ``path`` (.gif or .mp4), drawing every ``every``-th frame."""
     path = Path(path)
     if path.suffix.lower() not in (".gif", ".mp4"):
-        raise WorkbenchError(f"{path}: an animation is written as .gif or .mp4")
+        raise ExportError(f"{path}: an animation is written as .gif or .mp4")
     if path.suffix.lower() == ".mp4" and shutil.which("ffmpeg") is None:
-        raise WorkbenchError(f"{path}: MP4 needs ffmpeg on the PATH (sudo apt-get install ffmpeg); GIF does not")
+        raise ExportError(f"{path}: MP4 needs ffmpeg on the PATH (sudo apt-get install ffmpeg); GIF does not")
     plt = pyplot()
     from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
     frames = np.asarray(positions)[::every]

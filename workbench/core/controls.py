@@ -10,14 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import WorkbenchError
+from .errors import ControlError
 from .quat import quat_from_euler
 
 __all__ = ["ControlError", "Orientation", "Reach", "Playhead", "Controls", "orientation_quat", "check_whole", "check_number", "check_vector"]
-
-
-class ControlError(WorkbenchError, ValueError):
-    """A control value that cannot be applied; the message names the parameter and the value."""
 
 
 def check_vector(name, values, size) -> np.ndarray:

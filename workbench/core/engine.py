@@ -18,8 +18,8 @@ import numpy as np
 
 from .blend import StreamBlender
 from .callbacks import Callbacks
-from .controls import Controls, ControlError, Orientation, Playhead, Reach, check_number, check_vector, check_whole, orientation_quat
-from .errors import ClockError, SkeletonError
+from .controls import Controls, Orientation, Playhead, Reach, check_number, check_vector, check_whole, orientation_quat
+from .errors import ClockError, ControlError, SkeletonError
 from .fk import forward_kinematics
 from .index import LatentIndex, window_positions
 from .live_clock import LiveClock

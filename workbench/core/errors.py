@@ -1,4 +1,8 @@
-"""One error family for everything a user can get wrong: the message names the file, field or value."""
+"""One error family for everything a user can get wrong: the message names the file, field or value.
+
+Every class is here, one for each kind of failure, so that a caller can catch exactly what it can mend
+(a `SensorError` says the port or the chip, a `ControlError` the value) and a newcomer finds them all in
+one place; the modules that raise them re-export their own."""
 
 
 class WorkbenchError(Exception):
@@ -32,3 +36,51 @@ class ModelFileError(WorkbenchError, ValueError):
 
 class ClockError(WorkbenchError, RuntimeError):
     """An offline step or render asked of an engine whose live clock is stepping it."""
+
+
+class ControlError(WorkbenchError, ValueError):
+    """A control value that cannot be applied; the message names the parameter and the value."""
+
+
+class OptionError(WorkbenchError, ValueError):
+    """A command-line option whose value cannot be used (a token, a port, a frame range, an address)."""
+
+
+class TrainingError(WorkbenchError, ValueError):
+    """Training or evaluation that has nothing to work on: no motion, no windows, no checkpoint to resume."""
+
+
+class ExportError(WorkbenchError):
+    """A take that cannot be written: an unknown format, or a library or program it needs is missing."""
+
+
+class SessionError(WorkbenchError):
+    """A session file that cannot be read or replayed; names the file and the field."""
+
+
+class AudioError(WorkbenchError):
+    """Sound output that cannot start: a missing library, PortAudio or device."""
+
+
+class MidiError(WorkbenchError):
+    """A MIDI library, port or mapping file that cannot be used."""
+
+
+class OscError(WorkbenchError):
+    """OSC that cannot start (python-osc missing, a port in use) or a message that cannot be applied."""
+
+
+class SensorError(WorkbenchError):
+    """A sensor that cannot be used: no pyserial, no port, replies that make no sense."""
+
+
+class NotABno055Error(SensorError):
+    """Something answers on the port, but not as a BNO055 does (another chip, a wrong baud rate or protocol)."""
+
+
+class BusError(SensorError):
+    """The chip answered ``EE status``: a BNO055 that refused a request."""
+
+    def __init__(self, status: int, message: str):
+        self.status = status
+        super().__init__(message)

@@ -28,7 +28,7 @@ import numba
 import numpy as np
 from scipy.io import wavfile
 
-from .controls import ControlError
+from .errors import ControlError
 from .errors import SkeletonError
 from .excitation import KINDS, Exciter, ExciterConfig
 from .roles import body_height

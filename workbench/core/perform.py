@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .controls import ControlError
+from .errors import ControlError
 from .engine import Engine, Frames
 from .model_file import Model
 from .motion import FPS, Motion

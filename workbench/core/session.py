@@ -12,17 +12,13 @@ import json
 from pathlib import Path
 
 from .engine import Engine, Frames
-from .errors import WorkbenchError
+from .errors import SessionError, WorkbenchError
 from .model_file import Model, load_model
 from .motion import load_motion
 
 __all__ = ["SessionError", "SessionRecorder", "load_session", "replay"]
 
 FORMAT = "puppeteering-workbench session"
-
-
-class SessionError(WorkbenchError):
-    """A session file that cannot be read or replayed; names the file and the field."""
 
 
 class SessionRecorder:

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from . import deepmimic
-from .errors import MotionFileError, WorkbenchError
+from .errors import MotionFileError, TrainingError
 from .model import AdversarialAutoencoder, ModelConfig, autoencoder_losses, discriminator_loss
 from .model_file import CHECKPOINT_NAME, Model, check_motion_fits, save_model
 from .motion import Motion, load_motion, windows
@@ -121,7 +121,7 @@ def evaluate(model: Model, motion_windows: np.ndarray) -> dict:
     """Metrics of the autoencoded windows: mean position error (cm, every point, relative to the root),
     mean rotation error (degrees, every joint), and the latents' mean and standard deviation per dimension."""
     if len(motion_windows) == 0:
-        raise WorkbenchError(f"no windows of {model.config.seq_len} frames to evaluate")
+        raise TrainingError(f"no windows of {model.config.seq_len} frames to evaluate")
     z = model.encode(motion_windows)
     out = model.decode(z)
     pos_err = np.linalg.norm(model.positions(out) - model.positions(motion_windows), axis=-1).mean()
@@ -245,7 +245,7 @@ def train(
         sources = [sources]
     motions = [m if isinstance(m, Motion) else load_motion(m) for m in deepmimic.expand_all(sources)]
     if not motions:
-        raise WorkbenchError("train: give at least one motion")
+        raise TrainingError("train: give at least one motion")
     skeleton = motions[0].skeleton
     for m in motions[1:]:
         check_motion_fits(skeleton, m)
@@ -305,7 +305,7 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
     checkpoint = out / CHECKPOINT_NAME
     if resume:
         if not checkpoint.is_file():
-            raise WorkbenchError(f"{checkpoint}: no checkpoint to resume from")
+            raise TrainingError(f"{checkpoint}: no checkpoint to resume from")
         state = torch.load(checkpoint, map_location="cpu", weights_only=True)
         trainer.load(state)
         generator.set_state(state["generator"])

@@ -14,13 +14,9 @@ from collections import deque
 
 import numpy as np
 
-from ..core.errors import WorkbenchError
+from ..core.errors import AudioError
 
 __all__ = ["AudioError", "LiveSound"]
-
-
-class AudioError(WorkbenchError):
-    """Sound output that cannot start: a missing library, PortAudio or device."""
 
 
 class LiveSound:

@@ -1,10 +1,30 @@
-"""The life cycle every device adapter shares: its work in ``_run`` on a thread of its own, until stopped."""
+"""What every device adapter shares: its work in ``_run`` on a thread of its own, until stopped, and the
+words for what it is doing."""
 
 from __future__ import annotations
 
 import threading
+from enum import Enum
 
-__all__ = ["Background"]
+__all__ = ["Background", "DeviceStatus"]
+
+
+class DeviceStatus(str, Enum):
+    """What a device adapter (the sensor, a MIDI input) is doing. Each compares equal to its words
+    (``"connected"``), which the panels, the command line and OSC show."""
+
+    STOPPED = "stopped"
+    CONNECTING = "connecting"
+    CONNECTED = "connected"
+    NO_DATA = "no data"  # the port is open but silent (the sensor)
+    BAD_DATA = "bad data"  # bytes that are not the protocol: garbage, a wrong baud rate, another chip (the sensor)
+    DISCONNECTED = "disconnected"  # the port went away; the adapter connects again by itself
+
+    def __str__(self) -> str:
+        return self.value
+
+    def __format__(self, spec: str) -> str:
+        return format(self.value, spec)
 
 
 class Background:

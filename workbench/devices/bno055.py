@@ -25,10 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.errors import WorkbenchError
+from ..core.errors import BusError, NotABno055Error, SensorError
 from ..core.quat import quat_from_euler, quat_to_euler
 
-__all__ = ["Bno055Uart", "BusError", "Reading", "SensorError", "euler_to_quat", "quat_to_heading_roll_pitch",
+__all__ = ["Bno055Uart", "BusError", "NotABno055Error", "Reading", "SensorError", "euler_to_quat", "quat_to_heading_roll_pitch",
            "parse_text_line", "CHIP_ID", "REGISTERS", "STATUS"]
 
 CHIP_ID = 0xA0
@@ -42,16 +42,8 @@ STATUS = {0x01: "write success", 0x02: "read fail", 0x03: "write fail", 0x04: "i
           0x09: "length too short", 0x0A: "receive character timeout"}
 
 
-class SensorError(WorkbenchError):
-    """A sensor that cannot be used: no pyserial, no port, wrong chip, replies that make no sense."""
-
-
-class BusError(SensorError):
-    """The chip answered ``EE status``."""
-
-    def __init__(self, status: int, request: str):
-        self.status = status
-        super().__init__(f"BNO055 answered {request} with EE {status:02X} ({STATUS.get(status, 'unknown status')})")
+def _bus_error(status: int, request: str) -> BusError:
+    return BusError(status, f"BNO055 answered {request} with EE {status:02X} ({STATUS.get(status, 'unknown status')})")
 
 
 @dataclass(frozen=True)
@@ -149,9 +141,9 @@ class Bno055Uart:
                 if head[1] == 0x07 and attempt < self.retries:
                     self.retried += 1
                     continue
-                raise BusError(head[1], request)
-            raise SensorError(f"not a BNO055 answer to {request}: starts with {head.hex(' ')} (wrong baud rate or protocol?)")
-        raise BusError(0x07, request)
+                raise _bus_error(head[1], request)
+            raise NotABno055Error(f"not a BNO055 answer to {request}: starts with {head.hex(' ')} (wrong baud rate or protocol?)")
+        raise _bus_error(0x07, request)
 
     def read(self, register: int, length: int) -> bytes:
         data = self._exchange(bytes([0xAA, 0x01, register, length]), f"read 0x{register:02X}")
@@ -170,7 +162,7 @@ class Bno055Uart:
         """Check the chip, select page 0, start NDOF fusion; return the chip id."""
         chip = self.read(REGISTERS["CHIP_ID"], 1)[0]
         if chip != CHIP_ID:
-            raise SensorError(f"CHIP_ID is 0x{chip:02X}, not a BNO055's 0x{CHIP_ID:02X}")
+            raise NotABno055Error(f"CHIP_ID is 0x{chip:02X}, not a BNO055's 0x{CHIP_ID:02X}")
         self.write(REGISTERS["PAGE_ID"], b"\x00")
         self.set_mode("CONFIG")
         self.set_mode("NDOF")

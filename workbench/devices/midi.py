@@ -21,16 +21,12 @@ import threading
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from ..core.errors import WorkbenchError
+from ..core.errors import MidiError
 from ..core.excitation import KINDS
 from ..core.instrument import PARAMETERS
-from .background import Background
+from .background import Background, DeviceStatus
 
 __all__ = ["MidiError", "PARAMETERS", "Binding", "MidiMapping", "MidiInput"]
-
-
-class MidiError(WorkbenchError):
-    """A MIDI library, port or mapping file that cannot be used."""
 
 
 @dataclass
@@ -159,7 +155,7 @@ class MidiInput(Background):
             if not path or (baud and not baud.isdigit()):
                 raise MidiError(f"a serial MIDI port is serial:PATH or serial:PATH@BAUD, got {port!r}")
             self.serial_path, self.baud = path, int(baud or self.baud)
-        self.status, self.detail, self.connected_to = "stopped", "", None
+        self.status, self.detail, self.connected_to = DeviceStatus.STOPPED, "", None
         self.messages = self.reconnects = 0
         self.last_parameter: str | None = None
         self._was_connected = False
@@ -174,7 +170,7 @@ class MidiInput(Background):
                 raise MidiError("MIDI on a serial line needs pyserial: pip install 'puppeteering-workbench[midi]'") from None
 
     def _stopped(self) -> None:
-        self.status = "stopped"
+        self.status = DeviceStatus.STOPPED
 
     def _apply(self, message) -> None:
         self.messages += 1
@@ -187,21 +183,21 @@ class MidiInput(Background):
             self.last_parameter = changed
 
     def _run(self) -> None:
-        self.status = "connecting"
+        self.status = DeviceStatus.CONNECTING
         while not self._stop.is_set():
             try:
                 self._serve_serial() if self.serial_path else self._serve_port()
             except Exception as exc:  # the controller went away (or has not come yet): never the end
                 self.detail = str(exc) or type(exc).__name__
-            if self.status == "connected":
-                self.status, self.connected_to = "disconnected", None
+            if self.status == DeviceStatus.CONNECTED:
+                self.status, self.connected_to = DeviceStatus.DISCONNECTED, None
             self._stop.wait(self.retry)
 
     def _connected(self, name: str) -> None:
         if self._was_connected:
             self.reconnects += 1
         self._was_connected = True
-        self.status, self.connected_to, self.detail = "connected", name, ""
+        self.status, self.connected_to, self.detail = DeviceStatus.CONNECTED, name, ""
 
     def _serve_serial(self) -> None:
         import serial

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.errors import WorkbenchError
+from ..core.errors import OscError, WorkbenchError
 from ..core.fk import forward_kinematics_with_rotations
 from ..core.instrument import PARAMETERS
 from ..core.motion import load_motion
@@ -37,10 +37,6 @@ log = logging.getLogger("workbench.osc")
 DEFAULT_SEND = ("127.0.0.1", 9004)
 DEFAULT_LISTEN = ("127.0.0.1", 9002)
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
-
-
-class OscError(WorkbenchError):
-    """OSC that cannot start (python-osc missing, a port in use) or a message that cannot be applied."""
 
 
 def _osc():

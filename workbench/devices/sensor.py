@@ -17,8 +17,9 @@ import threading
 import time
 
 from ..core.sensor_mapping import Aim, SensorMapping
-from .background import Background
-from .bno055 import Bno055Uart, Reading, SensorError, parse_text_line
+from .background import Background, DeviceStatus
+from ..core.errors import NotABno055Error, SensorError
+from .bno055 import Bno055Uart, Reading, parse_text_line
 
 __all__ = ["Sensor", "SensorDriver", "list_ports"]
 
@@ -55,7 +56,7 @@ class Sensor(Background):
             raise SensorError(f"protocol must be uart, text or auto, got {protocol!r}")
         self.port, self.protocol, self.baud, self.rate, self.silence, self.offsets = port, protocol, baud, rate, silence, offsets
         self.latest: Reading | None = None
-        self.status = "stopped"
+        self.status = DeviceStatus.STOPPED
         self.detail = ""  # the last problem, in words
         self.chip_id: int | None = None
         self.active_protocol: str | None = None
@@ -76,21 +77,21 @@ class Sensor(Background):
         _serial()
 
     def _stopped(self) -> None:
-        self.status = "stopped"
+        self.status = DeviceStatus.STOPPED
 
     @property
     def fresh(self) -> bool:
         """Whether the latest reading is recent (younger than ``silence``)."""
         return self.latest is not None and time.monotonic() - self.latest.time < self.silence
 
-    def _set(self, status: str, detail: str = "") -> None:
+    def _set(self, status: "DeviceStatus", detail: str = "") -> None:
         self.status, self.detail = status, detail
 
     def _publish(self, reading: Reading) -> None:
         self.latest = reading
         self.readings += 1
         self._last_good = reading.time
-        self._set("connected")
+        self._set(DeviceStatus.CONNECTED)
         for callback in list(self._listeners):
             try:
                 callback(reading)
@@ -100,7 +101,7 @@ class Sensor(Background):
     # ---- the thread ----
     def _run(self) -> None:
         serial = _serial()
-        self._set("connecting")
+        self._set(DeviceStatus.CONNECTING)
         lost = False  # a connection that gave readings has gone: the next open is a reconnect
         while not self._stop.is_set():
             readings = self.readings
@@ -112,7 +113,7 @@ class Sensor(Background):
                     self._last_good = time.monotonic()
                     self._serve(line)
             except Exception as exc:  # SerialException, OSError, termios.error (a pty that vanished): never the end
-                self._set("disconnected", str(exc) or type(exc).__name__)
+                self._set(DeviceStatus.DISCONNECTED, str(exc) or type(exc).__name__)
             lost = lost or self.readings > readings
             if not self._stop.is_set():
                 self._stop.wait(0.25)  # then try again (a start-up that found no chip, or a device that may come back)
@@ -132,7 +133,7 @@ class Sensor(Background):
             except SensorError as exc:
                 self.retried += chip.retried
                 if protocol == "uart":
-                    self._set("bad data" if "not a BNO055" in str(exc) or "CHIP_ID" in str(exc) else "no data", str(exc))
+                    self._set(DeviceStatus.BAD_DATA if isinstance(exc, NotABno055Error) else DeviceStatus.NO_DATA, str(exc))
                     self._stop.wait(0.25)
                     return
         self.active_protocol = "text"
@@ -147,7 +148,7 @@ class Sensor(Background):
                 self._publish(reading)
             except SensorError as exc:
                 failures += 1
-                self._set("bad data" if "not a BNO055" in str(exc) else "no data", str(exc))
+                self._set(DeviceStatus.BAD_DATA if isinstance(exc, NotABno055Error) else DeviceStatus.NO_DATA, str(exc))
                 if failures >= 5:  # the chip may have been reset or replugged: start it up again
                     self.retried += chip.retried
                     chip.retried = 0
@@ -177,9 +178,9 @@ class Sensor(Background):
                 elif raw.strip() and cal is None:
                     self.bad += 1
                     if time.monotonic() - self._last_good > self.silence:
-                        self._set("bad data", f"not an orientation line: {raw[:40]!r}")
+                        self._set(DeviceStatus.BAD_DATA, f"not an orientation line: {raw[:40]!r}")
             if not chunk and time.monotonic() - self._last_good > self.silence:
-                self._set("no data", f"nothing from {self.port} for {time.monotonic() - self._last_good:.1f} s")
+                self._set(DeviceStatus.NO_DATA, f"nothing from {self.port} for {time.monotonic() - self._last_good:.1f} s")
 
 
 class SensorDriver:

@@ -22,7 +22,7 @@ import anywidget
 import ipywidgets as widgets
 
 from ..core.animation import save_animation
-from ..core.errors import WorkbenchError
+from ..core.errors import ExportError
 from ..core.instrument import Instrument
 from ..core.motion import load_motion
 from ..core.recording import LiveRecorder
@@ -160,7 +160,7 @@ class RecordPanel(widgets.VBox):
             try:
                 action()
             except OSError as exc:  # a full disk, a folder gone
-                raise WorkbenchError(f"{doing} failed: {exc}") from None
+                raise ExportError(f"{doing} failed: {exc}") from None
         return self.status.run(checked)
 
     def _show_toggle(self) -> None:

@@ -8,7 +8,8 @@ import html
 import ipywidgets as widgets
 
 from ..core.sensor_mapping import SensorMapping
-from ..devices.bno055 import SensorError
+from ..core.errors import SensorError
+from ..devices.background import DeviceStatus
 from .common import KernelThread, Line, Status
 
 __all__ = ["SensorPanel"]
@@ -146,7 +147,7 @@ class SensorPanel(widgets.VBox):
         """Show the sensor's state now: the button, what can be pressed, the status line, bars and heading."""
         sensor = self.sensor
         status = sensor.status if sensor is not None else None
-        connected, lost = status == "connected", status == "disconnected"
+        connected, lost = status == DeviceStatus.CONNECTED, status == DeviceStatus.DISCONNECTED
         self.connect.description, self.connect.icon = (("connect", "plug") if sensor is None else
                                                        ("stop retrying", "stop") if lost else ("disconnect", "unlink"))
         self.zero.disabled = not connected
@@ -162,17 +163,17 @@ class SensorPanel(widgets.VBox):
         """The sensor's status in plain words, naming the port, with its own detail in small print."""
         port, status = html.escape(self._port_name), sensor.status
         detail = f" <small>({html.escape(sensor.detail)})</small>" if sensor.detail else ""
-        if status == "connected":
+        if status == DeviceStatus.CONNECTED:
             n = sensor.reconnects
             counts = f" · reconnected {n} time{'s' if n > 1 else ''}" if n else ""
             return (f"<b style='color:#1b7f2a'>connected</b> to {port} ({PROTOCOLS.get(sensor.active_protocol, '')}) · "
                     f"{sensor.readings} readings{counts}")
-        if status == "no data":
+        if status == DeviceStatus.NO_DATA:
             return f"<b style='color:#b36b00'>no data</b>: {port} is open but the sensor says nothing — check its wiring{detail}"
-        if status == "bad data":
+        if status == DeviceStatus.BAD_DATA:
             return (f"<b style='color:#b00020'>bad data</b>: what comes from {port} is not the sensor's — "
                     f"check the protocol and the baud rate{detail}")
-        if status == "disconnected":
+        if status == DeviceStatus.DISCONNECTED:
             if sensor.readings:  # it worked and went away: unplugged, which its detail only repeats
                 return f"<b style='color:#b00020'>connection lost</b> on {port} — trying again (press “stop retrying” to give up)"
             return f"<b style='color:#b00020'>cannot reach the sensor</b> on {port} — trying again{detail}"
