@@ -96,3 +96,27 @@ def test_strike_events_carry_the_joint_that_struck(dance_a):
         points = positions[frame, instrument.points]
         nearest = instrument.exciter.config.joints[int(np.argmin(np.linalg.norm(points - filters[e.filter], axis=1)))]
         assert e.joint == nearest
+
+
+def test_the_fused_noise_kernel_is_the_pink_filter_times_the_envelope():
+    """`_add_noise` against scipy's lfilter of the same white noise, over two blocks (the state carried)
+    and with the envelope held at 1 (the strength is what it already was)."""
+    from scipy.signal import lfilter
+
+    from workbench.core.excitation import _PINK_A, _PINK_B, _add_noise
+
+    rng = np.random.default_rng(3)
+    columns, per_frame, frames = np.array([1, 4]), 960, 2
+    out = np.zeros((frames * per_frame, 6))
+    state, envelope = np.zeros((3, 2)), np.ones(2)
+    steps = np.arange(1, per_frame + 1)
+    rise, fall = np.exp(-steps / 480.0), np.exp(-steps / 2400.0)
+    whites = [rng.standard_normal((frames * per_frame, 2)).astype(np.float32) for _ in range(2)]
+    expected, zi = [], np.zeros((3, 2))
+    for white in whites:
+        block = np.zeros_like(out)
+        _add_noise(block, columns, white, state, np.ones((frames, 2)), envelope, rise, fall, 0.5)
+        pink, zi = lfilter(_PINK_B, _PINK_A, white, axis=0, zi=zi)
+        np.testing.assert_allclose(block[:, columns], 0.5 * pink, atol=1e-12)
+        assert not block[:, [0, 2, 3, 5]].any()
+    np.testing.assert_allclose(state, zi, atol=1e-12)

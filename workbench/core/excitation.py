@@ -13,8 +13,8 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
-from scipy.signal import lfilter
 
 __all__ = ["ExciterConfig", "Exciter", "Event", "KINDS"]
 
@@ -22,6 +22,39 @@ KINDS = ("impulse", "chain", "noise")
 # a third-order pink (1/f) noise filter, as in Faust's no.pink_filter
 _PINK_B = np.array([0.049922035, -0.095993537, 0.050612699, -0.004408786])
 _PINK_A = np.array([1.0, -2.494956002, 2.017265875, -0.522189400])
+
+
+@numba.njit(cache=True)
+def _add_noise(out, columns, white, pink_state, target, envelope, rise, fall, gain):
+    """``out[:, columns[k]] += gain · pink(white[:, k]) · envelope``, column by column, in one pass.
+
+    The pink filter above runs in transposed direct form II, as `scipy.signal.lfilter` runs it, its
+    state ``(3, K)`` carried from block to block. The envelope is a one-pole follower of each frame's
+    strength ``target (frames, K)``, rising with ``rise`` and falling with ``fall`` (what is left of the
+    gap after each sample of a frame, ``(per_frame,)``: closed form within a frame, where the strength is
+    constant); ``envelope (K,)`` holds where it ended. Fused, so that no block-sized temporary is made."""
+    b0, b1, b2, b3 = _PINK_B[0], _PINK_B[1], _PINK_B[2], _PINK_B[3]
+    a1, a2, a3 = _PINK_A[1], _PINK_A[2], _PINK_A[3]
+    per_frame = len(rise)
+    for k in range(len(columns)):
+        col = columns[k]
+        s0, s1, s2 = pink_state[0, k], pink_state[1, k], pink_state[2, k]
+        e = envelope[k]
+        for f in range(target.shape[0]):
+            goal = target[f, k]
+            left = rise if goal > e else fall
+            start = e
+            for i in range(per_frame):
+                n = f * per_frame + i
+                x = white[n, k]
+                y = b0 * x + s0
+                s0 = b1 * x - a1 * y + s1
+                s1 = b2 * x - a2 * y + s2
+                s2 = b3 * x - a3 * y
+                e = goal + (start - goal) * left[i]
+                out[n, col] += gain * y * e
+        pink_state[0, k], pink_state[1, k], pink_state[2, k] = s0, s1, s2
+        envelope[k] = e
 
 
 @dataclass
@@ -126,29 +159,15 @@ class Exciter:
         if c.kind == "noise":  # only where a joint is near or a release is still sounding
             active = np.flatnonzero(target.any(axis=0) | (self._envelope > 1e-9))
             if len(active):
-                envelope = self._follow(target[:, active], per_frame, active)
-                out[:, active] += c.amplitude * c.noise_level * self._noise(len(out), active) * envelope
+                white = self._rng.standard_normal((len(out), len(active)), dtype=np.float32)
+                state, envelope = np.ascontiguousarray(self._pink_state[:, active]), self._envelope[active]
+                steps = np.arange(1, per_frame + 1)
+                rise = np.exp(-steps / (max(c.attack, 1e-4) * self.sample_rate))
+                fall = np.exp(-steps / (max(c.release, 1e-4) * self.sample_rate))
+                _add_noise(out, active, white, state, np.ascontiguousarray(target[:, active]), envelope, rise, fall,
+                           float(c.amplitude * c.noise_level))
+                self._pink_state[:, active], self._envelope[active] = state, envelope
             else:
                 self._envelope[:] = 0.0
         self.clock += len(out)
         return out
-
-    def _noise(self, n, active):
-        white = self._rng.standard_normal((n, len(active)), dtype=np.float32)
-        pink, self._pink_state[:, active] = lfilter(_PINK_B, _PINK_A, white, axis=0, zi=self._pink_state[:, active])
-        return pink
-
-    def _follow(self, target, per_frame, active):
-        """The envelope ``(frames · per_frame, F)``: a one-pole follower of each frame's strength, rising
-        with attack and falling with release (closed form within a frame, where the strength is constant)."""
-        c = self.config
-        steps = np.arange(1, per_frame + 1)
-        rise = np.exp(-steps / (max(c.attack, 1e-4) * self.sample_rate))[:, None]  # what is left of the gap
-        fall = np.exp(-steps / (max(c.release, 1e-4) * self.sample_rate))[:, None]
-        env = np.empty((len(target) * per_frame, target.shape[1]))
-        e = self._envelope[active]
-        for f, goal in enumerate(target):
-            env[f * per_frame : (f + 1) * per_frame] = goal + (e - goal) * np.where(goal > e, rise, fall)
-            e = env[(f + 1) * per_frame - 1]
-        self._envelope[active] = e
-        return env
