@@ -6,6 +6,8 @@ import subprocess
 import numpy as np
 import pytest
 
+import workbench as wb
+
 
 def puppeteer(*args):
     exe = shutil.which("puppeteer")
@@ -122,3 +124,21 @@ def test_perform_with_the_instrument_writes_audio(tmp_path):
     assert metrics["excitations"] > 0 and metrics["filters_excited"] > 0 and metrics["audio_rtf"] > 0
     assert audio.dtype == np.int16  # 16-bit PCM: what every reader opens
     assert 0 < metrics["peak"] <= 1.0 and abs(float(abs(audio).max()) / 32767 - metrics["peak"]) < 1e-4
+
+
+def test_every_config_field_is_an_option_of_train():
+    """The command sets whatever TrainConfig and ModelConfig hold; what it is not given stays the default."""
+    import dataclasses
+
+    from workbench.cli import _config_from, build_parser
+
+    args = build_parser().parse_args(["train", "deepmimic:dance_a", "--out", "m", "--lr-final", "1e-4", "--no-mirror",
+                                      "--lstm-layers", "2", "--epochs", "3", "--yaw-augment", "--w-prior", "0.5"])
+    train, model = _config_from(args, wb.TrainConfig, "train_"), _config_from(args, wb.ModelConfig, "model_")
+    assert (train.lr_final, train.mirror, train.yaw_augment, train.epochs) == (1e-4, False, True, 3)
+    assert (model.lstm_layers, model.w_prior) == (2, 0.5)
+    assert dataclasses.replace(train, lr_final=wb.TrainConfig.lr_final, mirror=True, yaw_augment=False, epochs=None) == wb.TrainConfig()
+    help_text = build_parser()._subparsers._group_actions[0].choices["train"].format_help()
+    for config, skipped in ((wb.TrainConfig, {"sources"}), (wb.ModelConfig, {"n_joints", "joint_weights"})):
+        for f in dataclasses.fields(config):
+            assert f.name in skipped or "--" + f.name.replace("_", "-") in help_text, f.name

@@ -16,6 +16,8 @@ SMALL = ModelConfig(hidden=32, dense=32, disc_hidden=32)
 def test_training_stops_when_validation_stops_improving_and_keeps_the_best_epoch(dance_a, tmp_path):
     config = wb.TrainConfig(epochs=250, patience=0.02, window_stride=1, batch_size=16, mirror=False, seed=1)
     model = wb.train([dance_a], tmp_path, SMALL, config, progress=False)
+    assert config == wb.TrainConfig(epochs=250, patience=0.02, window_stride=1, batch_size=16, mirror=False, seed=1)
+    assert SMALL == ModelConfig(hidden=32, dense=32, disc_hidden=32)  # the caller's configs are left as they were
     card, history = model.card, model.card["history"]
     assert card["stopped_early"] and len(history) < 250 and card["max_epochs"] == 250
     errors = [row["val_position_cm"] for row in history]

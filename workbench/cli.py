@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import html
+import inspect
 import json
+import re
 import secrets
 import socket
 import sys
@@ -161,10 +164,7 @@ def _train(args) -> int:
     progress = _ProgressFile(args.progress) if args.progress else None
     model = train(
         [load_motion(m, unit=args.unit, up=args.up, roles=args.roles) for m in deepmimic.expand_all(args.motion)], args.out,
-        ModelConfig(seq_len=args.seq_len, latent_dim=args.latent, hidden=args.hidden, lstm_layers=args.layers, dense=args.hidden),
-        TrainConfig(epochs=args.epochs, patience=args.patience, window_stride=args.window_stride, seed=args.seed,
-                    mirror=not args.no_mirror, yaw_augment=args.yaw, joint_swap=args.joint_swap, device=args.device,
-                    batch_size=args.batch_size, lr=args.lr, threads=args.threads, checkpoint_every=args.checkpoint_every),
+        _config_from(args, ModelConfig, "model_"), _config_from(args, TrainConfig, "train_"),
         resume=args.resume, command="puppeteer " + " ".join(sys.argv[1:]),
         on_plan=progress and progress.plan, on_epoch=progress and progress.epoch,
     )
@@ -365,6 +365,46 @@ def _frame_range(text, n_frames):
     return a, b
 
 
+def _field_notes(config_class) -> dict[str, str]:
+    """The comment written beside each field of a config dataclass (and on the lines under it): the one
+    place its reason is written, shown again as the option's help."""
+    notes, name, indent = {}, None, 0
+    for line in inspect.getsource(config_class).splitlines():
+        field = re.match(r"(\s+)(\w+): [^=]+=[^#]*(?:#\s*(.*))?$", line)
+        if field:
+            indent, name = len(field.group(1)), field.group(2)
+            notes[name] = field.group(3) or ""
+        elif name and re.match(r"\s+#\s", line) and len(line) - len(line.lstrip()) > indent:  # a comment's next line
+            notes[name] += " " + line.strip()[1:].strip()
+        else:
+            name = None
+    return {k: " ".join(v.split()) for k, v in notes.items()}
+
+
+def _config_options(parser, config_class, prefix: str, skip=()) -> None:
+    """An option for every field of ``config_class`` (``--batch-size`` for ``batch_size``), so that the
+    command sets whatever the Python API does; left out, a field keeps the dataclass's default."""
+    group = parser.add_argument_group(f"{config_class.__name__} (docs: workbench.{config_class.__name__})")
+    notes = _field_notes(config_class)
+    for f in dataclasses.fields(config_class):
+        if f.name in skip:
+            continue
+        flag, help = "--" + f.name.replace("_", "-"), f"{notes.get(f.name, '')} (default {f.default})".lstrip()
+        help = help.replace("%", "%%")
+        if isinstance(f.default, bool):
+            group.add_argument(flag, dest=prefix + f.name, action=argparse.BooleanOptionalAction, default=None, help=help)
+        else:
+            kind = next(k for k in (int, float, str) if k.__name__ in str(f.type).split(" | "))
+            group.add_argument(flag, dest=prefix + f.name, type=kind, default=None, metavar=kind.__name__.upper(), help=help)
+
+
+def _config_from(args, config_class, prefix: str):
+    """The config with every field given on the command line, the dataclass's defaults for the rest."""
+    given = {f.name: getattr(args, prefix + f.name) for f in dataclasses.fields(config_class)
+             if getattr(args, prefix + f.name, None) is not None}
+    return config_class(**given)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="puppeteer", description="Puppeteer an artificial dancer.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -380,34 +420,14 @@ def build_parser() -> argparse.ArgumentParser:
     tr = sub.add_parser("train", help="train the autoencoder on motions and write a model directory")
     tr.add_argument("motion", nargs="+", help="motion files or bundled names; deepmimic:all for every bundled clip")
     tr.add_argument("--out", required=True, help="the model directory to write (weights, card, checkpoint)")
-    tr.add_argument("--epochs", type=int, default=TrainConfig.epochs,
-                    help=f"at most this many epochs (default: sized by the data, {TrainConfig.passes} passes over it "
-                         f"but at most {TrainConfig.windows_seen:,} windows)")
-    tr.add_argument("--patience", type=float, default=TrainConfig.patience,
-                    help="stop when the validation error has not improved for this share of the epochs; 0: never (default %(default)s)")
-    tr.add_argument("--window-stride", type=int, default=TrainConfig.window_stride,
-                    help="an epoch trains on one window in this many, drawn anew each epoch (default %(default)s)")
-    tr.add_argument("--seq-len", type=int, default=ModelConfig.seq_len, help="frames per window, at 50 fps")
-    tr.add_argument("--latent", type=int, default=ModelConfig.latent_dim, help="latent dimensions")
-    tr.add_argument("--hidden", type=int, default=ModelConfig.hidden, help="LSTM units (and dense units)")
-    tr.add_argument("--layers", type=int, default=ModelConfig.lstm_layers, help="LSTM layers in the encoder and in the decoder")
-    tr.add_argument("--batch-size", type=int, default=TrainConfig.batch_size)
-    tr.add_argument("--lr", type=float, default=TrainConfig.lr)
-    tr.add_argument("--seed", type=int, default=TrainConfig.seed)
-    tr.add_argument("--no-mirror", action="store_true", help="do not add left/right mirrored copies")
-    tr.add_argument("--yaw", action="store_true", help="turn each training window about the vertical by a random angle")
-    tr.add_argument("--joint-swap", type=float, default=TrainConfig.joint_swap,
-                    help="share of windows in which one joint's rotations come from another window (0 to 1)")
-    tr.add_argument("--threads", type=int, default=TrainConfig.threads, help="torch threads (default %(default)s)")
-    tr.add_argument("--device", default="auto", help="cpu, cuda or auto (CUDA when present)")
     tr.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
     tr.add_argument("--roles", metavar="FILE", help="a role file: JSON of role -> joint name, overriding what the body says")
     tr.add_argument("--unit", default="auto", help="length unit of a BVH file: m, cm, mm, inch, ft, cmu or auto (from the body)")
     tr.add_argument("--up", default="auto", help="up axis of a BVH file: +Y, +Z, -Z, +X, -X, -Y or auto (from the poses)")
-    tr.add_argument("--checkpoint-every", type=int, default=TrainConfig.checkpoint_every,
-                    help="write the checkpoint every this many epochs (default %(default)s)")
     tr.add_argument("--progress", metavar="FILE", help="append one JSON line with the plan (max_epochs, estimated_s) "
                     "and one per epoch (losses, val_position_cm, wall_s) to FILE, for a program following the training")
+    _config_options(tr, ModelConfig, "model_", skip=("n_joints", "joint_weights"))
+    _config_options(tr, TrainConfig, "train_", skip=("sources",))
     tr.set_defaults(run=_train)
 
     ev = sub.add_parser("eval", help="print a model's metrics on a motion of its skeleton")

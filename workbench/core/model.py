@@ -30,17 +30,17 @@ class ModelConfig:
     """
 
     n_joints: int = 13
-    seq_len: int = 8
-    latent_dim: int = 32
+    seq_len: int = 8  # frames of a window, at 50 fps
+    latent_dim: int = 32  # dimensions of the latent vector a window is encoded to
     hidden: int = 96  # LSTM units per layer
-    lstm_layers: int = 1
-    dense: int = 96
-    disc_hidden: int = 128
+    lstm_layers: int = 1  # LSTM layers in the encoder and in the decoder
+    dense: int = 96  # units of the dense layers between the LSTMs and the latent vector
+    disc_hidden: int = 128  # units of the discriminator's hidden layers
     # loss weights
-    w_rotation: float = 4.0
-    w_position: float = 0.5
-    w_norm: float = 0.1
-    w_prior: float = 0.3
+    w_rotation: float = 4.0  # weight of the rotation loss
+    w_position: float = 0.5  # weight of the forward-kinematics position loss
+    w_norm: float = 0.1  # weight of the loss that keeps decoded quaternions of unit length
+    w_prior: float = 0.3  # weight of the adversarial loss that pulls the latents toward the Gaussian prior
     position_scale_cm: float = 10.0  # the position loss is the mean squared error in units of this
     joint_weights: tuple[float, ...] | None = None  # per joint, for the rotation loss; None: all 1
 

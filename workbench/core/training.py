@@ -12,7 +12,7 @@ import math
 import platform
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -53,12 +53,12 @@ class TrainConfig:
     lr_final: float = 2e-5  # the learning rate decays from lr to this over the epochs (cosine)
     lr_discriminator: float = 5e-4  # a stronger discriminator (2e-3) made the game unstable (models/README.md)
     discriminator_steps: int = 1  # discriminator updates per autoencoder update
-    val_fraction: float = 0.15
+    val_fraction: float = 0.15  # the end of every clip held out for validation, this share of its frames
     mirror: bool = True  # add every clip mirrored left/right
     yaw_augment: bool = False  # turn each training window about the vertical by a random angle
     joint_swap: float = 0.5  # share of windows in which one joint's rotations come from another window
-    seed: int = 0
-    checkpoint_every: int = 10
+    seed: int = 0  # of the weights' initialisation, the windows drawn and the augmentations
+    checkpoint_every: int = 10  # epochs between checkpoints (a stopped run resumes from the last)
     threads: int = 1  # torch threads: a batch's tensors are too small to share out (two threads were slower at
     #                   batch 32, and far slower when other work used the cores), and the other cores stay free
     device: str = "auto"  # "cpu", "cuda" or "auto" (CUDA when present)
@@ -240,7 +240,6 @@ def train(
     --------
     >>> model = train(["deepmimic:dance_a"], "/tmp/tiny", train_config=TrainConfig(epochs=1), progress=False)  # doctest: +SKIP
     """
-    tc = train_config or TrainConfig()
     if isinstance(sources, (str, Path, Motion)):
         sources = [sources]
     motions = [m if isinstance(m, Motion) else load_motion(m) for m in deepmimic.expand_all(sources)]
@@ -249,9 +248,9 @@ def train(
     skeleton = motions[0].skeleton
     for m in motions[1:]:
         check_motion_fits(skeleton, m)
-    mc = model_config or ModelConfig()
-    mc.n_joints = skeleton.n_joints
-    tc.sources = [m.source for m in motions]
+    # the configs as trained: the caller's own are left as they were
+    mc = replace(model_config or ModelConfig(), n_joints=skeleton.n_joints)
+    tc = replace(train_config or TrainConfig(), sources=[m.source for m in motions])
 
     # the validation split holds the end of every clip the model learns from, mirrored copies included,
     # so that its latent statistics describe the same distribution the prior was matched on
