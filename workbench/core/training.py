@@ -252,24 +252,8 @@ def train(
     mc = replace(model_config or ModelConfig(), n_joints=skeleton.n_joints)
     tc = replace(train_config or TrainConfig(), sources=[m.source for m in motions])
 
-    # the validation split holds the end of every clip the model learns from, mirrored copies included,
-    # so that its latent statistics describe the same distribution the prior was matched on
-    ranges, train_parts, val_by_source = [], [], {}
-    for m in motions:
-        (a, b), (c, d) = split_by_time(m, mc.seq_len, tc.val_fraction)
-        ranges.append({"source": m.source, "fps": m.fps, "train_frames": [a, b], "validation_frames": [c, d]})
-        for v in [m, m.mirrored()] if tc.mirror else [m]:
-            train_parts.append(windows(v.rotations[a:b], mc.seq_len))
-            val_by_source[v.source] = windows(v.rotations[c:d], mc.seq_len)
-    train_x = torch.from_numpy(np.concatenate(train_parts)).float()
+    ranges, train_x, val_by_source = _training_data(motions, mc, tc)
     val_x = np.concatenate(list(val_by_source.values()))
-    if len(train_x) < tc.batch_size:
-        seconds = (tc.batch_size / (2 if tc.mirror else 1) + mc.seq_len - 1) / (1 - tc.val_fraction) / motions[0].fps
-        raise MotionFileError(", ".join(tc.sources), (
-            f"too short to train on: {len(train_x)} training windows of {mc.seq_len} frames, fewer than a batch of "
-            f"{tc.batch_size}; give at least {seconds:.1f} s of motion (a longer recording, or several) or a smaller "
-            f"batch (--batch-size, TrainConfig.batch_size)"))
-
     threads = torch.get_num_threads()
     torch.set_num_threads(tc.threads)
     try:
@@ -282,6 +266,74 @@ def train(
         for source, part in val_by_source.items() if len(part)}
     save_model(model, out_dir, card)
     return model
+
+
+def _training_data(motions, mc: ModelConfig, tc: TrainConfig):
+    """Every clip split by time into training and validation windows, each also mirrored (``tc.mirror``):
+    the frame ranges for the card, the training windows as one tensor, the validation windows by source.
+    The validation split holds the end of every clip the model learns from, mirrored copies included, so
+    that its latent statistics describe the same distribution the prior was matched on."""
+    ranges, train_parts, val_by_source = [], [], {}
+    for m in motions:
+        (a, b), (c, d) = split_by_time(m, mc.seq_len, tc.val_fraction)
+        ranges.append({"source": m.source, "fps": m.fps, "train_frames": [a, b], "validation_frames": [c, d]})
+        for v in [m, m.mirrored()] if tc.mirror else [m]:
+            train_parts.append(windows(v.rotations[a:b], mc.seq_len))
+            val_by_source[v.source] = windows(v.rotations[c:d], mc.seq_len)
+    train_x = torch.from_numpy(np.concatenate(train_parts)).float()
+    if len(train_x) < tc.batch_size:
+        seconds = (tc.batch_size / (2 if tc.mirror else 1) + mc.seq_len - 1) / (1 - tc.val_fraction) / motions[0].fps
+        raise MotionFileError(", ".join(tc.sources), (
+            f"too short to train on: {len(train_x)} training windows of {mc.seq_len} frames, fewer than a batch of "
+            f"{tc.batch_size}; give at least {seconds:.1f} s of motion (a longer recording, or several) or a smaller "
+            f"batch (--batch-size, TrainConfig.batch_size)"))
+    return ranges, train_x, val_by_source
+
+
+def _epoch(trainer: _Trainer, train_x, steps: int, generator) -> dict:
+    """One epoch: ``steps`` batches of windows drawn anew, the learning rates' schedule stepped; the
+    mean of each loss over the batches."""
+    batch = trainer.tc.batch_size
+    trainer.net.train()
+    order = torch.randperm(len(train_x), generator=generator)
+    sums = {}
+    for k in range(steps):
+        for key, value in trainer.step(train_x[order[k * batch : (k + 1) * batch]], generator).items():
+            sums[key] = sums.get(key, 0.0) + value
+    trainer.schedule.step()
+    trainer.schedule_d.step()
+    trainer.net.eval()
+    return {k: float(v) / steps for k, v in sums.items()}
+
+
+def _save_checkpoint(path: Path, trainer: _Trainer, generator, history, epoch: int, wall: float, best: dict) -> None:
+    """Everything a resumed run needs, written aside and then renamed: a kill never leaves half a file."""
+    torch.save({**trainer.state(), "generator": generator.get_state(), "torch_rng": torch.get_rng_state(),
+                "history": history, "epoch": epoch, "wall_s": wall, "best": best}, path.with_suffix(".tmp"))
+    path.with_suffix(".tmp").replace(path)
+
+
+def _card(model, mc: ModelConfig, tc: TrainConfig, train_x, val_x, steps, max_epochs, history, best, estimate, wall, device) -> dict:
+    """The model card of a finished training: its settings, data sizes, epochs, times and validation."""
+    return {
+        "skeleton": None,  # filled in by save_model
+        "model_config": asdict(mc),
+        "train_config": asdict(tc),
+        "training_windows": int(len(train_x)),
+        "windows_per_epoch": steps * tc.batch_size,
+        "validation_windows": int(len(val_x)),
+        "seed": tc.seed,
+        "epochs": len(history),
+        "max_epochs": max_epochs,
+        "best_epoch": best["epoch"],
+        "stopped_early": len(history) < max_epochs,
+        "estimated_time_s": round(estimate, 1),
+        "wall_time_s": round(wall, 1),
+        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "machine": f"{platform.machine()}, torch {torch.__version__}, {torch.get_num_threads()} threads, {device.type}",
+        "metrics": {"validation": evaluate(model, val_x) if len(val_x) else None},
+        "history": history,
+    }
 
 
 def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, resume, progress, on_epoch, on_plan):
@@ -325,17 +377,9 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
     bar = tqdm(desc="training", disable=not progress, initial=epoch, total=max_epochs, unit="epoch")
     while not done(epoch):
         began = time.perf_counter()
-        net.train()
-        order = torch.randperm(len(train_x), generator=generator)
-        sums = {}
-        for k in range(steps):
-            for key, value in trainer.step(train_x[order[k * tc.batch_size : (k + 1) * tc.batch_size]], generator).items():
-                sums[key] = sums.get(key, 0.0) + value
-        trainer.schedule.step()
-        trainer.schedule_d.step()
-        net.eval()
+        losses = _epoch(trainer, train_x, steps, generator)
         epoch += 1
-        row = {"epoch": epoch, **{k: float(v) / steps for k, v in sums.items()}}
+        row = {"epoch": epoch, **losses}
         if len(val_check):
             metrics = evaluate(model, val_check)
             row["val_position_cm"], row["val_rotation_deg"] = metrics["position_error_cm"], metrics["rotation_error_deg"]
@@ -347,32 +391,12 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
         bar.update(1)
         bar.set_postfix_str(f"validation {row.get('val_position_cm', math.nan):.2f} cm (best {best['val_position_cm']:.2f}"
                             f" at epoch {best['epoch']}), rotation loss {row['rotation']:.4f}")
-        if epoch % tc.checkpoint_every == 0 or done(epoch):  # written aside, then renamed: a kill never leaves half
-            torch.save({**trainer.state(), "generator": generator.get_state(), "torch_rng": torch.get_rng_state(),
-                        "history": history, "epoch": epoch, "wall_s": wall, "best": best}, checkpoint.with_suffix(".tmp"))
-            checkpoint.with_suffix(".tmp").replace(checkpoint)
+        if epoch % tc.checkpoint_every == 0 or done(epoch):
+            _save_checkpoint(checkpoint, trainer, generator, history, epoch, wall, best)
         if on_epoch is not None:
             on_epoch({**history[-1], "wall_s": round(wall, 3), "best_epoch": best["epoch"]})
     bar.close()
     net.load_state_dict(best["model"])
     net.cpu().eval()
-    card = {
-        "skeleton": None,  # filled in by save_model
-        "model_config": asdict(mc),
-        "train_config": asdict(tc),
-        "training_windows": int(len(train_x)),
-        "windows_per_epoch": steps * tc.batch_size,
-        "validation_windows": int(len(val_x)),
-        "seed": tc.seed,
-        "epochs": len(history),
-        "max_epochs": max_epochs,
-        "best_epoch": best["epoch"],
-        "stopped_early": len(history) < max_epochs,
-        "estimated_time_s": round(estimate, 1),
-        "wall_time_s": round(wall, 1),
-        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "machine": f"{platform.machine()}, torch {torch.__version__}, {torch.get_num_threads()} threads, {device.type}",
-        "metrics": {"validation": evaluate(model, val_x) if len(val_x) else None},
-        "history": history,
-    }
+    card = _card(model, mc, tc, train_x, val_x, steps, max_epochs, history, best, estimate, wall, device)
     return model, card
