@@ -134,8 +134,8 @@ def test_parameter_changes_from_three_threads_at_once(chain):
 
 def test_every_parameter_at_its_limit_at_once(chain):
     engine, instrument = chain.engine, chain.instrument
-    for name, (_, _, low, high, _) in PARAMETERS.items():
-        instrument.set_parameter(name, high)
+    for name, p in PARAMETERS.items():
+        instrument.set_parameter(name, p.high)
     instrument.set_kind("noise")
     instrument.set_joints(list(engine.motion.skeleton.names))  # every point excites
     engine.set_iterations(enc=MAX_ITERATIONS, int=MAX_ITERATIONS)
@@ -148,8 +148,8 @@ def test_every_parameter_at_its_limit_at_once(chain):
     assert chain.engine.running and chain.bad == 0
     assert chain.sound.peak <= 1.0
     defaults = {"bank": wb.BankConfig(), "exciter": wb.ExciterConfig()}
-    for name, (owner, field, _, _, _) in PARAMETERS.items():  # and back to a playable state
-        instrument.set_parameter(name, getattr(defaults[owner], field))
+    for name, p in PARAMETERS.items():  # and back to a playable state
+        instrument.set_parameter(name, getattr(defaults[p.owner], name))
     instrument.set_kind("impulse")
     instrument.set_joints(wb.ExciterConfig().joints)
     engine.set_latent_offset(None)

@@ -118,3 +118,14 @@ def test_a_controller_that_is_not_there_is_waited_for_and_said(instrument, tmp_p
         assert wait_for(lambda: named.status == "connecting" and ("Launch Control XL" in named.detail or "backend" in named.detail))
     finally:
         named.stop()
+
+
+def test_the_default_faders_take_the_ccs_the_table_states_each_once():
+    from workbench.core.instrument import PARAMETERS
+    from workbench.widgets.instrument_controls import InstrumentControls
+
+    assert {b.parameter: b.control for b in MidiMapping.faders().bindings} == {p.name: p.cc for p in PARAMETERS.values()}
+    assert len({p.cc for p in PARAMETERS.values()}) == len(PARAMETERS)
+    panel = InstrumentControls(wb.Instrument(wb.load_motion("deepmimic:dance_a").skeleton))
+    assert {name: (s.description, s.tooltip) for name, s in panel.sliders.items()} == {
+        p.name: (p.label, p.tooltip) for p in PARAMETERS.values()}  # the panel's words are the table's

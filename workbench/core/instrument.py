@@ -33,23 +33,61 @@ from .errors import SkeletonError
 from .excitation import KINDS, Exciter, ExciterConfig
 from .roles import body_height
 
-__all__ = ["BankConfig", "Instrument", "ModalBank", "PARAMETERS", "default_tuning", "pcm16", "play", "reference_render",
+__all__ = ["BankConfig", "Instrument", "ModalBank", "PARAMETERS", "Parameter", "default_tuning", "pcm16", "play", "reference_render",
            "save_wav"]
 
 #: the instrument's playable parameters (MIDI, widgets, OSC): (config, field, low, high, curve);
 #: "exp" for those heard in ratios
-PARAMETERS = {
-    "coupling_horizontal": ("bank", "coupling_horizontal", 0.0, 0.2, "linear"),
-    "coupling_vertical": ("bank", "coupling_vertical", 0.0, 0.2, "linear"),
-    "drive": ("bank", "drive", 0.5, 20.0, "exp"),
-    "t60": ("bank", "t60", 0.05, 5.0, "exp"),
-    "gain": ("bank", "gain", 0.0, 4.0, "linear"),
-    "master": ("bank", "master", 0.0, 2.0, "linear"),
-    "radius_cm": ("exciter", "radius_cm", 5.0, 60.0, "linear"),
-    "attack": ("exciter", "attack", 0.001, 1.0, "exp"),
-    "release": ("exciter", "release", 0.01, 3.0, "exp"),
-    "chain_rate": ("exciter", "chain_rate", 1.0, 50.0, "exp"),
-}
+@dataclass(frozen=True)
+class Parameter:
+    """One playable parameter of the instrument, stated once: the config that holds it (``owner``: the
+    bank's or the exciter's, a field of the same name), its range and how a fader maps onto it (``exp``
+    where it is heard in ratios), the MIDI CC it has until another is learned, and its words on the page
+    (a plain label with the unit in brackets, a one-sentence tooltip). The panel's sliders, MIDI's
+    default faders, the OSC addresses and their documentation are all made from `PARAMETERS`."""
+
+    name: str
+    owner: str
+    low: float
+    high: float
+    curve: str
+    cc: int
+    label: str
+    tooltip: str
+
+
+PARAMETERS = {p.name: p for p in (
+    Parameter("coupling_horizontal", "bank", 0.0, 0.2, "linear", cc=1,
+              label="coupling around ↔",
+              tooltip="How much each filter feeds its neighbours around its ring (0 … 0.2): more rings on and spreads."),
+    Parameter("coupling_vertical", "bank", 0.0, 0.2, "linear", cc=2,
+              label="coupling up/down ↕",
+              tooltip="How much each filter feeds the filters above and below it (0 … 0.2)."),
+    Parameter("drive", "bank", 0.5, 20.0, "exp", cc=3,
+              label="limiter drive",
+              tooltip="How hard the limiters between the filters are driven (0.5 … 20): more drive keeps more energy circulating, rougher."),
+    Parameter("t60", "bank", 0.05, 5.0, "exp", cc=4,
+              label="ring time (s)",
+              tooltip="How long a struck filter rings, in seconds until it has faded by 60 dB (the T60)."),
+    Parameter("gain", "bank", 0.0, 4.0, "linear", cc=5,
+              label="filter gain (×)",
+              tooltip="How loudly each filter answers a strike, as a factor (0 … 4)."),
+    Parameter("master", "bank", 0.0, 2.0, "linear", cc=6,
+              label="volume (×)",
+              tooltip="The overall volume, as a factor (0 … 2); the output never exceeds full scale."),
+    Parameter("radius_cm", "exciter", 5.0, 60.0, "linear", cc=7,
+              label="joint reach (cm)",
+              tooltip="How close a joint must come to a filter to strike it, in cm."),
+    Parameter("attack", "exciter", 0.001, 1.0, "exp", cc=8,
+              label="noise swell (s)",
+              tooltip="Noise excitation: how fast it swells while a joint stays near a filter, in seconds."),
+    Parameter("release", "exciter", 0.01, 3.0, "exp", cc=9,
+              label="noise fade (s)",
+              tooltip="Noise excitation: how long it takes to fade after the joint leaves, in seconds."),
+    Parameter("chain_rate", "exciter", 1.0, 50.0, "exp", cc=10,
+              label="chain rate (Hz)",
+              tooltip="Chain excitation: impulses per second in each chain of strikes."),
+)}
 
 
 def default_tuning(rings: int, per_ring: int) -> np.ndarray:
@@ -292,21 +330,21 @@ class Instrument:
 
     def parameter(self, name: str) -> float:
         """The value of one of `PARAMETERS` now."""
-        owner, field, *_ = PARAMETERS[name]
-        return getattr(getattr(self, owner).config, field)
+        p = PARAMETERS[name]
+        return getattr(getattr(self, p.owner).config, name)
 
     def set_parameter(self, name: str, value: float) -> None:
         """Set one of `PARAMETERS`, clamped to its range; takes effect at the next block."""
         if name not in PARAMETERS:
             raise ControlError(f"unknown instrument parameter {name!r}; parameters: {', '.join(PARAMETERS)}")
-        owner, field, low, high, _ = PARAMETERS[name]
+        p = PARAMETERS[name]
         try:
             number = float(value)
         except (TypeError, ValueError):
             number = float("nan")
         if not np.isfinite(number):
             raise ControlError(f"instrument parameter {name} must be a finite number, got {value!r}")
-        setattr(getattr(self, owner).config, field, min(max(number, low), high))
+        setattr(getattr(self, p.owner).config, name, min(max(number, p.low), p.high))
         self._changed()
 
     def set_kind(self, kind: str) -> None:
@@ -320,8 +358,7 @@ class Instrument:
         """Every parameter, the kind and the joints back to how the instrument was made; the filters silenced."""
         values, kind, joints = self._defaults
         for name, value in values.items():
-            owner, field, *_ = PARAMETERS[name]
-            setattr(getattr(self, owner).config, field, value)
+            setattr(getattr(self, PARAMETERS[name].owner).config, name, value)
         self.exciter.config.kind = kind
         self.set_joints(joints)
         self.bank.reset()

@@ -43,10 +43,10 @@ class Binding:
     def __post_init__(self):
         if self.parameter not in PARAMETERS:
             raise MidiError(f"unknown parameter {self.parameter!r}; MIDI can play: {', '.join(PARAMETERS)}")
-        _, _, low, high, curve = PARAMETERS[self.parameter]
-        self.low = low if self.low is None else float(self.low)
-        self.high = high if self.high is None else float(self.high)
-        self.curve = curve if self.curve is None else self.curve
+        p = PARAMETERS[self.parameter]
+        self.low = p.low if self.low is None else float(self.low)
+        self.high = p.high if self.high is None else float(self.high)
+        self.curve = p.curve if self.curve is None else self.curve
         if self.curve not in ("linear", "exp"):
             raise MidiError(f"curve of {self.parameter!r} must be 'linear' or 'exp', got {self.curve!r}")
         if self.curve == "exp" and not (self.low > 0 and self.high > 0):
@@ -75,10 +75,10 @@ class MidiMapping:
         self._lock = threading.Lock()
 
     @classmethod
-    def faders(cls, first_cc: int = 1) -> "MidiMapping":
-        """Every instrument parameter on its own CC, in `PARAMETERS` order from ``first_cc``: a mapping
-        that works with any controller before one is learned."""
-        return cls([Binding(name, first_cc + k) for k, name in enumerate(PARAMETERS)])
+    def faders(cls) -> "MidiMapping":
+        """Every instrument parameter on the CC `PARAMETERS` gives it: a mapping that works with any
+        controller before one is learned."""
+        return cls([Binding(p.name, p.cc) for p in PARAMETERS.values()])
 
     def learn(self, parameter: str) -> None:
         """Bind ``parameter`` to whichever CC moves next."""

@@ -88,9 +88,9 @@ ADDRESSES = [
     Address("/workbench/latent/offset", "f*", "add this vector to every encoding (as many floats as latent dimensions; none: off)",
             lambda b, *v: b.engine.set_latent_offset(list(v) if v else None)),
     Address("/workbench/latent/walk", "f", "latent random walk step size (0: off)", lambda b, step: b.engine.set_random_walk(step)),
-    *[Address(f"/workbench/instrument/{name}", "f", f"instrument {name}, {low:g} to {high:g}",
-              lambda b, v, name=name: b.require_instrument().set_parameter(name, v))
-      for name, (_, _, low, high, _) in PARAMETERS.items()],
+    *[Address(f"/workbench/instrument/{p.name}", "f", f"instrument {p.name}, {p.low:g} to {p.high:g}",
+              lambda b, v, name=p.name: b.require_instrument().set_parameter(name, v))
+      for p in PARAMETERS.values()],
     Address("/workbench/instrument/kind", "s", "excitation: impulse, chain or noise", lambda b, kind: b.require_instrument().set_kind(kind)),
     Address("/workbench/instrument/joints", "s*", "the joints that excite the filters, by name",
             lambda b, *names: b.require_instrument().set_joints(names)),

@@ -13,19 +13,6 @@ from .joint_selector import joint_options
 
 __all__ = ["InstrumentControls"]
 
-#: each parameter's label (plain words, the unit in brackets) and a one-sentence tooltip
-LABELS = {
-    "coupling_horizontal": ("coupling around ↔", "How much each filter feeds its neighbours around its ring (0 … 0.2): more rings on and spreads."),
-    "coupling_vertical": ("coupling up/down ↕", "How much each filter feeds the filters above and below it (0 … 0.2)."),
-    "drive": ("limiter drive", "How hard the limiters between the filters are driven (0.5 … 20): more drive keeps more energy circulating, rougher."),
-    "t60": ("ring time (s)", "How long a struck filter rings, in seconds until it has faded by 60 dB (the T60)."),
-    "gain": ("filter gain (×)", "How loudly each filter answers a strike, as a factor (0 … 4)."),
-    "master": ("volume (×)", "The overall volume, as a factor (0 … 2); the output never exceeds full scale."),
-    "radius_cm": ("joint reach (cm)", "How close a joint must come to a filter to strike it, in cm."),
-    "attack": ("noise swell (s)", "Noise excitation: how fast it swells while a joint stays near a filter, in seconds."),
-    "release": ("noise fade (s)", "Noise excitation: how long it takes to fade after the joint leaves, in seconds."),
-    "chain_rate": ("chain rate (Hz)", "Chain excitation: impulses per second in each chain of strikes."),
-}
 KIND_LABELS = (("single strike", "impulse"), ("chain of strikes", "chain"), ("breathing noise", "noise"))
 
 
@@ -39,15 +26,14 @@ class InstrumentControls(widgets.VBox):
         self.status = Status()
         self.sliders = {}
         common = dict(continuous_update=True, style={"description_width": "130px"})
-        for name, (_, _, low, high, curve) in PARAMETERS.items():
-            label, tooltip = LABELS[name]
+        for name, p in PARAMETERS.items():
             value = instrument.parameter(name)
-            if curve == "exp":
-                slider = widgets.FloatLogSlider(value=value, base=10, min=math.log10(low), max=math.log10(high), step=0.01,
-                                                description=label, tooltip=tooltip, **common)
+            if p.curve == "exp":
+                slider = widgets.FloatLogSlider(value=value, base=10, min=math.log10(p.low), max=math.log10(p.high), step=0.01,
+                                                description=p.label, tooltip=p.tooltip, **common)
             else:
-                slider = widgets.FloatSlider(value=value, min=low, max=high, step=(high - low) / 200, description=label,
-                                             tooltip=tooltip, **common)
+                slider = widgets.FloatSlider(value=value, min=p.low, max=p.high, step=(p.high - p.low) / 200, description=p.label,
+                                             tooltip=p.tooltip, **common)
             slider.observe(lambda change, name=name: self._set(instrument.set_parameter, name, change["new"]), "value")
             self.sliders[name] = slider
         self.kind = widgets.ToggleButtons(options=KIND_LABELS, value=instrument.exciter.config.kind, description="strike with",
