@@ -60,17 +60,22 @@ def test_sensor_unplugged_and_plugged_in_again(chain):
 def test_midi_controller_vanishing_and_coming_back(chain):
     """The controller's cable pulled mid-show: the instrument keeps what was played, the status says so,
     and the faders play again once it is back."""
-    reconnects, config = chain.midi.reconnects, chain.instrument.bank.config
+    reconnects = chain.midi.reconnects
+
+    def played():  # the config is swapped whole at every change: read it anew each time
+        config = chain.instrument.bank.config
+        return config.coupling_horizontal, config.t60, config.master
+
     assert wait_for(lambda: chain.midi.status == "connected" and chain.midi.messages > 0)
     chain.controller.unplug()
     assert wait_for(lambda: chain.midi.status == "disconnected")
-    held = (config.coupling_horizontal, config.t60, config.master)
+    held = played()
     assert still_dancing(chain, 2.5), "the conductor's faders go nowhere meanwhile"
-    assert (config.coupling_horizontal, config.t60, config.master) == held
+    assert played() == held
     chain.controller.plug()
     assert wait_for(lambda: chain.midi.status == "connected")
     assert chain.midi.reconnects == reconnects + 1
-    assert wait_for(lambda: (config.coupling_horizontal, config.t60, config.master) != held), "played again"
+    assert wait_for(lambda: played() != held), "played again"
 
 
 def test_garbage_and_over_run_storms_on_the_serial_line(chain):

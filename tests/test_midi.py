@@ -80,12 +80,11 @@ def test_a_serial_controller_plays_the_instrument_and_survives_being_unplugged(i
     controller = PtyPort("ttyMIDI")
     controller.plug()
     midi = MidiInput(MidiMapping([Binding("coupling_horizontal", 1)]), instrument, f"serial:{controller.path}", retry=0.1)
-    config = instrument.bank.config
     try:
         midi.start()
         assert wait_for(lambda: midi.status == "connected"), (midi.status, midi.detail)
         controller.write(bytes([0x55, 0xF7]) + bytes(cc(1, 127).bytes()))  # stray bytes first: skipped
-        assert wait_for(lambda: config.coupling_horizontal == pytest.approx(0.2)), midi.detail
+        assert wait_for(lambda: instrument.bank.config.coupling_horizontal == pytest.approx(0.2)), midi.detail
         assert midi.last_parameter == "coupling_horizontal"
 
         controller.unplug()

@@ -143,3 +143,20 @@ def test_a_failing_disk_is_shown_in_the_panel_and_the_dancer_goes_on(engine, tmp
     time.sleep(0.3)
     assert engine.running and engine.steps > steps + 3
     panel.close()
+
+
+def test_the_take_sounds_as_the_instrument_is_played_meanwhile(engine, tmp_path):
+    """Turning the volume down during a take is heard in the take's WAV from then on."""
+    import wave
+
+    panel = panel_over(engine)
+    panel.toggle.value = True
+    time.sleep(1.5)
+    panel.instrument.set_parameter("master", 0.0)
+    time.sleep(1.0)
+    panel.toggle.value = False
+    path, _ = download(panel, "sound", tmp_path)
+    with wave.open(str(path)) as w:
+        audio = np.frombuffer(w.readframes(w.getnframes()), np.int16).reshape(-1, 2)
+    assert np.abs(audio[: 48_000]).max() > 0  # the dancer played in the first second
+    assert np.abs(audio[-24_000:]).max() == 0  # and was silent after the volume went to 0

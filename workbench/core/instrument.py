@@ -21,15 +21,15 @@ horizontal distance from the vertical axis is 35 cm at the median, 49 cm at the 
 
 from __future__ import annotations
 
+import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numba
 import numpy as np
 from scipy.io import wavfile
 
-from .errors import ControlError
-from .errors import SkeletonError
+from .errors import ControlError, SkeletonError
 from .excitation import KINDS, Exciter, ExciterConfig
 from .roles import body_height
 
@@ -298,6 +298,7 @@ class Instrument:
         self.bank = ModalBank(bank if bank is not None or height is None else BankConfig.for_height(height))
         self.exciter = Exciter(self.bank.positions(), excitation or ExciterConfig(), self.bank.config.sample_rate, fps)
         self._watchers: list = []
+        self._lock = threading.Lock()  # the configs and the joints are swapped whole under it, a block renders under it
         joints = self.exciter.config.joints
         if excitation is None:  # the default hands and feet, those this skeleton has; else its extremities
             joints = tuple(j for j in joints if j in skeleton.aliases or j in skeleton.names) or skeleton.site_names or skeleton.names[-1:]
@@ -325,7 +326,8 @@ class Instrument:
             points = [self.skeleton.index(name) for name in names]
         except SkeletonError as exc:
             raise ControlError(str(exc)) from None
-        self.exciter.config.joints, self.points = tuple(names), points
+        with self._lock:
+            self.exciter.config, self.points = replace(self.exciter.config, joints=tuple(names)), points
         self._changed()
 
     def parameter(self, name: str) -> float:
@@ -344,28 +346,37 @@ class Instrument:
             number = float("nan")
         if not np.isfinite(number):
             raise ControlError(f"instrument parameter {name} must be a finite number, got {value!r}")
-        setattr(getattr(self, p.owner).config, name, min(max(number, p.low), p.high))
+        self._swap(p.owner, **{name: min(max(number, p.low), p.high)})
         self._changed()
 
     def set_kind(self, kind: str) -> None:
         """The excitation: one of `KINDS` (impulse, chain, noise)."""
         if kind not in KINDS:
             raise ControlError(f"excitation kind must be one of {', '.join(KINDS)}, got {kind!r}")
-        self.exciter.config.kind = kind
+        self._swap("exciter", kind=kind)
         self._changed()
 
     def reset(self) -> None:
         """Every parameter, the kind and the joints back to how the instrument was made; the filters silenced."""
         values, kind, joints = self._defaults
         for name, value in values.items():
-            setattr(getattr(self, PARAMETERS[name].owner).config, name, value)
-        self.exciter.config.kind = kind
+            self._swap(PARAMETERS[name].owner, **{name: value})
+        self._swap("exciter", kind=kind)
         self.set_joints(joints)
-        self.bank.reset()
+        with self._lock:
+            self.bank.reset()
+
+    def _swap(self, owner: str, **changes) -> None:
+        """Replace the bank's or the exciter's config by a copy with ``changes``, under the lock: a block
+        being rendered on the clock's thread sees the old config or the new, never half of each."""
+        part = getattr(self, owner)
+        with self._lock:
+            part.config = replace(part.config, **changes)
 
     def render(self, positions: np.ndarray) -> np.ndarray:
         """Stereo audio for point positions ``(frames, P, 3)`` (cm, relative to the root)."""
-        return self.bank.render(self.exciter.render(np.asarray(positions)[:, self.points]))
+        with self._lock:
+            return self.bank.render(self.exciter.render(np.asarray(positions)[:, self.points]))
 
 
 def pcm16(audio: np.ndarray) -> np.ndarray:

@@ -108,14 +108,15 @@ class RecordPanel(widgets.VBox):
     def _start(self) -> None:
         shutil.rmtree(Path(self.folder.name) / f"take{self.take - 1}", ignore_errors=True)  # the last take's files
         live = self.instrument
-        self._take_instrument = Instrument(live.skeleton, live.bank.config, live.exciter.config)  # shared settings
+        self._take_instrument = Instrument(live.skeleton, live.bank.config, live.exciter.config)
         self._take_sound = LiveSound(self.engine, self._take_instrument)  # not started: it only feeds the recorder
         self._recorder = LiveRecorder(self.engine, self.take_folder, self._take_sound)
         self.engine.add_listener(self.on_frame)
 
     def on_frame(self, index, rotations, positions) -> None:
         """Engine listener (the clock's thread; touches no widget): the take's sound, one frame of it."""
-        self._take_instrument.points = self.instrument.points  # the exciting joints, as chosen now
+        take, live = self._take_instrument, self.instrument  # the take plays as the live instrument is set now
+        take.bank.config, take.exciter.config, take.points = live.bank.config, live.exciter.config, live.points
         self._take_sound.on_frame(index, rotations, positions)
         self.frames += 1
 
@@ -134,7 +135,7 @@ class RecordPanel(widgets.VBox):
             self.line.value = (f"Nothing was recorded in take {self.take}: the dancer was not moving. "
                                "Press Record while it dances.")
         else:
-            frames = recorder.bvh.frames
+            frames = self.frames = recorder.bvh.frames  # a frame may have reached one listener and not the other
             self.line.value = (f"Take {self.take}: {frames / self.engine.motion.fps:.1f} s, {frames} frames of motion, "
                                "sound and controls. Save them:")
             self.downloads.layout.display = "flex"
