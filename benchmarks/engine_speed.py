@@ -15,7 +15,6 @@ import tempfile
 import time
 
 import numpy as np
-import torch
 
 import workbench as wb
 
@@ -36,7 +35,6 @@ def main():
     parser.add_argument("--motion", default="deepmimic:dance_b")
     parser.add_argument("--steps", type=int, default=1000)
     args = parser.parse_args()
-    torch.set_num_threads(1)
     model = wb.load_model(args.model)
     motion = wb.load_motion(args.motion)
     budget_ms = 4 / wb.FPS * 1e3

@@ -5,7 +5,7 @@
 Prints p50/p99 latency of one encode+decode (the unit of work of the engine: joint orientation control
 at enc = 10 does ten of them per step) through the torch network and through the `WindowCodec` (NumPy and numba)
 the engine uses, with their ratio, batch encoding throughput in windows/s (the position-control
-index), and the wall time of one training epoch on the default data. With --configs, the same latency
+index) through both, and the wall time of one training epoch on the default data. With --configs, the same latency
 for candidate layer sizes, including the public reference's (2 LSTM layers of 512, dense 512).
 """
 
@@ -19,7 +19,8 @@ import torch
 
 import workbench as wb
 from workbench.core import deepmimic
-from workbench.core.model import AdversarialAutoencoder, ModelConfig, WindowCodec
+from workbench.core.model import ModelConfig, WindowCodec
+from workbench.core.network import AdversarialAutoencoder, weights_of
 
 
 def latency_ms(one_pass, repeats=500):
@@ -40,7 +41,7 @@ def torch_latency_ms(net, x, repeats=500):
 
 
 def codec_latency_ms(net, x, repeats=500):
-    codec, window = WindowCodec(net), x[0].numpy()
+    codec, window = WindowCodec(net.config, weights_of(net)), x[0].numpy()
     return latency_ms(lambda: codec.decode(codec.encode(window)), repeats)
 
 
@@ -53,7 +54,7 @@ def main():
     motion = wb.load_motion("deepmimic:dance_a")
     try:
         model = wb.load_model(args.model)
-        net, label = model.net, f"model {model.path}"
+        net, label = model.network(), f"model {model.path}"
     except wb.ModelFileError as exc:
         print(f"({exc}; timing an untrained default-size model)")
         net, label = AdversarialAutoencoder(ModelConfig()).eval(), "untrained default config"
@@ -69,7 +70,13 @@ def main():
         start = time.perf_counter()
         net.encode(batch)
         rate = len(batch) / (time.perf_counter() - start)
-    print(f"batch encoding: {rate:,.0f} windows/s ({len(batch)} windows)")
+    codec = WindowCodec(net.config, weights_of(net))
+    codec.encode_batch(batch[:1024].numpy())
+    start = time.perf_counter()
+    for k in range(0, len(batch), 1024):  # in the batches `Model.encode` uses
+        codec.encode_batch(batch[k : k + 1024].numpy())
+    codec_rate = len(batch) / (time.perf_counter() - start)
+    print(f"batch encoding ({len(batch)} windows): torch {rate:,.0f} windows/s, WindowCodec {codec_rate:,.0f} windows/s")
 
     if args.configs:
         for hidden, layers in [(64, 1), (128, 1), (192, 1), (256, 1), (128, 2), (256, 2), (512, 2)]:

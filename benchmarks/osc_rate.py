@@ -20,7 +20,6 @@ import threading
 import time
 
 import numpy as np
-import torch
 from pythonosc import osc_packet
 
 import workbench as wb
@@ -31,7 +30,6 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
     args = parser.parse_args()
-    torch.set_num_threads(1)
     os.environ.setdefault("PUPPETEER_CACHE", tempfile.mkdtemp())
     receiver = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     receiver.bind(("127.0.0.1", 0))

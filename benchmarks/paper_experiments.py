@@ -16,7 +16,6 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-import torch
 
 import workbench as wb
 from workbench.core.perform import Orient, ReachTarget, perform
@@ -68,7 +67,6 @@ def main():
     parser.add_argument("--seconds", type=float, default=4.0)
     parser.add_argument("--out", default="docs")
     args = parser.parse_args()
-    torch.set_num_threads(1)
     model = wb.load_model(args.model)
     motions = [wb.load_motion(c) for c in CLIPS]
     skel = motions[0].skeleton

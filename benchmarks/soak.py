@@ -31,7 +31,6 @@ from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import numpy as np
-import torch
 
 import workbench as wb
 from workbench.devices.audio import LiveSound
@@ -99,7 +98,6 @@ class LiveChain:
     The fault-injection tests run the same chain and break parts of it while it plays."""
 
     def __init__(self):
-        torch.set_num_threads(1)
         os.environ.setdefault("PUPPETEER_CACHE", tempfile.mkdtemp(prefix="soak-cache-"))
         motion = wb.load_motion("deepmimic:dance_b")
         self.engine = wb.Engine(wb.load_model(), motion, seed=1)

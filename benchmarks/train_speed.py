@@ -30,7 +30,7 @@ import torch
 
 import workbench as wb
 from workbench.core.motion import FPS
-from workbench.core.training import _Trainer
+from workbench.core.fitting import _Trainer
 
 CMU = Path("/usr/share/assimp/models/BVH")
 SPEEDS = (1.0, 0.8, 0.9, 1.1, 1.25)

@@ -63,11 +63,12 @@ def _server(command: list[str], port: int, home: Path, name: str, env: dict, tim
 
 
 @contextmanager
-def app_server(home: Path, timeout: float = 90.0):
-    """Start ``puppeteer app`` on a free loopback port; yield the workbench page's URL."""
+def app_server(home: Path, timeout: float = 90.0, python=sys.executable, env: dict | None = None):
+    """Start ``puppeteer app`` on a free loopback port (with ``python``, in ``env`` over this process's
+    environment); yield the workbench page's URL."""
     port, token = free_port(), "workbench-test-token"
-    command = [sys.executable, "-m", "workbench.cli", "app", f"--port={port}", f"--token={token}", "--no-browser"]
-    with _server(command, port, home, "voila", isolated_env(home), timeout):
+    command = [str(python), "-m", "workbench.cli", "app", f"--port={port}", f"--token={token}", "--no-browser"]
+    with _server(command, port, home, "voila", {**isolated_env(home), **(env or {})}, timeout):
         yield f"http://127.0.0.1:{port}/?token={token}"
 
 

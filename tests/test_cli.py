@@ -50,7 +50,7 @@ def test_train_then_eval_from_the_command_line(tmp_path):
     out = tmp_path / "model"
     trained = puppeteer("train", "deepmimic:dance_a", "--out", str(out), "--epochs", "2", "--hidden", "16", "--seed", "5")
     assert trained.returncode == 0, trained.stderr
-    assert "position error" in trained.stdout and (out / "card.json").is_file() and (out / "model.pt").is_file()
+    assert "position error" in trained.stdout and (out / "card.json").is_file() and (out / "model.safetensors").is_file()
     import json
 
     card = json.loads((out / "card.json").read_text())

@@ -159,13 +159,9 @@ def test_index_cache_is_reused_and_invalidated_by_model_or_recording(model, danc
     again = wb.LatentIndex(model, dance_b, "right_hand")
     assert again.from_cache and np.array_equal(again.encodings, first.encodings)
     assert not wb.LatentIndex(model, dance_b.mirrored(), "right_hand").from_cache
-    import copy
-
-    import torch
-
-    changed = copy.deepcopy(model)
-    with torch.no_grad():
-        next(changed.net.parameters())[0, 0] += 0.01
+    weights = dict(model.weights)
+    weights["encoder_lstm.weight_ih_l0"] = weights["encoder_lstm.weight_ih_l0"] + np.float32(0.01)
+    changed = wb.Model(model.config, weights, model.skeleton)
     assert not wb.LatentIndex(changed, dance_b, "right_hand").from_cache
     assert len(first) == dance_b.n_frames - 7
 

@@ -1,12 +1,16 @@
 import json
 import pickle
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 import torch
+from safetensors.numpy import save_file
 
 import workbench as wb
-from workbench.core.model import AdversarialAutoencoder, ModelConfig, WindowCodec, autoencoder_losses
+from workbench.core.model import ModelConfig, WindowCodec, weight_shapes
+from workbench.core.network import AdversarialAutoencoder, autoencoder_losses, weights_of
 from workbench.core.training import split_by_time
 
 
@@ -44,19 +48,21 @@ def test_rotation_loss_treats_q_and_minus_q_alike(dance_a, dance_windows):
 @pytest.mark.parametrize("net", ["shipped", "two layers"])
 def test_the_window_codec_computes_what_the_network_does(net, dance_windows):
     if net == "shipped":
-        net = wb.load_model().net
+        net = wb.load_model().network()
     else:
         torch.manual_seed(1)
         net = AdversarialAutoencoder(ModelConfig(hidden=40, lstm_layers=2, dense=24, latent_dim=12)).eval()
     x = dance_windows[::7].clone()
     x[::2, :, 4] *= -1  # signs the encoder must make canonical, as in a decoded window
-    codec = WindowCodec(net)
+    codec = WindowCodec(net.config, weights_of(net))
     with torch.no_grad():
         z, q = net.encode(x), net.decode(net.encode(x))
     ours_z = np.stack([codec.encode(w) for w in x.numpy()])
     ours_q = np.stack([codec.decode(v) for v in z.numpy()])
     assert np.abs(ours_z - z.numpy()).max() < 1e-5 and np.abs(ours_q - q.numpy()).max() < 1e-5
     assert ours_z.dtype == np.float32 and ours_q.dtype == np.float32
+    assert np.abs(codec.encode_batch(x.numpy()) - z.numpy()).max() < 1e-5  # the batch path: the index, evaluation
+    assert np.abs(codec.decode_batch(z.numpy()) - q.numpy()).max() < 1e-5
     with pytest.raises(ValueError, match=r"pose sequence must be \(8, 13, 4\), got \(9, 13, 4\)"):
         codec.encode(np.zeros((9, 13, 4)))
     with pytest.raises(ValueError, match=r"latent vector must be"):
@@ -107,8 +113,15 @@ def test_training_is_deterministic_and_resumes_exactly_after_a_crash(tiny, tmp_p
         wb.train(*args, progress=False, on_epoch=crash)
     resumed = wb.train(*args, resume=True, progress=False)
     assert [row["epoch"] for row in resumed.card["history"]] == [1, 2, 3, 4, 5, 6]
-    for key, value in model.net.state_dict().items():
-        assert torch.equal(value, resumed.net.state_dict()[key]), key
+    for key, value in model.weights.items():
+        assert np.array_equal(value, resumed.weights[key]), key
+
+
+def test_the_weights_named_for_playing_are_the_networks(tiny):
+    config = ModelConfig(hidden=40, lstm_layers=2, dense=24, latent_dim=12, disc_hidden=16)
+    assert {k: tuple(v.shape) for k, v in AdversarialAutoencoder(config).state_dict().items()} == weight_shapes(config)
+    model, _ = tiny
+    assert list(model.weights) == list(weight_shapes(model.config))
 
 
 def test_validation_windows_never_overlap_training_frames(dance_a):
@@ -151,8 +164,9 @@ class Exploit:
     (lambda f: edit_card(f, lambda c: c["model_config"].update(hidden=-4)), "hidden must be a positive"),
     (lambda f: edit_card(f, lambda c: c["skeleton"].pop("parents")), "'skeleton' lacks 'parents'"),
     (lambda f: edit_card(f, lambda c: c.update(format="something else")), "card field 'format'"),
-    (lambda f: (f / "model.pt").write_bytes((f / "model.pt").read_bytes()[:500]), "sha256 differs"),
-    (lambda f: (f / "model.pt").unlink(), "no weights file"),
+    (lambda f: (f / "model.safetensors").write_bytes((f / "model.safetensors").read_bytes()[:500]), "sha256 differs"),
+    (lambda f: (f / "model.safetensors").unlink(), "no weights file"),
+    (lambda f: edit_card(f, lambda c: c["weights"].update(file="../elsewhere.bin")), "'weights.file' must be"),
 ])
 def test_bad_model_files_are_refused_clearly(model_copy, damage, message):
     damage(model_copy)
@@ -162,13 +176,15 @@ def test_bad_model_files_are_refused_clearly(model_copy, damage, message):
 
 
 def test_foreign_and_malicious_weights_are_refused(model_copy):
-    edit_card(model_copy, lambda c: c.pop("weights"))  # no hash to catch it: the loader itself must
-    (model_copy / "model.pt").write_bytes((model_copy / "model.pt").read_bytes()[:700])
-    with pytest.raises(wb.ModelFileError, match="not a readable weights file"):
+    edit_card(model_copy, lambda c: c["weights"].pop("sha256"))  # no hash to catch it: the loader itself must
+    weights = model_copy / "model.safetensors"
+    weights.write_bytes(weights.read_bytes()[:700])
+    with pytest.raises(wb.ModelFileError, match="not a readable safetensors file"):
         wb.load_model(model_copy)
-    torch.save(AdversarialAutoencoder(ModelConfig(hidden=48, dense=32, disc_hidden=32)).state_dict(), model_copy / "model.pt")
+    save_file(weights_of(AdversarialAutoencoder(ModelConfig(hidden=48, dense=32, disc_hidden=32))), str(weights))
     with pytest.raises(wb.ModelFileError, match=r"has shape \(192, 52\), the card.s model needs \(128, 52\)"):
         wb.load_model(model_copy)
+    edit_card(model_copy, lambda c: c["weights"].update(file="model.pt"))  # the format before safetensors: a pickle
     with open(model_copy / "model.pt", "wb") as f:
         pickle.dump({"x": Exploit()}, f)
     with pytest.raises(wb.ModelFileError, match="not a readable weights file"):
@@ -178,11 +194,37 @@ def test_foreign_and_malicious_weights_are_refused(model_copy):
     assert not os.path.exists("/tmp/workbench-pickle-ran"), "a pickled payload was executed"
 
 
+def old_format(folder, model):
+    """``folder`` as `save_model` wrote it before safetensors: ``model.pt``, a torch state_dict."""
+    torch.save(model.network().state_dict(), folder / "model.pt")
+    (folder / "model.safetensors").unlink()
+    edit_card(folder, lambda c: c.update(weights={"file": "model.pt"}))
+
+
+def test_an_old_model_pt_plays_where_torch_is_and_converts_once(tiny, model_copy, dance_windows):
+    model, _ = tiny
+    old_format(model_copy, model)
+    x = dance_windows[:20].numpy()
+    assert np.array_equal(wb.load_model(model_copy).encode(x), model.encode(x))
+    ran = subprocess.run([sys.executable, "-m", "workbench.cli", "convert-model", str(model_copy)], capture_output=True, text=True)
+    assert ran.returncode == 0, ran.stderr
+    assert not (model_copy / "model.pt").exists() and (model_copy / "model.safetensors").is_file()
+    assert np.array_equal(wb.load_model(model_copy).encode(x), model.encode(x))
+
+
+def test_without_torch_an_old_model_says_how_to_convert_it(tiny, model_copy):
+    old_format(model_copy, tiny[0])
+    code = f"import sys; sys.modules['torch'] = None\nimport workbench as wb\nwb.load_model({str(model_copy)!r})"
+    ran = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    last = ran.stderr.strip().splitlines()[-1]
+    assert "ModelFileError" in last and "needs PyTorch" in last and f"puppeteer convert-model {model_copy}" in last
+
+
 def test_the_shipped_model_meets_its_cards_numbers():
     model = wb.load_model()
     card = model.card
     assert card["command"].startswith("puppeteer train") and card["model_config"]["latent_dim"] == 32
-    assert (wb.core.model_file.DEFAULT_MODEL / "model.pt").stat().st_size <= 20 * 2**20
+    assert (wb.core.model_file.DEFAULT_MODEL / "model.safetensors").stat().st_size <= 20 * 2**20
     parts = []
     for entry in card["data"]:
         motion = wb.load_motion(entry["source"])
@@ -198,7 +240,7 @@ def test_the_shipped_model_meets_its_cards_numbers():
 
 
 def test_joint_swap_gives_one_joint_another_windows_rotations(dance_windows):
-    from workbench.core.training import _swap_joint
+    from workbench.core.fitting import _swap_joint
 
     x = dance_windows[:64]
     out = _swap_joint(x, 1.0, torch.Generator().manual_seed(1))

@@ -68,3 +68,27 @@ def test_make_continuous_removes_sign_flips_only():
 def test_bad_shapes_raise_value_error_with_shape():
     with pytest.raises(ValueError, match=r"\(5, 3\)"):
         Q.quat_mul(np.zeros((5, 3)), np.zeros((5, 4)))
+
+
+def test_numpy_and_torch_compute_the_same_maths():
+    """The functions are written once (the array API): NumPy at play time, torch in training, one answer."""
+    from workbench.core.fk import forward_kinematics
+
+    a, b = random_quats(50), random_quats(50)[::-1].copy()
+    v, t = rng.normal(size=(50, 3)), rng.random(50)
+    cases = [(Q.quat_mul, (a, b)), (Q.quat_rotate, (a, v)), (Q.quat_conj, (a,)), (Q.quat_angle, (a, b)),
+             (Q.quat_slerp_shortest, (a, b, t)), (Q.quat_make_continuous, (a * np.sign(rng.normal(size=(50, 1))),)),
+             (lambda q: Q.quat_mirror(q, 0), (a,)), (Q.quat_from_axis_angle, (v / np.linalg.norm(v, axis=1, keepdims=True), t)),
+             (lambda e: Q.quat_from_euler(e, "ZXY"), (v * 50,))]
+    for fn, args in cases:
+        ours = fn(*args)
+        theirs = fn(*(torch.from_numpy(x) for x in args))
+        assert isinstance(ours, np.ndarray) and isinstance(theirs, torch.Tensor)
+        assert np.allclose(ours, theirs.numpy(), atol=1e-12), fn
+    rot = random_quats(24).reshape(2, 12, 4)
+    offsets, parents = rng.normal(size=(14, 3)), [-1, 0, 1, 2, 0, 4, 5, 0, 7, 8, 9, 3, 6, 10]
+    angles = torch.from_numpy(rot).requires_grad_()
+    positions = forward_kinematics(angles, offsets, parents)
+    assert np.allclose(positions.detach().numpy(), forward_kinematics(rot, offsets, parents), atol=1e-12)
+    positions.sum().backward()
+    assert angles.grad is not None and torch.isfinite(angles.grad).all() and angles.grad.abs().sum() > 0

@@ -1,50 +1,145 @@
-"""A wheel that works: built from this checkout, installed in a fresh virtual environment, it runs
-`puppeteer info` and finds the shipped model without the repository around it."""
+"""A wheel that works without PyTorch: built from this checkout and installed in a fresh virtual
+environment in which torch cannot be found, it finds the shipped model without the repository around
+it, plays (the engine, both controls, the instrument, `puppeteer perform`), serves the workbench page
+that a browser draws, and says in one line what training needs. The wheel asks for torch only in its
+``[train]`` extra."""
 
+import json
+import os
+import shutil
 import subprocess
 import sys
 import sysconfig
+import zipfile
 from pathlib import Path
 
 import pytest
 
+from browser import CHROMIUM, app_server, chromium_page
+
 ROOT = Path(__file__).parents[1]
+#: what a fresh install of the wheel must do without: PyTorch (training's extra) and what only it brings
+LEFT_OUT = ("torch", "functorch", "torchgen", "nvidia", "triton")
 
 
 @pytest.fixture(scope="module")
 def fresh(tmp_path_factory):
-    """A new virtual environment with the wheel installed; its other packages are this one's (a .pth
-    line, which does not run this environment's editable-install hook), so nothing is downloaded."""
+    """The new environment: the wheel installed, its other packages this environment's, borrowed through
+    a folder of links to every one but `LEFT_OUT` (a .pth line) so that nothing is downloaded and no torch
+    can be found; Jupyter's data (Voila's templates, the kernel) linked as pip would have installed it."""
     tmp = tmp_path_factory.mktemp("wheel")
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp / "dist"), str(ROOT)], check=True)
     (wheel,) = (tmp / "dist").glob("puppeteering_workbench-*.whl")
+    ours, borrowed = Path(sysconfig.get_paths()["purelib"]), tmp / "borrowed"
+    borrowed.mkdir()
+    for entry in ours.iterdir():
+        name = entry.name.lower()
+        if not (name.endswith(".pth") or name.startswith(("_editable", "__editable", "puppeteering_workbench", *LEFT_OUT))):
+            (borrowed / entry.name).symlink_to(entry)
     venv = tmp / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     python = venv / "bin" / "python"
     site = subprocess.run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], check=True,
                           capture_output=True, text=True).stdout.strip()
-    (Path(site) / "borrowed.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    (Path(site) / "borrowed.pth").write_text(f"{borrowed}\n")
+    (venv / "share").mkdir(exist_ok=True)
+    (venv / "share" / "jupyter").symlink_to(Path(sys.prefix) / "share" / "jupyter")
     subprocess.run([python, "-m", "pip", "install", "--no-deps", "-q", str(wheel)], check=True)
-    return venv, tmp
+    return venv, tmp, wheel
+
+
+def environment(venv, tmp):
+    return {"PATH": f"{venv / 'bin'}:/usr/bin:/bin", "HOME": str(tmp), "PUPPETEER_CACHE": str(tmp / "cache")}
 
 
 def run(venv, tmp, *command):
-    return subprocess.run(command, cwd=tmp, capture_output=True, text=True, timeout=300,
-                          env={"PATH": f"{venv / 'bin'}:/usr/bin:/bin", "HOME": str(tmp), "PUPPETEER_CACHE": str(tmp / "cache")})
+    return subprocess.run(command, cwd=tmp, capture_output=True, text=True, timeout=300, env=environment(venv, tmp))
+
+
+def test_the_wheel_asks_for_torch_only_to_train(fresh):
+    *_, wheel = fresh
+    with zipfile.ZipFile(wheel) as z:
+        metadata = z.read(next(n for n in z.namelist() if n.endswith(".dist-info/METADATA"))).decode()
+    requires = [line.split(":", 1)[1].strip() for line in metadata.splitlines() if line.startswith("Requires-Dist:")]
+
+    def extra(line):
+        return line.split("extra ==")[1].strip(" '\"") if "extra ==" in line else None
+
+    torch = {extra(line) for line in requires if line.startswith("torch")}
+    assert torch == {"train", "test"}, torch  # [test] asks for [train]: the tests train
+    playing = [line for line in requires if extra(line) in (None, "app")]
+    assert not any(line.startswith(LEFT_OUT) for line in playing), playing
 
 
 def test_the_wheel_runs_puppeteer_info(fresh):
-    venv, tmp = fresh
+    venv, tmp, _ = fresh
     done = run(venv, tmp, str(venv / "bin" / "puppeteer"), "info", "deepmimic:dance_a")
     assert done.returncode == 0, done.stderr
     assert "dance_a" in done.stdout
 
 
 def test_the_wheel_carries_the_default_model(fresh):
-    venv, tmp = fresh
+    venv, tmp, _ = fresh
     done = run(venv, tmp, str(venv / "bin" / "python"), "-c",
                "import workbench as wb, workbench.core.model_file as f; m = wb.load_model(); print(f.DEFAULT_MODEL); print(wb.__file__)")
     assert done.returncode == 0, done.stderr
     model_dir, package = done.stdout.split()
     assert str(venv) in package and str(ROOT) not in package  # the installed wheel, not this checkout
     assert model_dir.startswith(str(venv)) and model_dir.endswith("workbench/models/default")
+
+
+PLAY = """
+import importlib.util, sys
+import numpy as np
+import workbench as wb
+assert importlib.util.find_spec("torch") is None, "torch is installed here"
+motion = wb.load_motion("deepmimic:dance_b")
+engine = wb.Engine(wb.load_model(), motion)
+engine.set_orientation("right_shoulder", euler=(0, 0, 60), enc=10, int=10)
+engine.set_reach("left_hand", (30.0, 40.0, 20.0), png=20, sca=1.0)
+frames = engine.render(100)
+sound, _ = wb.play(frames.positions, motion.skeleton)
+print(len(frames), float(np.abs(sound).max()), sorted(m for m in sys.modules if m.split(".")[0] == "torch"))
+"""
+
+
+def test_playing_needs_no_torch(fresh):
+    venv, tmp, _ = fresh
+    done = run(venv, tmp, str(venv / "bin" / "python"), "-c", PLAY)
+    assert done.returncode == 0, done.stderr
+    frames, peak, loaded = done.stdout.split(maxsplit=2)
+    assert int(frames) == 100 and 0 < float(peak) <= 1 and loaded.strip() == "[]"
+
+
+def test_perform_writes_its_files_without_torch(fresh):
+    venv, tmp, _ = fresh
+    out = tmp / "performance"
+    done = run(venv, tmp, str(venv / "bin" / "puppeteer"), "perform", "--seconds", "3", "--reach", "right_hand",
+               "--target", "20", "50", "30", "--instrument", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    assert {"motion.bvh", "metrics.json", "audio.wav"} <= {p.name for p in out.iterdir()}
+    assert json.loads((out / "metrics.json").read_text())["frames"] >= 150
+
+
+def test_training_says_in_one_line_what_to_install(fresh):
+    venv, tmp, _ = fresh
+    done = run(venv, tmp, str(venv / "bin" / "puppeteer"), "train", "deepmimic:dance_a", "--out", str(tmp / "model"))
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr.count("\n") == 1, done.stderr
+    assert "needs PyTorch" in done.stderr and "pip install 'puppeteering-workbench[train]'" in done.stderr
+    for call in ("wb.train(['deepmimic:dance_a'], 'x')", "TrainingProcess('x.bvh', 'x')"):
+        done = run(venv, tmp, str(venv / "bin" / "python"), "-c",
+                   f"import workbench as wb\nfrom workbench.core.training_process import TrainingProcess\n{call}")
+        assert "NotInstalledError" in done.stderr and "[train]" in done.stderr.strip().splitlines()[-1], done.stderr
+
+
+@pytest.mark.skipif(not shutil.which(CHROMIUM) and not os.environ.get("WORKBENCH_REQUIRE_BROWSER"), reason=f"{CHROMIUM} is missing")
+def test_the_workbench_page_draws_without_torch(fresh):
+    venv, tmp, _ = fresh
+    home = tmp / "browser"
+    home.mkdir()
+    with app_server(home, python=venv / "bin" / "python", env=environment(venv, tmp)) as url, chromium_page(home) as page:
+        page.goto(url, wait_until="commit")
+        page.wait_for_selector(".workbench-view canvas", timeout=120_000)
+        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 50", timeout=60_000)
+        assert page.problems == []

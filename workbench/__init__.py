@@ -9,7 +9,6 @@ from .core import (
     ROLES,
     Roles,
     find_roles,
-    AdversarialAutoencoder,
     BankConfig,
     Event,
     Exciter,
@@ -24,6 +23,7 @@ from .core import (
     ControlError,
     ExportError,
     TrainingError,
+    NotInstalledError,
     Engine,
     Frames,
     LatentIndex,
@@ -62,4 +62,7 @@ def __getattr__(name):
     if name == "Workbench":
         from .widgets import Workbench
         return Workbench
+    if name == "AdversarialAutoencoder":  # the torch network, for training: PyTorch only when asked for
+        from .core import AdversarialAutoencoder
+        return AdversarialAutoencoder
     raise AttributeError(f"module 'workbench' has no attribute {name!r}")

@@ -18,13 +18,12 @@ import webbrowser
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from .core import deepmimic
 from .core.errors import OptionError, WorkbenchError
 from .core.instrument import play, save_wav
 from .core.model import ModelConfig
-from .core.model_file import check_motion_fits, load_model
+from .core.model_file import check_motion_fits, convert_model, load_model
 from .core.motion import load_motion, save_bvh, windows
 from .core.perform import Orient, ReachTarget, perform, stream_motion
 from .core.roles import body_height
@@ -216,8 +215,12 @@ def _eval(args) -> int:
     return 0
 
 
+def _convert_model(args) -> int:
+    print(f"wrote {convert_model(args.model) / 'model.safetensors'}")
+    return 0
+
+
 def _perform(args) -> int:
-    torch.set_num_threads(1)  # the step times reported are for one thread
     orient = reach = None
     if args.session:
         session = load_session(args.session)
@@ -292,7 +295,6 @@ def _serve(args) -> int:
     from .core.instrument import Instrument
     from .devices.osc import OscBridge
 
-    torch.set_num_threads(1)
     motion = load_motion(args.motion)
     engine = Engine(load_model(args.model), motion)
     instrument = Instrument(motion.skeleton)
@@ -435,6 +437,11 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("motion", help="a motion file or bundled name")
     ev.add_argument("--frames", help="A:B, a frame range at 50 fps (default: all)")
     ev.set_defaults(run=_eval)
+
+    cv = sub.add_parser("convert-model", help="rewrite a model directory of before safetensors (model.pt) as model.safetensors "
+                        "(needs PyTorch once; the card is updated, model.pt removed)")
+    cv.add_argument("model", help="a model directory")
+    cv.set_defaults(run=_convert_model)
 
     pf = sub.add_parser("perform", help="render a performance offline: motion.bvh and metrics.json")
     pf.add_argument("--model", default=None, help="a model directory (default: the shipped model)")

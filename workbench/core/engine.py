@@ -23,7 +23,6 @@ from .errors import ClockError, ControlError, SkeletonError
 from .fk import forward_kinematics
 from .index import LatentIndex, window_positions
 from .live_clock import LiveClock
-from .model import WindowCodec
 from .model_file import Model, check_motion_fits
 from .motion import Motion
 from .problems import Problems
@@ -93,7 +92,7 @@ class Engine:
         self._emitted = 0
         self._walk = np.zeros(model.config.latent_dim)
         self._rng = np.random.default_rng(seed)
-        self._codec = WindowCodec(model.net)
+        self._codec = model.codec
         self.step_times_ms: deque[float] = deque(maxlen=10_000)
         self.steps = 0
         self.max_step_ms = 0.0

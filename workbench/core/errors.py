@@ -2,7 +2,10 @@
 
 Every class is here, one for each kind of failure, so that a caller can catch exactly what it can mend
 (a `SensorError` says the port or the chip, a `ControlError` the value) and a newcomer finds them all in
-one place; the modules that raise them re-export their own."""
+one place; the modules that raise them re-export their own. `require_torch` is the one check for the
+optional training install, so that every part that trains says the same one line without it."""
+
+import importlib.util
 
 
 class WorkbenchError(Exception):
@@ -84,3 +87,27 @@ class BusError(SensorError):
     def __init__(self, status: int, message: str):
         self.status = status
         super().__init__(message)
+
+
+class NotInstalledError(WorkbenchError, ImportError):
+    """A part of the workbench whose optional install is missing (training needs PyTorch); says the command."""
+
+    def __init__(self, what: str, module: str, extra: str):
+        self.module, self.extra = module, extra
+        super().__init__(f"{what} needs {module}, which is not installed here: pip install 'puppeteering-workbench[{extra}]' "
+                         f"(in a clone of the repository: pip install -e '.[{extra}]')")
+
+
+def require_torch(what: str, load: bool = True):
+    """PyTorch, imported, or a `NotInstalledError` that says ``what`` needs it and how to install it.
+
+    With ``load=False`` it is only looked for (a process that trains elsewhere need not load it)."""
+    if not load:
+        if importlib.util.find_spec("torch") is None:
+            raise NotInstalledError(what, "PyTorch", "train")
+        return None
+    try:
+        import torch
+    except ImportError:
+        raise NotInstalledError(what, "PyTorch", "train") from None
+    return torch

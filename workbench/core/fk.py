@@ -1,21 +1,22 @@
 """Forward kinematics: local joint rotations → point positions relative to the root, in world axes.
 
-Pure functions over torch tensors (NumPy accepted), so that the model's position loss and the motion
-data use the same code. The root joint's rotation applies; its translation does not (docs/design.md).
+Pure functions written once for NumPy and torch (the array API, as in `quat`), so that the model's
+position loss and the motion data use the same code. The root joint's rotation applies; its
+translation does not (docs/design.md).
 """
 
 from __future__ import annotations
 
 import functools
 
-import torch
+import numpy as np
+from array_api_compat import device
 
-from .quat import _numpy_or_torch, quat_mul, quat_rotate
+from .quat import namespace, quat_mul, quat_rotate
 
 __all__ = ["forward_kinematics", "forward_kinematics_with_rotations"]
 
 
-@_numpy_or_torch
 def forward_kinematics_with_rotations(rotations, offsets, parents):
     """Positions ``(..., P, 3)`` and global joint rotations ``(..., J, 4)``.
 
@@ -34,46 +35,47 @@ def forward_kinematics_with_rotations(rotations, offsets, parents):
             [  0.,  10.,   0.],
             [-10.,  10.,   0.]]])
     """
+    xp = namespace(rotations)
     n_joints = rotations.shape[-2]
-    offsets = torch.as_tensor(offsets, dtype=rotations.dtype)
-    if offsets.dim() != 2 or offsets.shape[-1] != 3 or offsets.shape[0] < n_joints or len(parents) != offsets.shape[0]:
+    offsets = xp.asarray(np.asarray(offsets), dtype=rotations.dtype, device=device(rotations))
+    if offsets.ndim != 2 or offsets.shape[-1] != 3 or offsets.shape[0] < n_joints or len(parents) != offsets.shape[0]:
         raise ValueError(
             f"offsets must be (P, 3) with P >= {n_joints} joints and one parent each, "
             f"got offsets {tuple(offsets.shape)} and {len(parents)} parents"
         )
-    plan = _plan(tuple(int(p) for p in parents), n_joints, str(rotations.device))
+    plan = _plan(tuple(int(p) for p in parents), n_joints)
+    index = functools.partial(xp.asarray, device=device(rotations))
     # the global rotations depth by depth, each level from the one above it (a few batched steps instead
     # of one per joint); then every point's step from its parent at once, summed along the chains by one
     # matrix product: far fewer operations for the training loss's backward pass than a walk point by point
     level = rotations[..., :1, :]
     levels = [level]
     for joints, parents_in_level_above in plan.levels:
-        level = quat_mul(level.index_select(-2, parents_in_level_above), rotations.index_select(-2, joints))
+        level = quat_mul(xp.take(level, index(parents_in_level_above), axis=-2), xp.take(rotations, index(joints), axis=-2))
         levels.append(level)
-    glob = torch.cat(levels, dim=-2).index_select(-2, plan.joint_order)
-    steps = quat_rotate(glob.index_select(-2, plan.point_parents), offsets[1:])
-    pos = torch.einsum("pq,...qc->...pc", plan.chains.to(rotations.dtype), steps)
+    glob = xp.take(xp.concat(levels, axis=-2), index(plan.joint_order), axis=-2)
+    steps = quat_rotate(xp.take(glob, index(plan.point_parents), axis=-2), offsets[1:])
+    pos = xp.matmul(xp.asarray(plan.chains, dtype=rotations.dtype, device=device(rotations)), steps)
     return pos, glob
 
 
 class _Plan:
-    """The tree as index tensors: the joints of each depth with their parents' places in the level above,
+    """The tree as index arrays: the joints of each depth with their parents' places in the level above,
     the joints' order in the levels, each point's parent, and ``chains (P, P - 1)``: 1 where point q
     (1..P-1) is point p or one of its ancestors."""
 
-    def __init__(self, parents: tuple, n_joints: int, device: str):
+    def __init__(self, parents: tuple, n_joints: int):
         depth = [0] * len(parents)
         for i in range(1, len(parents)):
             depth[i] = depth[parents[i]] + 1
         self.levels, above, order = [], [0], [0]
         for d in range(1, max(depth[:n_joints]) + 1):
             joints = [i for i in range(n_joints) if depth[i] == d]
-            self.levels.append(tuple(torch.tensor(i, dtype=torch.long, device=device)
-                                     for i in (joints, [above.index(parents[i]) for i in joints])))
+            self.levels.append((np.array(joints, dtype=np.int64), np.array([above.index(parents[i]) for i in joints], dtype=np.int64)))
             above, order = joints, order + joints
-        self.joint_order = torch.tensor(sorted(range(n_joints), key=order.__getitem__), dtype=torch.long, device=device)
-        self.point_parents = torch.tensor(parents[1:], dtype=torch.long, device=device)
-        chains = torch.zeros(len(parents), len(parents) - 1, device=device)
+        self.joint_order = np.array(sorted(range(n_joints), key=order.__getitem__), dtype=np.int64)
+        self.point_parents = np.array(parents[1:], dtype=np.int64)
+        chains = np.zeros((len(parents), len(parents) - 1))
         for p in range(1, len(parents)):
             q = p
             while q > 0:
@@ -82,8 +84,8 @@ class _Plan:
 
 
 @functools.lru_cache(maxsize=64)
-def _plan(parents: tuple, n_joints: int, device: str) -> _Plan:
-    return _Plan(parents, n_joints, device)
+def _plan(parents: tuple, n_joints: int) -> _Plan:
+    return _Plan(parents, n_joints)
 
 
 def forward_kinematics(rotations, offsets, parents):

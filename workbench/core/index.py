@@ -31,9 +31,9 @@ def cache_dir() -> Path:
 def model_fingerprint(model: Model) -> str:
     """Changes whenever any weight changes."""
     h = hashlib.sha256()
-    for name, tensor in model.net.state_dict().items():
+    for name, array in model.weights.items():
         h.update(name.encode())
-        h.update(tensor.detach().cpu().contiguous().numpy().tobytes())
+        h.update(np.ascontiguousarray(array).tobytes())
     return h.hexdigest()
 
 

@@ -40,7 +40,7 @@ class LiveClock:
         return self._threads[0] if self._threads else None
 
     def start(self) -> None:
-        """Start both threads; returns at once. Everything loaded so far (the model, torch, the notebook's
+        """Start both threads; returns at once. Everything loaded so far (the model, the libraries, the notebook's
         objects) is moved out of the garbage collector's sight (`gc.freeze`): a full collection over it
         takes about 0.2 s, long enough to make frames late and sound stutter, and none of it is garbage."""
         if self.running:

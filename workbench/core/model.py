@@ -1,10 +1,6 @@
-"""The adversarial autoencoder of pose sequences (docs/design.md §1), its configuration, its losses, and
-`WindowCodec`, its trained encode and decode for one window at a time without torch (the engine's path).
-
-Encoder: LSTM layers over the sequence → dense → latent (linear: the latent may be negative). Decoder:
-dense → repeated over the sequence → LSTM layers → per-frame pose. Discriminator: an MLP on latent
-vectors that tells samples of the prior N(0, I) from encodings; its verdict, with gradients, is the
-encoder's adversarial loss, so the prior really shapes the latent space. No I/O here.
+"""The autoencoder's configuration, the names and shapes of its weights, and `WindowCodec`: its trained
+encode and decode in NumPy and numba, which is how a model plays (no torch; `network` is the torch
+network that training fits, docs/design.md §1).
 """
 
 from __future__ import annotations
@@ -13,11 +9,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-import torch
-import torch.nn.functional as F
-from torch import nn
-
-from .fk import forward_kinematics
 
 
 @dataclass
@@ -55,120 +46,109 @@ class ModelConfig:
                 raise ValueError(f"ModelConfig.joint_weights needs {self.n_joints} values, got {len(self.joint_weights)}")
 
 
-def canonical_signs(x: torch.Tensor) -> torch.Tensor:
-    """Choose the sign of each joint's quaternions per window: w ≥ 0 on the first frame, continuous after.
+def weight_shapes(config: ModelConfig) -> dict[str, tuple[int, ...]]:
+    """The network's weights by name (torch's ``state_dict`` names, the order it keeps them in) with their shapes."""
+    c, pose = config, config.n_joints * 4
 
-    q and −q are one rotation; fixing the sign this way gives the encoder one input per pose sequence.
-    ``x (B, L, J, 4)``.
-    """
-    dots = (x[:, 1:] * x[:, :-1]).sum(-1, keepdim=True)
-    steps = torch.where(dots < 0, -1.0, 1.0).to(x.dtype)
-    first = torch.where(x[:, :1, :, :1] < 0, -1.0, 1.0).to(x.dtype)
-    return x * torch.cumprod(torch.cat((first, steps), dim=1), dim=1)
+    def lstm(name, inputs):
+        shapes = {}
+        for k in range(c.lstm_layers):
+            shapes.update({f"{name}.weight_ih_l{k}": (4 * c.hidden, inputs if k == 0 else c.hidden),
+                           f"{name}.weight_hh_l{k}": (4 * c.hidden, c.hidden),
+                           f"{name}.bias_ih_l{k}": (4 * c.hidden,), f"{name}.bias_hh_l{k}": (4 * c.hidden,)})
+        return shapes
 
+    def linear(name, inputs, outputs):
+        return {f"{name}.weight": (outputs, inputs), f"{name}.bias": (outputs,)}
 
-class AdversarialAutoencoder(nn.Module):
-    """Pose sequences ``(B, L, J, 4)`` ↔ latent vectors ``(B, D)``, and the prior's discriminator."""
-
-    def __init__(self, config: ModelConfig):
-        super().__init__()
-        c = self.config = config
-        pose = c.n_joints * 4
-        self.encoder_lstm = nn.LSTM(pose, c.hidden, c.lstm_layers, batch_first=True)
-        self.encoder_dense = nn.Sequential(nn.Linear(c.hidden, c.dense), nn.ReLU(), nn.Linear(c.dense, c.latent_dim))
-        self.decoder_dense = nn.Sequential(nn.Linear(c.latent_dim, c.dense), nn.ReLU())
-        self.decoder_lstm = nn.LSTM(c.dense, c.hidden, c.lstm_layers, batch_first=True)
-        self.decoder_out = nn.Linear(c.hidden, pose)
-        self.discriminator = nn.Sequential(
-            nn.Linear(c.latent_dim, c.disc_hidden), nn.ELU(),
-            nn.Linear(c.disc_hidden, c.disc_hidden), nn.ELU(),
-            nn.Linear(c.disc_hidden, 1),
-        )  # fmt: skip
-
-    def _check(self, x):
-        c = self.config
-        if x.dim() != 4 or tuple(x.shape[1:]) != (c.seq_len, c.n_joints, 4):
-            raise ValueError(f"pose sequences must be (B, {c.seq_len}, {c.n_joints}, 4), got {tuple(x.shape)}")
-
-    def encode(self, x: torch.Tensor) -> torch.Tensor:
-        """Latent vectors ``(B, D)`` of pose sequences ``(B, L, J, 4)``."""
-        self._check(x)
-        x = canonical_signs(x)
-        _, (h, _) = self.encoder_lstm(x.flatten(2))
-        return self.encoder_dense(h[-1])
-
-    def decode_raw(self, z: torch.Tensor) -> torch.Tensor:
-        """Unnormalised quaternions ``(B, L, J, 4)`` from latents ``(B, D)`` (the losses need the norm)."""
-        c = self.config
-        d = self.decoder_dense(z)[:, None].expand(-1, c.seq_len, -1)
-        y, _ = self.decoder_lstm(d)
-        return self.decoder_out(y).unflatten(-1, (c.n_joints, 4))
-
-    def decode(self, z: torch.Tensor) -> torch.Tensor:
-        """Unit quaternions ``(B, L, J, 4)`` from latents ``(B, D)``."""
-        return F.normalize(self.decode_raw(z), dim=-1)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """Autoencode pose sequences: ``decode(encode(x))``."""
-        return self.decode(self.encode(x))
+    return {**lstm("encoder_lstm", pose), **linear("encoder_dense.0", c.hidden, c.dense),
+            **linear("encoder_dense.2", c.dense, c.latent_dim), **linear("decoder_dense.0", c.latent_dim, c.dense),
+            **lstm("decoder_lstm", c.dense), **linear("decoder_out", c.hidden, pose),
+            **linear("discriminator.0", c.latent_dim, c.disc_hidden), **linear("discriminator.2", c.disc_hidden, c.disc_hidden),
+            **linear("discriminator.4", c.disc_hidden, 1)}
 
 
 @numba.njit(cache=True, nogil=True)
 def _lstm_layer(x, w_in, w_h, bias):
-    """Outputs ``(L, H)`` of one LSTM layer over ``x (L, I)`` from zero state, weights transposed
+    """Outputs ``(N, L, H)`` of one LSTM layer over ``x (N, L, I)`` from zero state, weights transposed
     (``w_in (I, 4H)``, ``w_h (H, 4H)``, PyTorch's gate order: input, forget, cell, output)."""
-    n = w_h.shape[0]
-    gates_in = np.dot(x, w_in)
-    out = np.empty((x.shape[0], n), np.float32)
-    h = np.zeros(n, np.float32)
-    cell = np.zeros(n, np.float32)
-    for t in range(x.shape[0]):
-        gates = gates_in[t] + bias + np.dot(h, w_h)
-        for k in range(n):
-            i = 1 / (1 + np.exp(-gates[k]))
-            f = 1 / (1 + np.exp(-gates[n + k]))
-            o = 1 / (1 + np.exp(-gates[3 * n + k]))
-            cell[k] = f * cell[k] + i * np.tanh(gates[2 * n + k])
-            h[k] = o * np.tanh(cell[k])
-        out[t] = h
+    batch, steps, n = x.shape[0], x.shape[1], w_h.shape[0]
+    gates_in = np.dot(x.reshape(batch * steps, x.shape[2]), w_in).reshape(batch, steps, 4 * n)
+    out = np.empty((batch, steps, n), np.float32)
+    h = np.zeros((batch, n), np.float32)
+    cell = np.zeros((batch, n), np.float32)
+    for t in range(steps):
+        gates = np.dot(h, w_h)
+        for b in range(batch):
+            g, g_in = gates[b], gates_in[b, t]
+            for k in range(n):
+                i = 1 / (1 + np.exp(-(g_in[k] + bias[k] + g[k])))
+                f = 1 / (1 + np.exp(-(g_in[n + k] + bias[n + k] + g[n + k])))
+                o = 1 / (1 + np.exp(-(g_in[3 * n + k] + bias[3 * n + k] + g[3 * n + k])))
+                cell[b, k] = f * cell[b, k] + i * np.tanh(g_in[2 * n + k] + bias[2 * n + k] + g[2 * n + k])
+                h[b, k] = o * np.tanh(cell[b, k])
+        out[:, t] = h
     return out
 
 
 class WindowCodec:
-    """The autoencoder's encode and decode for one window at a time, in NumPy and numba: the engine's path.
+    """The autoencoder's encode and decode in NumPy and numba, from its weights: how every model plays.
 
-    The same arithmetic as `AdversarialAutoencoder.encode` / ``decode`` (float32, agreeing to about 1e-6).
+    The same arithmetic as the torch network's ``encode`` / ``decode`` (float32, agreeing to about 1e-6).
     A batch of one through torch spends most of its time calling operators: at orientation control's ten
     passes per step this takes under half the time (benchmarks/engine_speed.py). The LSTMs run compiled
     without the GIL, so the engine's clock and the devices' threads are not kept waiting while the stepper
-    computes (plain NumPy on arrays this small holds the GIL throughout). The weights are copied when the
-    codec is made.
+    computes (plain NumPy on arrays this small holds the GIL throughout). ``weights`` are arrays by the
+    names of `weight_shapes`; they are copied when the codec is made.
     """
 
-    def __init__(self, net: AdversarialAutoencoder):
-        self.config = net.config
+    def __init__(self, config: ModelConfig, weights):
+        self.config = config
 
-        def array(t):
-            return np.ascontiguousarray(t.detach().cpu().numpy().T, dtype=np.float32)
+        def array(name):
+            return np.ascontiguousarray(np.asarray(weights[name]).T, dtype=np.float32)
 
-        def linear(layer):
-            return array(layer.weight), array(layer.bias)
+        def linear(name):
+            return array(f"{name}.weight"), array(f"{name}.bias")
 
-        def lstm(module):
-            return [(array(getattr(module, f"weight_ih_l{k}")), array(getattr(module, f"weight_hh_l{k}")),
-                     array(getattr(module, f"bias_ih_l{k}") + getattr(module, f"bias_hh_l{k}")))
-                    for k in range(module.num_layers)]
+        def lstm(name):
+            return [(array(f"{name}.weight_ih_l{k}"), array(f"{name}.weight_hh_l{k}"),
+                     array(f"{name}.bias_ih_l{k}") + array(f"{name}.bias_hh_l{k}")) for k in range(config.lstm_layers)]
 
-        self._encoder_lstm, self._decoder_lstm = lstm(net.encoder_lstm), lstm(net.decoder_lstm)
-        self._encoder_dense = linear(net.encoder_dense[0]), linear(net.encoder_dense[2])
-        self._decoder_dense, self._decoder_out = linear(net.decoder_dense[0]), linear(net.decoder_out)
+        self._encoder_lstm, self._decoder_lstm = lstm("encoder_lstm"), lstm("decoder_lstm")
+        self._encoder_dense = linear("encoder_dense.0"), linear("encoder_dense.2")
+        self._decoder_dense, self._decoder_out = linear("decoder_dense.0"), linear("decoder_out")
 
     @staticmethod
     def _lstm(layers, x: np.ndarray) -> np.ndarray:
-        """Outputs ``(L, H)`` of the stacked LSTM over ``x (L, I)``."""
+        """Outputs ``(N, L, H)`` of the stacked LSTM over ``x (N, L, I)``."""
         for w_in, w_h, bias in layers:
             x = _lstm_layer(np.ascontiguousarray(x, dtype=np.float32), w_in, w_h, bias)
         return x
+
+    def encode_batch(self, windows: np.ndarray) -> np.ndarray:
+        """Latent vectors ``(N, D)`` of pose sequences ``(N, L, J, 4)`` (float32)."""
+        c = self.config
+        x = np.asarray(windows, dtype=np.float32)
+        if x.ndim != 4 or x.shape[1:] != (c.seq_len, c.n_joints, 4):
+            raise ValueError(f"pose sequences must be (N, {c.seq_len}, {c.n_joints}, 4), got {x.shape}")
+        dots = np.concatenate((x[:, :1, :, :1], (x[:, 1:] * x[:, :-1]).sum(-1, keepdims=True)), axis=1)
+        x = x * np.where(dots < 0, np.float32(-1), np.float32(1)).cumprod(1)  # network.canonical_signs
+        h = self._lstm(self._encoder_lstm, x.reshape(len(x), c.seq_len, -1))[:, -1]
+        (w1, b1), (w2, b2) = self._encoder_dense
+        return np.maximum(h @ w1 + b1, 0) @ w2 + b2
+
+    def decode_batch(self, z: np.ndarray) -> np.ndarray:
+        """Unit quaternions ``(N, L, J, 4)`` from latent vectors ``(N, D)`` (float32)."""
+        c = self.config
+        z = np.asarray(z, dtype=np.float32)
+        if z.ndim != 2 or z.shape[1] != c.latent_dim:
+            raise ValueError(f"latent vectors must be (N, {c.latent_dim}), got {z.shape}")
+        (w1, b1), (w2, b2) = self._decoder_dense, self._decoder_out
+        d = np.maximum(z @ w1 + b1, 0)
+        y = self._lstm(self._decoder_lstm, np.repeat(d[:, None], c.seq_len, axis=1))
+        q = (y @ w2 + b2).reshape(len(z), c.seq_len, c.n_joints, 4)
+        return q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), 1e-12)
 
     def encode(self, window: np.ndarray) -> np.ndarray:
         """The latent vector ``(D,)`` of one pose sequence ``(L, J, 4)``."""
@@ -176,53 +156,11 @@ class WindowCodec:
         x = np.asarray(window, dtype=np.float32)
         if x.shape != (c.seq_len, c.n_joints, 4):
             raise ValueError(f"a pose sequence must be ({c.seq_len}, {c.n_joints}, 4), got {x.shape}")
-        dots = np.concatenate((x[:1, :, :1], (x[1:] * x[:-1]).sum(-1, keepdims=True)))
-        x = x * np.where(dots < 0, np.float32(-1), np.float32(1)).cumprod(0)  # canonical_signs
-        h = self._lstm(self._encoder_lstm, x.reshape(c.seq_len, -1))[-1]
-        (w1, b1), (w2, b2) = self._encoder_dense
-        return np.maximum(h @ w1 + b1, 0) @ w2 + b2
+        return self.encode_batch(x[None])[0]
 
     def decode(self, z: np.ndarray) -> np.ndarray:
         """Unit quaternions ``(L, J, 4)`` from one latent vector ``(D,)``."""
-        c = self.config
         z = np.asarray(z, dtype=np.float32)
-        if z.shape != (c.latent_dim,):
-            raise ValueError(f"a latent vector must be ({c.latent_dim},), got {z.shape}")
-        (w1, b1), (w2, b2) = self._decoder_dense, self._decoder_out
-        d = np.maximum(z @ w1 + b1, 0)
-        q = (self._lstm(self._decoder_lstm, np.broadcast_to(d, (c.seq_len, len(d)))) @ w2 + b2).reshape(c.seq_len, c.n_joints, 4)
-        return q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), 1e-12)
-
-
-def autoencoder_losses(model: AdversarialAutoencoder, x, offsets, parents) -> tuple[torch.Tensor, dict, torch.Tensor]:
-    """The encoder/decoder's weighted loss, its parts, and the latents (for the discriminator step).
-
-    ``x (B, L, J, 4)`` unit quaternions; ``offsets (P, 3)``, ``parents`` the skeleton for the FK loss.
-    The rotation loss is 1 − ⟨q̂, q⟩², zero for q̂ = ±q; the position loss compares FK of the normalised
-    output with FK of the input; the norm loss keeps raw outputs near unit length; the prior loss is the
-    discriminator's verdict on the encodings, computed with gradients to the encoder.
-    """
-    c = model.config
-    z = model.encode(x)
-    raw = model.decode_raw(z)
-    q = F.normalize(raw, dim=-1)
-    weights = x.new_tensor(c.joint_weights) if c.joint_weights else x.new_ones(c.n_joints)
-    rotation = ((1 - (q * x).sum(-1) ** 2) * weights).mean() / weights.mean()
-    pos_true = forward_kinematics(x, offsets, parents)
-    pos_pred = forward_kinematics(q, offsets, parents)
-    position = (((pos_pred - pos_true) / c.position_scale_cm) ** 2).sum(-1).mean()
-    norm = ((raw.norm(dim=-1) - 1) ** 2).mean()
-    verdict = model.discriminator(z)
-    prior = F.binary_cross_entropy_with_logits(verdict, torch.ones_like(verdict))
-    total = c.w_rotation * rotation + c.w_position * position + c.w_norm * norm + c.w_prior * prior
-    parts = {"rotation": rotation.detach(), "position": position.detach(), "norm": norm.detach(), "prior": prior.detach()}
-    return total, parts, z
-
-
-def discriminator_loss(model: AdversarialAutoencoder, z: torch.Tensor, generator: torch.Generator | None = None):
-    """Binary cross-entropy of the discriminator: prior samples are real (1), encodings fake (0)."""
-    real = torch.randn(z.shape, generator=generator, dtype=z.dtype).to(z.device)
-    logits_real = model.discriminator(real)
-    logits_fake = model.discriminator(z.detach())
-    return (F.binary_cross_entropy_with_logits(logits_real, torch.ones_like(logits_real))
-            + F.binary_cross_entropy_with_logits(logits_fake, torch.zeros_like(logits_fake)))
+        if z.shape != (self.config.latent_dim,):
+            raise ValueError(f"a latent vector must be ({self.config.latent_dim},), got {z.shape}")
+        return self.decode_batch(z[None])[0]

@@ -1,8 +1,10 @@
-"""Trained models on disk: a directory with the weights (a ``state_dict``) and a JSON model card.
+"""Trained models on disk: a directory with the weights (``model.safetensors``) and a JSON model card.
 
-Weights are read with ``torch.load(..., weights_only=True)``: nothing in a model file is ever executed.
-The card says which skeleton the model is for, its config, how it was trained and how well it does;
-a card or weights file that does not fit is refused with the file and the field at fault.
+The weights are a safetensors file, read with its NumPy API: no pickle, nothing in a model file is ever
+executed, and playing needs no torch. A directory written before (``model.pt``, a torch ``state_dict``)
+still loads where PyTorch is installed, and ``puppeteer convert-model DIR`` rewrites it. The card says
+which skeleton the model is for, its config, how it was trained and how well it does; a card or weights
+file that does not fit is refused with the file and the field at fault.
 """
 
 from __future__ import annotations
@@ -15,15 +17,17 @@ from dataclasses import asdict, fields
 from pathlib import Path
 
 import numpy as np
-import torch
+from safetensors import SafetensorError
+from safetensors.numpy import load_file, save
 
-from .errors import ModelFileError, SkeletonError
+from .errors import ModelFileError, SkeletonError, require_torch
 from .fk import forward_kinematics
-from .model import AdversarialAutoencoder, ModelConfig
+from .model import ModelConfig, WindowCodec, weight_shapes
 from .motion import Motion
 from .skeleton import Skeleton
 
-WEIGHTS_NAME = "model.pt"
+WEIGHTS_NAME = "model.safetensors"
+OLD_WEIGHTS_NAME = "model.pt"  # a torch state_dict: the format before safetensors
 CARD_NAME = "card.json"
 CHECKPOINT_NAME = "checkpoint.pt"
 FORMAT = "puppeteering-workbench model 1"
@@ -33,7 +37,9 @@ DEFAULT_MODEL = _PACKAGED_MODEL if _PACKAGED_MODEL.is_dir() else Path(__file__).
 
 
 class Model:
-    """A trained autoencoder with its skeleton and card; NumPy in, NumPy out.
+    """A trained autoencoder: its weights, its skeleton and its card; NumPy in, NumPy out, no torch.
+
+    ``weights`` are NumPy arrays by the names of `workbench.core.model.weight_shapes`; `codec` plays them.
 
     Examples
     --------
@@ -44,32 +50,33 @@ class Model:
     (1, 32)
     """
 
-    def __init__(self, net: AdversarialAutoencoder, skeleton: Skeleton, card: dict | None = None, path=None):
-        self.net, self.skeleton, self.card, self.path = net.eval(), skeleton, card or {}, path
+    def __init__(self, config: ModelConfig, weights: dict, skeleton: Skeleton, card: dict | None = None, path=None):
+        self.config, self.weights, self.skeleton, self.card, self.path = config, dict(weights), skeleton, card or {}, path
+        self.codec = WindowCodec(config, self.weights)
 
-    @property
-    def config(self) -> ModelConfig:
-        return self.net.config
-
-    @torch.no_grad()
     def _batched(self, fn, x, batch_size: int) -> np.ndarray:
-        """Run ``fn`` over ``x`` in batches on the device the network is on; NumPy float64 out."""
-        device = next(self.net.parameters()).device
-        x = torch.as_tensor(np.asarray(x), dtype=torch.float32)
-        parts = [fn(x[k : k + batch_size].to(device)).cpu() for k in range(0, max(len(x), 1), batch_size)]
-        return torch.cat(parts).double().numpy()
+        """Run ``fn`` over ``x`` in batches; NumPy float64 out."""
+        x = np.asarray(x)
+        return np.concatenate([fn(x[k : k + batch_size]) for k in range(0, max(len(x), 1), batch_size)]).astype(np.float64)
 
     def encode(self, windows, batch_size: int = 1024) -> np.ndarray:
         """Latents ``(N, D)`` of pose windows ``(N, L, J, 4)``."""
-        return self._batched(self.net.encode, windows, batch_size)
+        return self._batched(self.codec.encode_batch, windows, batch_size)
 
     def decode(self, z, batch_size: int = 1024) -> np.ndarray:
         """Unit quaternions ``(N, L, J, 4)`` from latents ``(N, D)``."""
-        return self._batched(self.net.decode, z, batch_size)
+        return self._batched(self.codec.decode_batch, z, batch_size)
 
     def positions(self, rotations) -> np.ndarray:
         """FK of rotations ``(..., J, 4)`` on the model's skeleton: ``(..., P, 3)`` cm relative to the root."""
         return forward_kinematics(np.asarray(rotations, dtype=np.float64), self.skeleton.offsets, self.skeleton.parents)
+
+    def network(self):
+        """The torch network with these weights (needs PyTorch: training on, or comparing with torch)."""
+        require_torch("the model's torch network")
+        from .network import network_from_weights
+
+        return network_from_weights(self.config, self.weights)
 
     def __repr__(self):
         return f"Model({str(self.path or '(not saved)')!r}, {self.skeleton.n_joints} joints, latent {self.config.latent_dim})"
@@ -106,17 +113,27 @@ def _sha256(path: Path) -> str:
 
 
 def save_model(model: Model, out_dir, card: dict | None = None) -> Path:
-    """Write ``out_dir/model.pt`` (state_dict) and ``out_dir/card.json``; returns the directory."""
+    """Write ``out_dir/model.safetensors`` and ``out_dir/card.json``; returns the directory."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     weights = out / WEIGHTS_NAME
-    torch.save(model.net.state_dict(), weights)
+    weights.write_bytes(save({name: np.ascontiguousarray(value) for name, value in model.weights.items()}))
     card = {**model.card, **(card or {})}
     card.update(format=FORMAT, skeleton=skeleton_to_dict(model.skeleton), model_config=asdict(model.config),
                 weights={"file": WEIGHTS_NAME, "sha256": _sha256(weights)})
     (out / CARD_NAME).write_text(json.dumps(card, indent=1) + "\n")
     model.card, model.path = card, out
     return out
+
+
+def convert_model(folder) -> Path:
+    """Rewrite a model directory of before safetensors (``model.pt``) as ``model.safetensors``; needs PyTorch."""
+    model = load_model(folder)
+    save_model(model, folder)
+    old = Path(folder) / OLD_WEIGHTS_NAME
+    if old.is_file():
+        old.unlink()
+    return Path(folder)
 
 
 def _field(card, name, kind, card_path):
@@ -130,7 +147,7 @@ def _field(card, name, kind, card_path):
 def load_model(path=None) -> Model:
     """Load a model directory written by `save_model` (``puppeteer train``); no argument: the shipped default."""
     folder = Path(path) if path is not None else DEFAULT_MODEL
-    card_path, weights_path = folder / CARD_NAME, folder / WEIGHTS_NAME
+    card_path = folder / CARD_NAME
     if not folder.is_dir():
         hint = "" if path is not None else " (the shipped default: models/default in the repository, workbench/models/default in a wheel)"
         raise ModelFileError(folder, "no such model directory" + hint)
@@ -170,25 +187,42 @@ def load_model(path=None) -> Model:
     if skeleton.n_joints != config.n_joints:
         raise ModelFileError(card_path, f"card field 'skeleton' has {skeleton.n_joints} joints, 'model_config' says {config.n_joints}")
 
+    weights_field = card.get("weights") if isinstance(card.get("weights"), dict) else {}
+    weights_path = folder / str(weights_field.get("file") or OLD_WEIGHTS_NAME)
+    if weights_path.name not in (WEIGHTS_NAME, OLD_WEIGHTS_NAME):
+        raise ModelFileError(card_path, f"card field 'weights.file' must be {WEIGHTS_NAME!r}, found {weights_path.name!r}")
     if not weights_path.is_file():
         raise ModelFileError(weights_path, "no weights file here")
-    expected_hash = (card.get("weights") or {}).get("sha256")
+    expected_hash = weights_field.get("sha256")
     if expected_hash and expected_hash != _sha256(weights_path):
         raise ModelFileError(weights_path, "the weights do not match the card (sha256 differs): damaged, or from another model")
-    try:
-        state = torch.load(weights_path, map_location="cpu", weights_only=True)
-    except (pickle.UnpicklingError, RuntimeError, EOFError, zipfile.BadZipFile, ValueError, OSError) as exc:
-        raise ModelFileError(weights_path, f"not a readable weights file (damaged, or not a state_dict): {str(exc).splitlines()[0][:200]}") from None
-    net = AdversarialAutoencoder(config)
-    expected = net.state_dict()
-    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
-        raise ModelFileError(weights_path, "not a state_dict of tensors")
-    missing = [k for k in expected if k not in state]
-    extra = [k for k in state if k not in expected]
+    weights = _read_weights(weights_path)
+    expected = weight_shapes(config)
+    missing = [k for k in expected if k not in weights]
+    extra = [k for k in weights if k not in expected]
     if missing or extra:
         raise ModelFileError(weights_path, f"weights do not fit the card's model: missing {missing[:3]}, unexpected {extra[:3]}")
-    for key, tensor in expected.items():
-        if state[key].shape != tensor.shape:
-            raise ModelFileError(weights_path, f"weight {key!r} has shape {tuple(state[key].shape)}, the card's model needs {tuple(tensor.shape)}")
-    net.load_state_dict(state)
-    return Model(net, skeleton, card, folder)
+    for key, shape in expected.items():
+        if weights[key].shape != shape:
+            raise ModelFileError(weights_path, f"weight {key!r} has shape {weights[key].shape}, the card's model needs {shape}")
+    return Model(config, {k: weights[k] for k in expected}, skeleton, card, folder)
+
+
+def _read_weights(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of a weights file by name: safetensors, or (with PyTorch) an old ``model.pt``."""
+    if path.name == WEIGHTS_NAME:
+        try:
+            return load_file(str(path))
+        except (SafetensorError, OSError, ValueError) as exc:
+            raise ModelFileError(path, f"not a readable safetensors file (damaged?): {str(exc).splitlines()[0][:200]}") from None
+    try:
+        torch = require_torch("reading weights in the format before safetensors")
+    except ImportError as exc:
+        raise ModelFileError(path, f"{exc}; or convert it once where PyTorch is: puppeteer convert-model {path.parent}") from None
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except (pickle.UnpicklingError, RuntimeError, EOFError, zipfile.BadZipFile, ValueError, OSError) as exc:
+        raise ModelFileError(path, f"not a readable weights file (damaged, or not a state_dict): {str(exc).splitlines()[0][:200]}") from None
+    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
+        raise ModelFileError(path, "not a state_dict of tensors")
+    return {name: tensor.numpy() for name, tensor in state.items()}

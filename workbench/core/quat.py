@@ -1,19 +1,21 @@
-"""Quaternion maths as batch-first pure functions.
+"""Quaternion maths as batch-first pure functions, written once for NumPy and for torch.
 
 Conventions, stated once: quaternions are ``(..., 4)`` arrays ordered (w, x, y, z), real part first;
-the product is Hamilton's; rotations act on column vectors, ``quat_rotate(q, v) = q v q*``. Every
-function takes torch tensors (so the model's losses can use it) or NumPy arrays, and returns the same
-kind it was given. Euler angles follow ``scipy.spatial.transform.Rotation``: an upper-case sequence
-such as ``'XYZ'`` is intrinsic, a lower-case one extrinsic.
+the product is Hamilton's; rotations act on column vectors, ``quat_rotate(q, v) = q v q*``. The
+functions are written against the Python array API standard (through ``array-api-compat``): given
+NumPy arrays they compute in NumPy (playing needs no torch), given torch tensors in torch with
+gradients (the model's losses), and return the kind they were given. Euler angles follow
+``scipy.spatial.transform.Rotation``: an upper-case sequence such as ``'XYZ'`` is intrinsic, a
+lower-case one extrinsic.
 """
 
 from __future__ import annotations
 
-import functools
+import math
 import warnings
 
 import numpy as np
-import torch
+from array_api_compat import array_namespace, device, is_array_api_obj
 from scipy.spatial.transform import Rotation
 
 __all__ = [
@@ -30,18 +32,10 @@ __all__ = [
 ]
 
 
-def _numpy_or_torch(fn):
-    """Let a torch implementation serve NumPy callers: NumPy in, NumPy out."""
-
-    @functools.wraps(fn)
-    def wrapper(*args, **kwargs):
-        if not any(isinstance(a, np.ndarray) for a in args):
-            return fn(*args, **kwargs)
-        converted = [torch.from_numpy(np.ascontiguousarray(a)) if isinstance(a, np.ndarray) else a for a in args]
-        out = fn(*converted, **kwargs)
-        return tuple(o.numpy() for o in out) if isinstance(out, tuple) else out.numpy()
-
-    return wrapper
+def namespace(*arrays):
+    """The array namespace of the arrays among ``arrays`` (NumPy for plain Python values)."""
+    found = [a for a in arrays if is_array_api_obj(a)]
+    return array_namespace(*found) if found else array_namespace(np.empty(0))
 
 
 def _check_last(x, size, name):
@@ -49,58 +43,61 @@ def _check_last(x, size, name):
         raise ValueError(f"{name} must have shape (..., {size}), got {tuple(x.shape)}")
 
 
-@_numpy_or_torch
+def _constant(xp, values, like):
+    """``values`` as an array of ``like``'s dtype on its device."""
+    return xp.asarray(values, dtype=like.dtype, device=device(like))
+
+
 def quat_mul(a, b):
     """Hamilton product ``a b``, shapes ``(..., 4)`` broadcast."""
     _check_last(a, 4, "a")
     _check_last(b, 4, "b")
-    aw, ax, ay, az = a.unbind(-1)
-    bw, bx, by, bz = b.unbind(-1)
-    return torch.stack(
+    xp = namespace(a, b)
+    aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    return xp.stack(
         (
             aw * bw - ax * bx - ay * by - az * bz,
             aw * bx + ax * bw + ay * bz - az * by,
             aw * by - ax * bz + ay * bw + az * bx,
             aw * bz + ax * by - ay * bx + az * bw,
         ),
-        dim=-1,
+        axis=-1,
     )
 
 
-@_numpy_or_torch
 def quat_conj(q):
     """Conjugate (the inverse of a unit quaternion), ``(..., 4)``."""
     _check_last(q, 4, "q")
-    return q * q.new_tensor([1.0, -1.0, -1.0, -1.0])
+    return q * _constant(namespace(q), [1.0, -1.0, -1.0, -1.0], q)
 
 
-@_numpy_or_torch
 def quat_rotate(q, v):
     """Rotate vectors ``v (..., 3)`` by unit quaternions ``q (..., 4)``."""
     _check_last(q, 4, "q")
     _check_last(v, 3, "v")
-    u, v = torch.broadcast_tensors(q[..., 1:], v)
-    t = 2.0 * _cross(u, v)
-    return v + q[..., :1] * t + _cross(u, t)
+    xp = namespace(q, v)
+    u, v = xp.broadcast_arrays(q[..., 1:], v)
+    t = 2.0 * _cross(xp, u, v)
+    return v + q[..., :1] * t + _cross(xp, u, t)
 
 
-def _cross(a, b):
+def _cross(xp, a, b):
     """Cross product over the last axis, written out: torch.linalg.cross's backward is several times slower."""
-    ax, ay, az = a.unbind(-1)
-    bx, by, bz = b.unbind(-1)
-    return torch.stack((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx), dim=-1)
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
+    return xp.stack((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx), axis=-1)
 
 
-@_numpy_or_torch
 def quat_from_axis_angle(axis, angle):
     """Unit quaternion of a rotation by ``angle (...)`` radians about unit ``axis (..., 3)``."""
     _check_last(axis, 3, "axis")
-    half = torch.as_tensor(angle, dtype=axis.dtype)[..., None] / 2
-    shape = torch.broadcast_shapes(half.shape[:-1], axis.shape[:-1])
-    return torch.cat((torch.cos(half).expand(shape + (1,)), torch.sin(half) * axis.expand(shape + (3,))), dim=-1)
+    xp = namespace(axis)
+    half = xp.asarray(angle, dtype=axis.dtype, device=device(axis))[..., None] / 2
+    shape = tuple(np.broadcast_shapes(tuple(half.shape[:-1]), tuple(axis.shape[:-1])))
+    return xp.concat((xp.broadcast_to(xp.cos(half), shape + (1,)), xp.sin(half) * xp.broadcast_to(axis, shape + (3,))), axis=-1)
 
 
-@_numpy_or_torch
 def quat_slerp_shortest(a, b, t):
     """Spherical interpolation from ``a`` to ``b`` at ``t`` in [0, 1], always along the short arc.
 
@@ -108,60 +105,54 @@ def quat_slerp_shortest(a, b, t):
     """
     _check_last(a, 4, "a")
     _check_last(b, 4, "b")
-    t = torch.as_tensor(t, dtype=a.dtype)[..., None]
-    dot = (a * b).sum(-1, keepdim=True)
-    b = torch.where(dot < 0, -b, b)
-    dot = dot.abs().clamp(max=1.0)
-    theta = torch.acos(dot)
-    sin_theta = torch.sin(theta)
+    xp = namespace(a, b)
+    t = xp.asarray(t, dtype=a.dtype, device=device(a))[..., None]
+    dot = xp.sum(a * b, axis=-1, keepdims=True)
+    b = xp.where(dot < 0, -b, b)
+    theta = xp.acos(xp.clip(xp.abs(dot), max=1.0))
+    sin_theta = xp.sin(theta)
     close = sin_theta < 1e-6
-    safe = torch.where(close, torch.ones_like(sin_theta), sin_theta)
-    wa = torch.where(close, 1 - t, torch.sin((1 - t) * theta) / safe)
-    wb = torch.where(close, t, torch.sin(t * theta) / safe)
+    safe = xp.where(close, xp.ones_like(sin_theta), sin_theta)
+    wa = xp.where(close, 1 - t, xp.sin((1 - t) * theta) / safe)
+    wb = xp.where(close, t, xp.sin(t * theta) / safe)
     out = wa * a + wb * b
-    return out / out.norm(dim=-1, keepdim=True)
+    return out / xp.linalg.vector_norm(out, axis=-1, keepdims=True)
 
 
-@_numpy_or_torch
 def quat_angle(a, b):
     """Angle in radians of the rotation between ``a`` and ``b`` (q and -q are the same rotation)."""
     _check_last(a, 4, "a")
     _check_last(b, 4, "b")
+    xp = namespace(a, b)
     d = quat_mul(quat_conj(a), b)  # atan2 stays accurate for tiny angles, where acos of a dot does not
-    return 2 * torch.atan2(d[..., 1:].norm(dim=-1), d[..., 0].abs())
+    return 2 * xp.atan2(xp.linalg.vector_norm(d[..., 1:], axis=-1), xp.abs(d[..., 0]))
 
 
-@_numpy_or_torch
 def quat_make_continuous(q, dim: int = 0):
     """Flip signs along ``dim`` (time) so that consecutive quaternions have a non-negative dot product."""
     _check_last(q, 4, "q")
-    dim = dim % (q.dim() - 1)
-    n = q.shape[dim]
-    if n < 2:
-        return q.clone()
-    dots = (q.narrow(dim, 1, n - 1) * q.narrow(dim, 0, n - 1)).sum(-1)
-    flips = torch.where(dots < 0, -1.0, 1.0).to(q.dtype)
-    first = torch.ones_like(flips.narrow(dim, 0, 1))
-    signs = torch.cumprod(torch.cat((first, flips), dim=dim), dim=dim)
+    xp = namespace(q)
+    dim = dim % (q.ndim - 1)
+    if q.shape[dim] < 2:
+        return q * 1
+    before = (slice(None),) * dim
+    dots = xp.sum(q[before + (slice(1, None),)] * q[before + (slice(None, -1),)], axis=-1)
+    flips = xp.where(dots < 0, _constant(xp, -1.0, q), _constant(xp, 1.0, q))
+    first = xp.ones_like(flips[before + (slice(0, 1),)])
+    signs = xp.cumulative_prod(xp.concat((first, flips), axis=dim), axis=dim)
     return q * signs[..., None]
 
 
-@_numpy_or_torch
 def quat_mirror(q, axis: int):
     """The rotation seen in a mirror whose plane has the world ``axis`` (0, 1, 2) as normal."""
     _check_last(q, 4, "q")
-    sign = -torch.ones(4, dtype=q.dtype)
-    sign[0] = 1.0
+    sign = [1.0, -1.0, -1.0, -1.0]
     sign[axis + 1] = 1.0
-    return q * sign
+    return q * _constant(namespace(q), sign, q)
 
 
 def _to_scipy(q):
     return np.concatenate((q[..., 1:], q[..., :1]), axis=-1)
-
-
-def _from_scipy(q):
-    return np.concatenate((q[..., 3:], q[..., :3]), axis=-1)
 
 
 def _check_euler_order(order):
@@ -182,27 +173,25 @@ def quat_from_euler(angles, order: str = "XYZ", degrees: bool = True):
     >>> quat_from_euler(np.array([0.0, 0.0, 90.0]), "XYZ").round(4)
     array([0.7071, 0.    , 0.    , 0.7071])
     """
-    if not isinstance(angles, torch.Tensor):
-        angles = np.asarray(angles, dtype=np.float64)
-    return _quat_from_euler(angles, order, degrees)
-
-
-@_numpy_or_torch
-def _quat_from_euler(angles, order, degrees):
     _check_euler_order(order)
+    if not is_array_api_obj(angles):
+        angles = np.asarray(angles, dtype=np.float64)
     _check_last(angles, len(order), "angles")
-    half = (torch.deg2rad(angles) if degrees else angles) / 2
-    cos, sin = torch.cos(half).movedim(-1, 0), torch.sin(half).movedim(-1, 0)
+    xp = namespace(angles)
+    half = (angles * (math.pi / 180) if degrees else angles) / 2
+    cos, sin = xp.cos(half), xp.sin(half)
     axes = ["XYZ".index(a) for a in order.upper()]
-    q = [cos[0], torch.zeros_like(cos[0]), torch.zeros_like(cos[0]), torch.zeros_like(cos[0])]
-    q[1 + axes[0]] = sin[0]
+    zero = xp.zeros_like(cos[..., 0])
+    q = [cos[..., 0], zero, zero, zero]
+    q[1 + axes[0]] = sin[..., 0]
     sign = 1.0 if order.isupper() else -1.0  # intrinsic: q (c + s e_i); extrinsic: (c + s e_i) q
-    for i, c, s in zip(axes[1:], cos[1:], sin[1:]):  # one-axis products, component-wise: 8 multiplies
+    for n, i in enumerate(axes[1:], start=1):  # one-axis products, component-wise: 8 multiplies
+        c, s = cos[..., n], sin[..., n]
         j, k = (i + 1) % 3, (i + 2) % 3
         w, qi, qj, qk = q[0], q[1 + i], q[1 + j], q[1 + k]
         q[0], q[1 + i] = w * c - qi * s, qi * c + w * s
         q[1 + j], q[1 + k] = qj * c + sign * qk * s, qk * c - sign * qj * s
-    return torch.stack(q, dim=-1)
+    return xp.stack(q, axis=-1)
 
 
 def quat_to_euler(q, order: str = "XYZ", degrees: bool = True):

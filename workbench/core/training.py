@@ -1,4 +1,5 @@
-"""Training the autoencoder: windows split by time, the two-player loop, early stopping, checkpoints, metrics.
+"""Training the autoencoder: its settings, windows split by time, the metrics; the torch loop itself
+(the two players, early stopping, checkpoints) is `workbench.core.fitting`, imported only to train.
 
 The validation split is the last part of every clip, in time, so that no validation frame is ever seen
 in training (random splits of overlapping windows leak). The weights kept are those of the epoch that
@@ -7,24 +8,18 @@ validated best. Deterministic for a seed on one machine; resumable from the chec
 
 from __future__ import annotations
 
-import copy
-import math
-import platform
 import sys
-import time
-from dataclasses import asdict, dataclass, field, replace
-from datetime import datetime, timezone
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from . import deepmimic
-from .errors import MotionFileError, TrainingError
-from .model import AdversarialAutoencoder, ModelConfig, autoencoder_losses, discriminator_loss
-from .model_file import CHECKPOINT_NAME, Model, check_motion_fits, save_model
+from .errors import MotionFileError, TrainingError, require_torch
+from .model import ModelConfig
+from .model_file import Model, check_motion_fits, save_model
 from .motion import Motion, load_motion, windows
-from .quat import quat_angle, quat_mul
+from .quat import quat_angle
 
 __all__ = ["TrainConfig", "split_by_time", "train", "evaluate"]
 
@@ -92,31 +87,6 @@ def split_by_time(motion: Motion, seq_len: int, val_fraction: float) -> tuple[tu
     return (0, cut), (cut, motion.n_frames)
 
 
-def _swap_joint(x: torch.Tensor, share: float, generator: torch.Generator) -> torch.Tensor:
-    """In a ``share`` of the windows ``(B, L, J, 4)``, give one random joint (not the root) the rotations it
-    has in another window of the batch: the model learns to keep a joint's orientation in a body context
-    it has not seen with it, which is what joint orientation control asks of it."""
-    b, _, j, _ = x.shape
-    chosen = torch.rand(b, generator=generator) < share
-    joint = torch.randint(1, j, (b,), generator=generator)
-    donor = torch.randint(0, b, (b,), generator=generator)
-    out = x.clone()
-    rows = chosen.nonzero().flatten()
-    out[rows, :, joint[rows]] = x[donor[rows], :, joint[rows]]
-    return out
-
-
-def _yaw_turn(x: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
-    """Turn the root of each window ``(B, L, J, 4)`` about +Y by its own random angle."""
-    angle = torch.rand(x.shape[0], generator=generator, dtype=x.dtype) * 2 * math.pi
-    turn = torch.zeros(x.shape[0], 1, 4, dtype=x.dtype)
-    turn[:, 0, 0], turn[:, 0, 2] = torch.cos(angle / 2), torch.sin(angle / 2)
-    out = x.clone()
-    out[:, :, 0] = quat_mul(turn, x[:, :, 0])
-    return out
-
-
-@torch.no_grad()
 def evaluate(model: Model, motion_windows: np.ndarray) -> dict:
     """Metrics of the autoencoded windows: mean position error (cm, every point, relative to the root),
     mean rotation error (degrees, every joint), and the latents' mean and standard deviation per dimension."""
@@ -133,79 +103,6 @@ def evaluate(model: Model, motion_windows: np.ndarray) -> dict:
         "latent_mean": [round(float(v), 4) for v in z.mean(0)],
         "latent_std": [round(float(v), 4) for v in z.std(0)],
     }
-
-
-def _device(name: str) -> torch.device:
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(name)
-
-
-class _Trainer:
-    """The network, its two optimizers and their schedules; one `step` is one batch for both players."""
-
-    def __init__(self, net: AdversarialAutoencoder, tc: TrainConfig, max_epochs: int, skeleton, device):
-        self.net, self.tc, self.device, self.parents = net, tc, device, skeleton.parents
-        self.offsets = torch.as_tensor(skeleton.offsets, dtype=torch.float32, device=device)
-        autoencoder_params = [p for n, p in net.named_parameters() if not n.startswith("discriminator")]
-        # fused: one kernel for all parameters instead of several per tensor (a third of the time on CPU)
-        self.opt = torch.optim.Adam(autoencoder_params, lr=tc.lr, fused=True)
-        self.opt_d = torch.optim.Adam(net.discriminator.parameters(), lr=tc.lr_discriminator, fused=True)
-        floor = tc.lr_final / tc.lr
-
-        def cosine(e):  # both players slow down together, so that neither overpowers the other late on
-            return floor + (1 - floor) * 0.5 * (1 + math.cos(math.pi * min(e / max(max_epochs, 1), 1.0)))
-
-        self.schedule = torch.optim.lr_scheduler.LambdaLR(self.opt, cosine)
-        self.schedule_d = torch.optim.lr_scheduler.LambdaLR(self.opt_d, cosine)
-
-    def step(self, x: torch.Tensor, generator: torch.Generator) -> dict:
-        """Train both players on the windows ``x``; returns the losses (detached tensors)."""
-        tc = self.tc
-        if tc.yaw_augment:
-            x = _yaw_turn(x, generator)
-        if tc.joint_swap > 0:
-            x = _swap_joint(x, tc.joint_swap, generator)
-        x = x.to(self.device)
-        loss, parts, z = autoencoder_losses(self.net, x, self.offsets, self.parents)
-        self.opt.zero_grad()
-        loss.backward()
-        self.opt.step()
-        for _ in range(tc.discriminator_steps):
-            d_loss = discriminator_loss(self.net, z, generator)
-            self.opt_d.zero_grad()
-            d_loss.backward()
-            self.opt_d.step()
-        return {**parts, "discriminator": d_loss.detach()}
-
-    def state(self) -> dict:
-        return {"model": self.net.state_dict(), "optimizer": self.opt.state_dict(),
-                "optimizer_discriminator": self.opt_d.state_dict(), "schedule": self.schedule.state_dict(),
-                "schedule_discriminator": self.schedule_d.state_dict()}
-
-    def load(self, state: dict) -> None:
-        self.net.load_state_dict(state["model"])
-        self.opt.load_state_dict(state["optimizer"])
-        self.opt_d.load_state_dict(state["optimizer_discriminator"])
-        self.schedule.load_state_dict(state["schedule"])
-        self.schedule_d.load_state_dict(state["schedule_discriminator"])
-
-
-def _seconds_per_epoch(trainer: _Trainer, skeleton, train_x, val_x, steps: int) -> float:
-    """Time batches (half a second of them) and a validation on a copy of the network: what an epoch will take."""
-    probe = _Trainer(copy.deepcopy(trainer.net), trainer.tc, 1, skeleton, trainer.device)
-    generator = torch.Generator().manual_seed(0)
-    x = train_x[: trainer.tc.batch_size]
-    probe.step(x, generator)  # the first batch sets up kernels and optimizer state
-    began, n = time.perf_counter(), 0
-    while n < 3 or time.perf_counter() - began < 0.5:
-        probe.step(x, generator)
-        n += 1
-    per_step = (time.perf_counter() - began) / n
-    began = time.perf_counter()
-    if len(val_x):
-        evaluate(Model(probe.net, skeleton), val_x)
-    return steps * per_step + time.perf_counter() - began
 
 
 def duration_in_words(seconds: float) -> str:
@@ -240,6 +137,9 @@ def train(
     --------
     >>> model = train(["deepmimic:dance_a"], "/tmp/tiny", train_config=TrainConfig(epochs=1), progress=False)  # doctest: +SKIP
     """
+    require_torch("training")
+    from .fitting import fit
+
     if isinstance(sources, (str, Path, Motion)):
         sources = [sources]
     motions = [m if isinstance(m, Motion) else load_motion(m) for m in deepmimic.expand_all(sources)]
@@ -254,12 +154,7 @@ def train(
 
     ranges, train_x, val_by_source = _training_data(motions, mc, tc)
     val_x = np.concatenate(list(val_by_source.values()))
-    threads = torch.get_num_threads()
-    torch.set_num_threads(tc.threads)
-    try:
-        model, card = _fit(skeleton, mc, tc, train_x, val_x, Path(out_dir), resume, progress, on_epoch, on_plan)
-    finally:
-        torch.set_num_threads(threads)
+    model, card = fit(skeleton, mc, tc, train_x, val_x, Path(out_dir), resume, progress, on_epoch, on_plan)
     card.update(data=ranges, command=command or " ".join(sys.argv))
     card["metrics"]["validation_by_source"] = {
         source: {k: v for k, v in evaluate(model, part).items() if k in ("windows", "position_error_cm", "rotation_error_deg")}
@@ -280,7 +175,7 @@ def _training_data(motions, mc: ModelConfig, tc: TrainConfig):
         for v in [m, m.mirrored()] if tc.mirror else [m]:
             train_parts.append(windows(v.rotations[a:b], mc.seq_len))
             val_by_source[v.source] = windows(v.rotations[c:d], mc.seq_len)
-    train_x = torch.from_numpy(np.concatenate(train_parts)).float()
+    train_x = np.concatenate(train_parts).astype(np.float32)
     if len(train_x) < tc.batch_size:
         seconds = (tc.batch_size / (2 if tc.mirror else 1) + mc.seq_len - 1) / (1 - tc.val_fraction) / motions[0].fps
         raise MotionFileError(", ".join(tc.sources), (
@@ -290,113 +185,3 @@ def _training_data(motions, mc: ModelConfig, tc: TrainConfig):
     return ranges, train_x, val_by_source
 
 
-def _epoch(trainer: _Trainer, train_x, steps: int, generator) -> dict:
-    """One epoch: ``steps`` batches of windows drawn anew, the learning rates' schedule stepped; the
-    mean of each loss over the batches."""
-    batch = trainer.tc.batch_size
-    trainer.net.train()
-    order = torch.randperm(len(train_x), generator=generator)
-    sums = {}
-    for k in range(steps):
-        for key, value in trainer.step(train_x[order[k * batch : (k + 1) * batch]], generator).items():
-            sums[key] = sums.get(key, 0.0) + value
-    trainer.schedule.step()
-    trainer.schedule_d.step()
-    trainer.net.eval()
-    return {k: float(v) / steps for k, v in sums.items()}
-
-
-def _save_checkpoint(path: Path, trainer: _Trainer, generator, history, epoch: int, wall: float, best: dict) -> None:
-    """Everything a resumed run needs, written aside and then renamed: a kill never leaves half a file."""
-    torch.save({**trainer.state(), "generator": generator.get_state(), "torch_rng": torch.get_rng_state(),
-                "history": history, "epoch": epoch, "wall_s": wall, "best": best}, path.with_suffix(".tmp"))
-    path.with_suffix(".tmp").replace(path)
-
-
-def _card(model, mc: ModelConfig, tc: TrainConfig, train_x, val_x, steps, max_epochs, history, best, estimate, wall, device) -> dict:
-    """The model card of a finished training: its settings, data sizes, epochs, times and validation."""
-    return {
-        "skeleton": None,  # filled in by save_model
-        "model_config": asdict(mc),
-        "train_config": asdict(tc),
-        "training_windows": int(len(train_x)),
-        "windows_per_epoch": steps * tc.batch_size,
-        "validation_windows": int(len(val_x)),
-        "seed": tc.seed,
-        "epochs": len(history),
-        "max_epochs": max_epochs,
-        "best_epoch": best["epoch"],
-        "stopped_early": len(history) < max_epochs,
-        "estimated_time_s": round(estimate, 1),
-        "wall_time_s": round(wall, 1),
-        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "machine": f"{platform.machine()}, torch {torch.__version__}, {torch.get_num_threads()} threads, {device.type}",
-        "metrics": {"validation": evaluate(model, val_x) if len(val_x) else None},
-        "history": history,
-    }
-
-
-def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, resume, progress, on_epoch, on_plan):
-    """The training loop: epochs of random windows, validation, the best epoch kept, checkpoints."""
-    from tqdm.auto import tqdm
-
-    max_epochs, patience = tc.max_epochs(len(train_x)), tc.patience_epochs(len(train_x))
-    steps = tc.steps_per_epoch(len(train_x))
-    torch.manual_seed(tc.seed)
-    generator = torch.Generator().manual_seed(tc.seed)
-    device = _device(tc.device)
-    net = AdversarialAutoencoder(mc).to(device)
-    model = Model(net, skeleton)
-    trainer = _Trainer(net, tc, max_epochs, skeleton, device)
-    val_check = val_x[:: tc.window_stride]  # validation windows overlap as training windows do
-    history, epoch, wall = [], 0, 0.0
-    best = {"epoch": 0, "val_position_cm": math.inf, "model": None}
-
-    out.mkdir(parents=True, exist_ok=True)
-    checkpoint = out / CHECKPOINT_NAME
-    if resume:
-        if not checkpoint.is_file():
-            raise TrainingError(f"{checkpoint}: no checkpoint to resume from")
-        state = torch.load(checkpoint, map_location="cpu", weights_only=True)
-        trainer.load(state)
-        generator.set_state(state["generator"])
-        torch.set_rng_state(state["torch_rng"])
-        history, epoch, wall = state["history"], state["epoch"], state["wall_s"]
-        best = state.get("best") or {**best, "epoch": epoch, "model": state["model"]}  # a checkpoint of before #15
-
-    def done(e):
-        return e >= max_epochs or (patience is not None and len(val_x) > 0 and e - best["epoch"] >= patience)
-
-    estimate = 0.0 if done(epoch) else (max_epochs - epoch) * _seconds_per_epoch(trainer, skeleton, train_x, val_check, steps)
-    if progress and not done(epoch):
-        stop = f", sooner if the validation error stops improving for {patience} epoch{'s' * (patience > 1)}" if patience and len(val_x) else ""
-        print(f"training on {len(train_x)} windows, {steps * tc.batch_size} an epoch, validated on one window in "
-              f"{tc.window_stride} after each: at most {max_epochs} epochs{stop}, {duration_in_words(estimate)}", flush=True)
-    if on_plan is not None:
-        on_plan({"max_epochs": max_epochs, "epoch": epoch, "estimated_s": round(estimate, 1), "history": history})
-    bar = tqdm(desc="training", disable=not progress, initial=epoch, total=max_epochs, unit="epoch")
-    while not done(epoch):
-        began = time.perf_counter()
-        losses = _epoch(trainer, train_x, steps, generator)
-        epoch += 1
-        row = {"epoch": epoch, **losses}
-        if len(val_check):
-            metrics = evaluate(model, val_check)
-            row["val_position_cm"], row["val_rotation_deg"] = metrics["position_error_cm"], metrics["rotation_error_deg"]
-        if row.get("val_position_cm", -math.inf) < best["val_position_cm"] or not len(val_check):
-            best = {"epoch": epoch, "val_position_cm": row.get("val_position_cm", math.nan),
-                    "model": {k: v.detach().cpu().clone() for k, v in net.state_dict().items()}}
-        history.append({k: round(v, 5) if isinstance(v, float) else v for k, v in row.items()})
-        wall += time.perf_counter() - began
-        bar.update(1)
-        bar.set_postfix_str(f"validation {row.get('val_position_cm', math.nan):.2f} cm (best {best['val_position_cm']:.2f}"
-                            f" at epoch {best['epoch']}), rotation loss {row['rotation']:.4f}")
-        if epoch % tc.checkpoint_every == 0 or done(epoch):
-            _save_checkpoint(checkpoint, trainer, generator, history, epoch, wall, best)
-        if on_epoch is not None:
-            on_epoch({**history[-1], "wall_s": round(wall, 3), "best_epoch": best["epoch"]})
-    bar.close()
-    net.load_state_dict(best["model"])
-    net.cpu().eval()
-    card = _card(model, mc, tc, train_x, val_x, steps, max_epochs, history, best, estimate, wall, device)
-    return model, card

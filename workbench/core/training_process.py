@@ -17,6 +17,8 @@ import sys
 import threading
 from pathlib import Path
 
+from .errors import require_torch
+
 __all__ = ["TrainingProcess"]
 
 #: how much lower than the kernel the training runs (os.nice): the live clock comes first
@@ -49,6 +51,7 @@ class TrainingProcess:
 
     def __init__(self, motion, out, roles: dict | None = None, unit: str = "auto", up: str = "auto",
                  epochs: int | None = None, resume: bool = False):
+        require_torch("Training", load=False)
         self.motion, self.out = str(motion), Path(out)
         self.out.mkdir(parents=True, exist_ok=True)
         self.progress_path, self.log_path = self.out / "progress.jsonl", self.out / "train.log"

@@ -21,7 +21,7 @@ import ipywidgets as widgets
 import numpy as np
 
 from ..core.bvh import UNITS, UP_AXES
-from ..core.errors import WorkbenchError
+from ..core.errors import NotInstalledError, WorkbenchError
 from ..core.model_file import CHECKPOINT_NAME, load_model
 from ..core.motion import load_motion
 from ..core.roles import ROLES, body_height
@@ -253,14 +253,19 @@ class OwnDancerPanel(widgets.VBox):
             if self.motion is None or (self.run is not None and self.run.state == "running"):
                 return
             key = (str(self.path), self.unit.value, self.up.value, tuple(sorted(self.roles.items())), self.length.value)
-            out = self.folder / f"model{self._runs}"
-            resume = key == self._key and self.run.state in ("cancelled", "failed") and (out / CHECKPOINT_NAME).is_file()
+            runs = self._runs
+            resume = (key == self._key and self.run is not None and self.run.state in ("cancelled", "failed")
+                      and (self.folder / f"model{runs}" / CHECKPOINT_NAME).is_file())
             if not resume:
-                self._runs, self._key = self._runs + 1, key
-                out = self.folder / f"model{self._runs}"
-            self._training = self.motion
-            self.run = TrainingProcess(self.path, out, self.roles, self.unit.value, self.up.value,
-                                       QUICK_EPOCHS if self.length.value == "quick" else None, resume)
+                runs += 1
+            try:
+                run = TrainingProcess(self.path, self.folder / f"model{runs}", self.roles, self.unit.value, self.up.value,
+                                      QUICK_EPOCHS if self.length.value == "quick" else None, resume)
+            except NotInstalledError as exc:
+                self.status.value = _error(str(exc))
+                return
+            self._runs, self._key = runs, key
+            self._training, self.run = self.motion, run
             self.train_button.disabled, self.cancel_button.disabled = True, False
             self.status.value, self.result.value = "", ""
             self.progress.value = f"{'Resuming' if resume else 'Starting'} the training on {html.escape(self.path.name)}…"

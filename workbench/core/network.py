@@ -1,0 +1,124 @@
+"""The adversarial autoencoder as a torch network, and its losses: what training needs (docs/design.md §1).
+
+Encoder: LSTM layers over the sequence → dense → latent (linear: the latent may be negative). Decoder:
+dense → repeated over the sequence → LSTM layers → per-frame pose. Discriminator: an MLP on latent
+vectors that tells samples of the prior N(0, I) from encodings; its verdict, with gradients, is the
+encoder's adversarial loss, so the prior really shapes the latent space. Playing never imports this
+module: a trained network's weights are played by `workbench.core.model.WindowCodec` in NumPy. No I/O here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from .fk import forward_kinematics
+from .model import ModelConfig
+
+
+def canonical_signs(x: torch.Tensor) -> torch.Tensor:
+    """Choose the sign of each joint's quaternions per window: w ≥ 0 on the first frame, continuous after.
+
+    q and −q are one rotation; fixing the sign this way gives the encoder one input per pose sequence.
+    ``x (B, L, J, 4)``.
+    """
+    dots = (x[:, 1:] * x[:, :-1]).sum(-1, keepdim=True)
+    steps = torch.where(dots < 0, -1.0, 1.0).to(x.dtype)
+    first = torch.where(x[:, :1, :, :1] < 0, -1.0, 1.0).to(x.dtype)
+    return x * torch.cumprod(torch.cat((first, steps), dim=1), dim=1)
+
+
+class AdversarialAutoencoder(nn.Module):
+    """Pose sequences ``(B, L, J, 4)`` ↔ latent vectors ``(B, D)``, and the prior's discriminator."""
+
+    def __init__(self, config: ModelConfig):
+        super().__init__()
+        c = self.config = config
+        pose = c.n_joints * 4
+        self.encoder_lstm = nn.LSTM(pose, c.hidden, c.lstm_layers, batch_first=True)
+        self.encoder_dense = nn.Sequential(nn.Linear(c.hidden, c.dense), nn.ReLU(), nn.Linear(c.dense, c.latent_dim))
+        self.decoder_dense = nn.Sequential(nn.Linear(c.latent_dim, c.dense), nn.ReLU())
+        self.decoder_lstm = nn.LSTM(c.dense, c.hidden, c.lstm_layers, batch_first=True)
+        self.decoder_out = nn.Linear(c.hidden, pose)
+        self.discriminator = nn.Sequential(
+            nn.Linear(c.latent_dim, c.disc_hidden), nn.ELU(),
+            nn.Linear(c.disc_hidden, c.disc_hidden), nn.ELU(),
+            nn.Linear(c.disc_hidden, 1),
+        )  # fmt: skip
+
+    def _check(self, x):
+        c = self.config
+        if x.dim() != 4 or tuple(x.shape[1:]) != (c.seq_len, c.n_joints, 4):
+            raise ValueError(f"pose sequences must be (B, {c.seq_len}, {c.n_joints}, 4), got {tuple(x.shape)}")
+
+    def encode(self, x: torch.Tensor) -> torch.Tensor:
+        """Latent vectors ``(B, D)`` of pose sequences ``(B, L, J, 4)``."""
+        self._check(x)
+        x = canonical_signs(x)
+        _, (h, _) = self.encoder_lstm(x.flatten(2))
+        return self.encoder_dense(h[-1])
+
+    def decode_raw(self, z: torch.Tensor) -> torch.Tensor:
+        """Unnormalised quaternions ``(B, L, J, 4)`` from latents ``(B, D)`` (the losses need the norm)."""
+        c = self.config
+        d = self.decoder_dense(z)[:, None].expand(-1, c.seq_len, -1)
+        y, _ = self.decoder_lstm(d)
+        return self.decoder_out(y).unflatten(-1, (c.n_joints, 4))
+
+    def decode(self, z: torch.Tensor) -> torch.Tensor:
+        """Unit quaternions ``(B, L, J, 4)`` from latents ``(B, D)``."""
+        return F.normalize(self.decode_raw(z), dim=-1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Autoencode pose sequences: ``decode(encode(x))``."""
+        return self.decode(self.encode(x))
+
+
+
+
+def autoencoder_losses(model: AdversarialAutoencoder, x, offsets, parents) -> tuple[torch.Tensor, dict, torch.Tensor]:
+    """The encoder/decoder's weighted loss, its parts, and the latents (for the discriminator step).
+
+    ``x (B, L, J, 4)`` unit quaternions; ``offsets (P, 3)``, ``parents`` the skeleton for the FK loss.
+    The rotation loss is 1 − ⟨q̂, q⟩², zero for q̂ = ±q; the position loss compares FK of the normalised
+    output with FK of the input; the norm loss keeps raw outputs near unit length; the prior loss is the
+    discriminator's verdict on the encodings, computed with gradients to the encoder.
+    """
+    c = model.config
+    z = model.encode(x)
+    raw = model.decode_raw(z)
+    q = F.normalize(raw, dim=-1)
+    weights = x.new_tensor(c.joint_weights) if c.joint_weights else x.new_ones(c.n_joints)
+    rotation = ((1 - (q * x).sum(-1) ** 2) * weights).mean() / weights.mean()
+    pos_true = forward_kinematics(x, offsets, parents)
+    pos_pred = forward_kinematics(q, offsets, parents)
+    position = (((pos_pred - pos_true) / c.position_scale_cm) ** 2).sum(-1).mean()
+    norm = ((raw.norm(dim=-1) - 1) ** 2).mean()
+    verdict = model.discriminator(z)
+    prior = F.binary_cross_entropy_with_logits(verdict, torch.ones_like(verdict))
+    total = c.w_rotation * rotation + c.w_position * position + c.w_norm * norm + c.w_prior * prior
+    parts = {"rotation": rotation.detach(), "position": position.detach(), "norm": norm.detach(), "prior": prior.detach()}
+    return total, parts, z
+
+
+def discriminator_loss(model: AdversarialAutoencoder, z: torch.Tensor, generator: torch.Generator | None = None):
+    """Binary cross-entropy of the discriminator: prior samples are real (1), encodings fake (0)."""
+    real = torch.randn(z.shape, generator=generator, dtype=z.dtype).to(z.device)
+    logits_real = model.discriminator(real)
+    logits_fake = model.discriminator(z.detach())
+    return (F.binary_cross_entropy_with_logits(logits_real, torch.ones_like(logits_real))
+            + F.binary_cross_entropy_with_logits(logits_fake, torch.zeros_like(logits_fake)))
+
+
+def weights_of(net: AdversarialAutoencoder) -> dict[str, np.ndarray]:
+    """The network's weights as NumPy arrays by name (a copy): what a `Model` plays and saves."""
+    return {name: tensor.detach().cpu().numpy().copy() for name, tensor in net.state_dict().items()}
+
+
+def network_from_weights(config: ModelConfig, weights) -> AdversarialAutoencoder:
+    """A torch network holding ``weights`` (arrays by name), for training on from them or comparing."""
+    net = AdversarialAutoencoder(config)
+    net.load_state_dict({name: torch.from_numpy(np.array(value)) for name, value in weights.items()})
+    return net.eval()
