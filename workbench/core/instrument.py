@@ -217,13 +217,13 @@ class ModalBank:
         return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def soft_clip(v):
-    """tanh's Padé approximation v(27 + v²)/(27 + 9v²), exactly ±1 beyond ±3: bounded, smooth, cheap."""
-    if v >= 3.0:
-        return 1.0
-    if v <= -3.0:
-        return -1.0
+    """tanh's Padé approximation v(27 + v²)/(27 + 9v²), exactly ±1 beyond ±3: bounded, smooth, cheap.
+
+    Without branches (v is clamped to ±3 first, where the fraction is exactly ±1), so that the kernel's
+    loops over the filters vectorise."""
+    v = min(max(v, -3.0), 3.0)
     v2 = v * v
     return min(max(v * (27.0 + v2) / (27.0 + 9.0 * v2), -1.0), 1.0)  # rounding can pass 1 near ±3
 
@@ -234,33 +234,39 @@ def _soft_clip_array(v):
     return np.clip(v * (27.0 + v * v) / (27.0 + 9.0 * v * v), -1.0, 1.0)
 
 
-def _kernel_python(x, b0, a1, a2, state, pan, neighbours, vertical, kh, kv, drive, master, out):
-    """The physics, one sample at a time (compiled by numba); see the module docstring.
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
+def _kernel(x, b0, a1, a2, state, pan, neighbours, vertical, kh, kv, drive, master, out):
+    """The physics, one sample at a time; see the module docstring.
 
-    ``neighbours (F, 4)``: left, right, below, above; ``vertical (F, 2)``: 1 where below/above exist."""
+    ``neighbours (F, 4)``: left, right, below, above; ``vertical (F, 2)``: 1 where below/above exist.
+    Each sample is three passes over the filters, each a loop the compiler vectorises: what the filters
+    send through their limiters, what each receives, and the filters' step with the stereo mix (fastmath
+    lets the sums be reordered: the sound differs from strict order by about 1e-16). Measured in
+    benchmarks/instrument_speed.py."""
     n_filters = b0.shape[0]
-    y1 = state[0]
-    y2 = state[1]
-    sent = np.empty(n_filters)
+    y1, y2 = state[0], state[1]
+    sent, u = np.empty(n_filters), np.empty(n_filters)
+    left_of, right_of = np.ascontiguousarray(neighbours[:, 0]), np.ascontiguousarray(neighbours[:, 1])
+    below, above = np.ascontiguousarray(neighbours[:, 2]), np.ascontiguousarray(neighbours[:, 3])
+    k_below, k_above = kv * vertical[:, 0], kv * vertical[:, 1]
+    pan_left, pan_right = np.ascontiguousarray(pan[:, 0]), np.ascontiguousarray(pan[:, 1])
     inv_drive = 1.0 / drive
     for n in range(x.shape[0]):
         for i in range(n_filters):
             sent[i] = soft_clip(drive * y1[i]) * inv_drive
+        for i in range(n_filters):
+            u[i] = (x[n, i] + kh * (sent[left_of[i]] + sent[right_of[i]])
+                    + k_below[i] * sent[below[i]] + k_above[i] * sent[above[i]])
         left = 0.0
         right = 0.0
         for i in range(n_filters):
-            u = (x[n, i] + kh * (sent[neighbours[i, 0]] + sent[neighbours[i, 1]])
-                 + kv * (vertical[i, 0] * sent[neighbours[i, 2]] + vertical[i, 1] * sent[neighbours[i, 3]]))
-            y = b0[i] * u - a1[i] * y1[i] - a2[i] * y2[i]
+            y = b0[i] * u[i] - a1[i] * y1[i] - a2[i] * y2[i]
             y2[i] = y1[i]
             y1[i] = y
-            left += pan[i, 0] * y
-            right += pan[i, 1] * y
+            left += pan_left[i] * y
+            right += pan_right[i] * y
         out[n, 0] = soft_clip(master * left)
         out[n, 1] = soft_clip(master * right)
-
-
-_kernel = numba.njit(cache=True)(_kernel_python)
 
 
 def reference_render(bank: ModalBank, excitation: np.ndarray) -> np.ndarray:
