@@ -5,7 +5,8 @@
 For each model (default: the shipped one), on each bundled dance clip and, for a model of another
 skeleton, on the clips it was trained on that fit it: 1000 frames of the stream (enc = 1, no control;
 then orientation control at enc = int = 10; then position control at png 20, sca 1), against the
-whole recording it plays, in positions relative to the root (cm):
+recording as the stream plays it (looped to the same length: the short clips loop many times, and each
+loop's jump from the last frame to the first counts on both sides), in positions relative to the root (cm):
 
 - the mean joint acceleration (cm/s², every point and frame) and its ratio to the recording's
   (goal #16: within 1.15x plain, 1.5x with a control);
@@ -26,25 +27,10 @@ import numpy as np
 
 import workbench as wb
 from workbench.core.motion import windows
+from workbench.core.perform import acceleration, hop_band_share
 from workbench.core.training import evaluate, split_by_time
 
-FPS = 50.0
 HOP = 4
-
-
-def acceleration(positions: np.ndarray) -> float:
-    """Mean |second difference| of ``positions (T, P, 3)`` in cm/s²."""
-    return float(np.linalg.norm(np.diff(positions, 2, axis=0), axis=-1).mean() * FPS**2)
-
-
-def hop_band_share(positions: np.ndarray, hop: int = HOP, half_width: float = 1.0) -> float:
-    """The share of the velocity's energy within ``half_width`` Hz of the hop frequency."""
-    velocity = np.diff(positions, axis=0).reshape(len(positions) - 1, -1)
-    velocity = velocity - velocity.mean(0)
-    power = np.abs(np.fft.rfft(velocity * np.hanning(len(velocity))[:, None], axis=0)) ** 2
-    freqs = np.fft.rfftfreq(len(velocity), 1 / FPS)
-    band = np.abs(freqs - FPS / hop) <= half_width
-    return float(power[band].sum() / power[1:].sum())
 
 
 def stream(model, motion, frames: int, control: str) -> np.ndarray:
@@ -90,7 +76,7 @@ def main() -> int:
         model = wb.load_model(path) if path else wb.load_model()
         print(f"model {model.path}")
         for motion in clips_for(model):
-            recorded = motion.positions()  # the whole clip once (the stream's loops would add a jump each)
+            recorded = np.resize(motion.positions(), (args.frames,) + motion.positions().shape[1:])  # looped
             acc_rec, band_rec = acceleration(recorded), hop_band_share(recorded)
             for control in ("plain", "orientation", "position"):
                 generated = stream(model, motion, args.frames, control)

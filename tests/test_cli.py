@@ -142,3 +142,6 @@ def test_every_config_field_is_an_option_of_train():
     for config, skipped in ((wb.TrainConfig, {"sources"}), (wb.ModelConfig, {"n_joints", "joint_weights"})):
         for f in dataclasses.fields(config):
             assert f.name in skipped or "--" + f.name.replace("_", "-") in help_text, f.name
+    words = " ".join(help_text.split())  # a field's comment, its lines under it included, is its help; a heading is not
+    assert "consecutive windows share 7 of 8 frames, so a quarter of them shows every frame twice (default 4)" in words
+    assert "loss weights" not in words

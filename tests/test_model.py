@@ -237,6 +237,7 @@ def test_the_shipped_model_meets_its_cards_numbers():
     assert metrics["position_error_cm"] == pytest.approx(expected["position_error_cm"], rel=0.02)
     assert metrics["rotation_error_deg"] == pytest.approx(expected["rotation_error_deg"], rel=0.02)
     assert np.allclose(metrics["latent_mean"], expected["latent_mean"], atol=0.02)
+    assert np.allclose(metrics["latent_std"], expected["latent_std"], atol=0.02)  # the prior's figures are these windows'
 
 
 def test_joint_swap_gives_one_joint_another_windows_rotations(dance_windows):
@@ -250,3 +251,27 @@ def test_joint_swap_gives_one_joint_another_windows_rotations(dance_windows):
     for b, j in zip(rows.tolist(), joints.tolist()):
         assert any(torch.equal(out[b, :, j], x[d, :, j]) for d in range(64)), "taken from another window"
     assert torch.equal(_swap_joint(x, 0.0, torch.Generator()), x)
+
+
+def test_the_blend_loss_sees_overlapping_windows_that_disagree(dance_a):
+    """Three windows a hop apart, blended as the stream blends them: no loss when each decodes to the
+    recording, a loss when the middle one is late by a frame (the wobble at the hop rate)."""
+    from workbench.core.network import blend_loss
+
+    config = ModelConfig(w_blend=1.0)
+    sequences = torch.from_numpy(wb.windows(dance_a.rotations, config.training_frames + 1)[::9].copy())
+    offsets = torch.as_tensor(dance_a.skeleton.offsets)
+    parents = dance_a.skeleton.parents
+    starts = [0, config.hop, 2 * config.hop]
+    agree = torch.stack([sequences[:, s : s + 8] for s in starts], dim=1)
+    assert config.training_frames == 16 and blend_loss(config, agree, sequences[:, :16], offsets, parents) < 1e-20
+    late = agree.clone()
+    late[:, 1] = sequences[:, config.hop + 1 : config.hop + 9]
+    assert blend_loss(config, late, sequences[:, :16], offsets, parents) > 0.05
+
+
+def test_training_with_the_blend_loss_trains_on_sequences_of_three_windows(dance_a, tmp_path):
+    model = wb.train([dance_a], tmp_path, ModelConfig(hidden=32, dense=32, disc_hidden=32, w_blend=1.0),
+                     wb.TrainConfig(epochs=2, mirror=False, batch_size=8, window_stride=1, patience=0), progress=False)
+    assert model.card["training_windows"] == 69 - 16 + 1  # the training frames [0, 69) in sequences of 16
+    assert all(row["blend"] > 0 for row in model.card["history"])

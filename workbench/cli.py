@@ -376,7 +376,7 @@ def _field_notes(config_class) -> dict[str, str]:
         if field:
             indent, name = len(field.group(1)), field.group(2)
             notes[name] = field.group(3) or ""
-        elif name and re.match(r"\s+#\s", line) and len(line) - len(line.lstrip()) > indent:  # a comment's next line
+        elif name and re.match(r"\s+#\s{2,}", line) and len(line) - len(line.lstrip()) >= indent:  # a comment's next line, aligned
             notes[name] += " " + line.strip()[1:].strip()
         else:
             name = None

@@ -33,7 +33,22 @@ class ModelConfig:
     w_norm: float = 0.1  # weight of the loss that keeps decoded quaternions of unit length
     w_prior: float = 0.3  # weight of the adversarial loss that pulls the latents toward the Gaussian prior
     position_scale_cm: float = 10.0  # the position loss is the mean squared error in units of this
+    w_moments: float = 0.0  # weight of a moment-matching term beside the adversarial one (#16): each latent
+    #                         dimension's batch mean toward 0 and standard deviation toward 1, as the prior's
+    w_blend: float = 0.0  # weight of the loss on three consecutive windows blended as the stream blends them (#16):
+    #                       their joints' acceleration against the recording's, so that overlapping windows agree
+    blend_scale_cm: float = 1.0  # the blend loss is the mean squared acceleration error (cm per frame²) in units of this
     joint_weights: tuple[float, ...] | None = None  # per joint, for the rotation loss; None: all 1
+
+    @property
+    def hop(self) -> int:
+        """Frames between consecutive windows in the stream the blend loss trains for (the engine's default)."""
+        return max(1, self.seq_len // 2)
+
+    @property
+    def training_frames(self) -> int:
+        """Frames of a training sequence: one window, or with the blend loss three windows a hop apart."""
+        return self.seq_len + 2 * self.hop if self.w_blend > 0 else self.seq_len
 
     def __post_init__(self):
         for name in ("n_joints", "seq_len", "latent_dim", "hidden", "lstm_layers", "dense", "disc_hidden"):

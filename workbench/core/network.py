@@ -14,6 +14,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from .blend import hann_window
 from .fk import forward_kinematics
 from .model import ModelConfig
 
@@ -81,12 +82,17 @@ class AdversarialAutoencoder(nn.Module):
 def autoencoder_losses(model: AdversarialAutoencoder, x, offsets, parents) -> tuple[torch.Tensor, dict, torch.Tensor]:
     """The encoder/decoder's weighted loss, its parts, and the latents (for the discriminator step).
 
-    ``x (B, L, J, 4)`` unit quaternions; ``offsets (P, 3)``, ``parents`` the skeleton for the FK loss.
-    The rotation loss is 1 − ⟨q̂, q⟩², zero for q̂ = ±q; the position loss compares FK of the normalised
-    output with FK of the input; the norm loss keeps raw outputs near unit length; the prior loss is the
-    discriminator's verdict on the encodings, computed with gradients to the encoder.
+    ``x (B, S, J, 4)`` unit quaternions, ``S = config.training_frames``; ``offsets (P, 3)``, ``parents``
+    the skeleton for the FK loss. The rotation loss is 1 − ⟨q̂, q⟩², zero for q̂ = ±q; the position loss
+    compares FK of the normalised output with FK of the input; the norm loss keeps raw outputs near unit
+    length; the prior loss is the discriminator's verdict on the encodings, computed with gradients to the
+    encoder. With ``w_blend``, each sequence is three windows a hop apart, all three trained on, and the
+    blend loss compares the acceleration of their blend (`blend_loss`) with the recording's.
     """
     c = model.config
+    sequences = x
+    if c.w_blend > 0:
+        x = torch.stack([x[:, k * c.hop : k * c.hop + c.seq_len] for k in range(3)], dim=1).flatten(0, 1)
     z = model.encode(x)
     raw = model.decode_raw(z)
     q = F.normalize(raw, dim=-1)
@@ -100,7 +106,43 @@ def autoencoder_losses(model: AdversarialAutoencoder, x, offsets, parents) -> tu
     prior = F.binary_cross_entropy_with_logits(verdict, torch.ones_like(verdict))
     total = c.w_rotation * rotation + c.w_position * position + c.w_norm * norm + c.w_prior * prior
     parts = {"rotation": rotation.detach(), "position": position.detach(), "norm": norm.detach(), "prior": prior.detach()}
+    if c.w_moments > 0:
+        moments = (z.mean(0) ** 2 + (z.std(0) - 1) ** 2).mean()
+        total = total + c.w_moments * moments
+        parts["moments"] = moments.detach()
+    if c.w_blend > 0:
+        blend = blend_loss(c, q.unflatten(0, (-1, 3)), sequences, offsets, parents)
+        total = total + c.w_blend * blend
+        parts["blend"] = blend.detach()
     return total, parts, z
+
+
+def blend_loss(c: ModelConfig, decoded: torch.Tensor, sequences: torch.Tensor, offsets, parents) -> torch.Tensor:
+    """Mean squared error of the joints' acceleration where three decoded windows overlap as the stream
+    blends them, against the recording's, in units of ``blend_scale_cm`` per frame².
+
+    ``decoded (B, 3, L, J, 4)``: the windows at frames 0, H and 2H of ``sequences (B, L + 2H, J, 4)``. The
+    overlaps are mixed with the blender's Hann weights (normalised linear interpolation, which SLERP is
+    close to at these angles): frames H .. L + H − 1. Where consecutive windows disagree the mix wobbles at
+    the hop rate; this is the loss that sees it (docs/design.md §2).
+    """
+    hop, window = c.hop, hann_weights(c.seq_len, decoded)
+    second_halves, first_halves = decoded[:, :-1, c.seq_len - hop :], decoded[:, 1:, :hop]
+    sign = torch.where((second_halves * first_halves).sum(-1, keepdim=True) < 0, -1.0, 1.0)
+    mixed = window[c.seq_len - hop :, None, None] * second_halves + window[:hop, None, None] * sign * first_halves
+    blended = F.normalize(mixed, dim=-1).flatten(1, 2)
+    truth = sequences[:, hop : hop + blended.shape[1]]
+
+    def acceleration(q):
+        p = forward_kinematics(q, offsets, parents)
+        return p[:, 2:] - 2 * p[:, 1:-1] + p[:, :-2]
+
+    return (((acceleration(blended) - acceleration(truth)) / c.blend_scale_cm) ** 2).sum(-1).mean()
+
+
+def hann_weights(length: int, like: torch.Tensor) -> torch.Tensor:
+    """The blender's window (`workbench.core.blend.hann_window`) as a tensor like ``like``."""
+    return torch.as_tensor(hann_window(length), dtype=like.dtype, device=like.device)
 
 
 def discriminator_loss(model: AdversarialAutoencoder, z: torch.Tensor, generator: torch.Generator | None = None):

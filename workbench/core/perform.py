@@ -59,6 +59,31 @@ def stream_motion(frames: Frames, recording: Motion, hop: int) -> Motion:
     return Motion(recording.skeleton, frames.rotations, root, FPS, f"performance on {recording.source}", "cm")
 
 
+def acceleration(positions: np.ndarray) -> float:
+    """Mean |second difference| of ``positions (T, P, 3)`` in cm/s² at 50 fps: how much the body jerks."""
+    return float(np.linalg.norm(np.diff(positions, 2, axis=0), axis=-1).mean() * FPS**2)
+
+
+def hop_band_share(positions: np.ndarray, hop: int = 4, half_width: float = 1.0) -> float:
+    """The share of the velocity's energy within ``half_width`` Hz of the hop frequency (12.5 Hz at hop 4),
+    where the blender's overlapping windows wobble when they disagree (docs/design.md §2)."""
+    velocity = np.diff(positions, axis=0).reshape(len(positions) - 1, -1)
+    velocity = velocity - velocity.mean(0)
+    power = np.abs(np.fft.rfft(velocity * np.hanning(len(velocity))[:, None], axis=0)) ** 2
+    freqs = np.fft.rfftfreq(len(velocity), 1 / FPS)
+    band = np.abs(freqs - FPS / hop) <= half_width
+    return float(power[band].sum() / power[1:].sum())
+
+
+def smoothness(positions: np.ndarray, recording: Motion, hop: int = 4) -> dict:
+    """A stream's `acceleration` and `hop_band_share` as ratios to the recording's, the recording looped to
+    the stream's length as the playhead loops it (each loop's jump counts on both sides)."""
+    recorded = recording.positions()
+    looped = np.resize(recorded, (len(positions),) + recorded.shape[1:])
+    return {"acceleration_ratio": acceleration(positions) / acceleration(looped),
+            "hop_band_ratio": hop_band_share(positions, hop) / hop_band_share(looped, hop)}
+
+
 def perform(model: Model, motion: Motion, seconds: float | None = None, frames_range=None,
             orient: Orient | None = None, reach: ReachTarget | None = None, hop: int = 4):
     """Render a performance; return ``(Motion, metrics)``.

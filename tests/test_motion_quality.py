@@ -1,0 +1,40 @@
+"""The dancer moves like the dancer (#16): the stream's smoothness against the recording it plays.
+
+The measures (`workbench.core.perform.smoothness`) must see a tremor at the hop rate, and the shipped
+model's plain stream must stay within bounds taken from `benchmarks/motion_quality.py` with a margin.
+"""
+
+import numpy as np
+import pytest
+
+import workbench as wb
+from workbench.core.perform import smoothness
+
+#: the shipped model's plain stream, 400 frames at enc = 1 (benchmarks/motion_quality.py; docs/results.md),
+#: with a margin: acceleration and hop-band energy as ratios to the looped recording's
+BOUNDS = {"deepmimic:dance_a": (1.7, 6.5), "deepmimic:dance_b": (1.35, 10.0)}
+
+
+@pytest.fixture(scope="module")
+def dance_b():
+    return wb.load_motion("deepmimic:dance_b")
+
+
+def test_the_recording_against_itself_is_one_and_a_wobble_at_the_hop_rate_is_seen(dance_b):
+    looped = np.resize(dance_b.positions(), (400,) + dance_b.positions().shape[1:])
+    same = smoothness(looped, dance_b)
+    assert same["acceleration_ratio"] == pytest.approx(1.0) and same["hop_band_ratio"] == pytest.approx(1.0)
+    t = np.arange(400) / 50.0
+    wobble = looped + 0.5 * np.sin(2 * np.pi * 12.5 * t)[:, None, None]  # half a centimetre at the hop rate
+    trembling = smoothness(wobble, dance_b)
+    assert trembling["hop_band_ratio"] > 5 and trembling["acceleration_ratio"] > 1.5
+
+
+@pytest.mark.parametrize("clip", sorted(BOUNDS))
+def test_the_shipped_models_stream_stays_as_smooth_as_measured(clip):
+    motion = wb.load_motion(clip)
+    engine = wb.Engine(wb.load_model(), motion)
+    engine.set_iterations(enc=1, int=0)
+    measured = smoothness(engine.render(400).positions, motion)
+    acceleration, hop_band = BOUNDS[clip]
+    assert measured["acceleration_ratio"] <= acceleration and measured["hop_band_ratio"] <= hop_band, measured
