@@ -85,7 +85,7 @@ def _app(args) -> int:
 def _sensor(args) -> int:
     """Connect to a sensor and print what it says: what a user runs to check the wiring before a show."""
     from .core.sensor_mapping import SensorMapping
-    from .devices.background import DeviceStatus
+    from .core.background import DeviceStatus
     from .devices.sensor import Sensor
 
     mapping = SensorMapping()

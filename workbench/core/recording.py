@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .background import Background
 from .bvh import bvh_frame_lines, bvh_hierarchy
 from .instrument import pcm16
 from .session import SessionRecorder
@@ -91,9 +92,12 @@ class WavStream:
         self._file.close()
 
 
-class LiveRecorder:
+class LiveRecorder(Background):
     """Records ``engine``'s performance into ``folder``: motion.bvh, session.json and, when ``sound``
     (a `LiveSound`) is given, audio.wav — written incrementally, flushed every ``every`` seconds."""
+
+    thread_name = "workbench-recorder"
+    join_timeout = None  # the last flush must not run beside one still writing
 
     def __init__(self, engine, folder, sound=None, every: float = 1.0):
         self.engine, self.folder, self.sound, self.every = engine, Path(folder), sound, every
@@ -105,12 +109,11 @@ class LiveRecorder:
         self._frames: list[np.ndarray] = []
         self._audio: list[np.ndarray] = []
         self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="workbench-recorder", daemon=True)
+        super().__init__()
         engine.add_listener(self.on_frame)
         if sound is not None:
             sound.taps.append(self.on_audio)
-        self._thread.start()
+        self.start()
 
     def on_frame(self, index, rotations, positions) -> None:
         with self._lock:
@@ -145,8 +148,9 @@ class LiveRecorder:
         self.engine.remove_listener(self.on_frame)
         if self.sound is not None and self.on_audio in self.sound.taps:
             self.sound.taps.remove(self.on_audio)
-        self._stop.set()
-        self._thread.join()
+        super().stop()
+
+    def _stopped(self) -> None:  # the flushing thread has ended: the last flush, and the files closed
         self.session.stop()
         self.flush()
         self.bvh.close()

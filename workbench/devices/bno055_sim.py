@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from .background import Background
+from ..core.background import Background
 from .pty_port import PtyPort
 from .bno055 import CHIP_ID, MODES, OFFSETS_LENGTH, QUAT_SCALE, REGISTERS, euler_to_quat, quat_to_heading_roll_pitch
 

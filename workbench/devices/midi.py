@@ -24,7 +24,7 @@ from pathlib import Path
 from ..core.errors import MidiError
 from ..core.excitation import KINDS
 from ..core.instrument import PARAMETERS
-from .background import Background, DeviceStatus
+from ..core.background import Background, DeviceStatus
 
 __all__ = ["MidiError", "PARAMETERS", "Binding", "MidiMapping", "MidiInput"]
 

@@ -21,11 +21,11 @@ import itertools
 import json
 import logging
 import socket
-import threading
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.background import Background
 from ..core.errors import OscError, WorkbenchError
 from ..core.fk import forward_kinematics_with_rotations
 from ..core.instrument import PARAMETERS
@@ -178,9 +178,11 @@ class OscSender:
         self._socket.close()
 
 
-class OscBridge:
+class OscBridge(Background):
     """Sends the engine's frames (and the instrument's strikes, and control changes) and applies controls
-    it receives. ``sensor_driver``: a `SensorDriver` that ``/workbench/sensor/drive`` switches."""
+    it receives on its thread. ``sensor_driver``: a `SensorDriver` that ``/workbench/sensor/drive`` switches."""
+
+    thread_name = "workbench-osc-in"
 
     def __init__(self, engine, instrument=None, sensor_driver=None, send=DEFAULT_SEND, listen=DEFAULT_LISTEN,
                  orientation_joint: str = "right_shoulder"):
@@ -192,12 +194,11 @@ class OscBridge:
         self.last_problem = ""
         self._strikes_seen = 0
         self._in = None
-        self._thread: threading.Thread | None = None
-        self._stop = threading.Event()
+        super().__init__()
 
     # ---- life cycle ----
-    def start(self) -> "OscBridge":
-        if self.listen_on is not None:
+    def _starting(self) -> None:  # on the caller's thread: a port in use is said at once
+        if self.listen_on is not None and self._in is None:
             host = self.listen_on[0]
             if host not in LOOPBACK:
                 log.warning("OSC listening on %s: anyone on that network can steer the workbench", host)
@@ -209,32 +210,22 @@ class OscBridge:
                 raise OscError(f"cannot listen for OSC on {self.listen_on[0]}:{self.listen_on[1]} ({exc})") from None
             self._in.settimeout(0.1)
             self.listen_on = self._in.getsockname()
-            self._stop.clear()
-            self._thread = threading.Thread(target=self._receive, name="workbench-osc-in", daemon=True)
-            self._thread.start()
         if self.send_to is not None:
             self.sender = OscSender(self.send_to)
             self.engine.add_listener(self.on_frame)
             self.engine.watch(self.on_controls)
-        return self
 
     def stop(self) -> None:
         self.engine.remove_listener(self.on_frame)
         self.engine.unwatch(self.on_controls)
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
+        super().stop()
+
+    def _stopped(self) -> None:  # the sender is kept, closed: what it sent is still counted
         if self._in is not None:
             self._in.close()
         if self.sender is not None:
             self.sender.close()
-        self._in = self._thread = None
-
-    def __enter__(self):
-        return self.start()
-
-    def __exit__(self, *exc):
-        self.stop()
+        self._in = None
 
     # ---- out ----
     def on_frame(self, index, rotations, positions) -> None:
@@ -301,8 +292,8 @@ class OscBridge:
         self.last_problem = text
         log.warning(text)
 
-    def _receive(self) -> None:
-        while not self._stop.is_set():
+    def _run(self) -> None:  # the receiving thread: with nothing to listen on, it ends at once
+        while self._in is not None and not self._stop.is_set():
             try:
                 data, _ = self._in.recvfrom(65536)
             except socket.timeout:

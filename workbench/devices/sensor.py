@@ -17,7 +17,7 @@ import threading
 import time
 
 from ..core.sensor_mapping import Aim, SensorMapping
-from .background import Background, DeviceStatus
+from ..core.background import Background, DeviceStatus
 from ..core.errors import NotABno055Error, SensorError
 from .bno055 import Bno055Uart, Reading, parse_text_line
 

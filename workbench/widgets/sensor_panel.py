@@ -9,7 +9,7 @@ import ipywidgets as widgets
 
 from ..core.sensor_mapping import SensorMapping
 from ..core.errors import SensorError
-from ..devices.background import DeviceStatus
+from ..core.background import DeviceStatus
 from .common import KernelThread, Line, Status
 
 __all__ = ["SensorPanel"]

@@ -1,5 +1,6 @@
-"""What every device adapter shares: its work in ``_run`` on a thread of its own, until stopped, and the
-words for what it is doing."""
+"""The one life cycle of every background thread (the devices' readers, the OSC receiver, the recorder):
+its work in ``_run`` on a thread of its own until stopped, ``start`` / ``stop`` / ``with``; and the
+words for what a device adapter is doing."""
 
 from __future__ import annotations
 
@@ -35,6 +36,8 @@ class Background:
     """
 
     thread_name = "workbench-device"
+    #: how long `stop` waits for the thread (a device's read may block that long); None: until it ends
+    join_timeout: float | None = 2.0
 
     def __init__(self):
         self._stop = threading.Event()
@@ -60,7 +63,7 @@ class Background:
     def stop(self) -> None:
         self._stop.set()
         if self._thread is not None:
-            self._thread.join(timeout=2.0)
+            self._thread.join(timeout=self.join_timeout)
         self._thread = None
         self._stopped()
 
