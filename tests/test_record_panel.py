@@ -72,11 +72,10 @@ def test_a_take_downloads_as_motion_sound_session_and_animation(engine, tmp_path
         audio = np.frombuffer(w.readframes(w.getnframes()), np.int16).reshape(-1, 2) / 32767
     assert abs(len(audio) / 48_000 - motion.n_frames / 50) <= 0.1
     assert np.abs(audio).max() > 0.01  # the dancer struck the filters: not silence
-    # the instrument played by the recorded motion (the sound may start one frame after the motion)
+    # the instrument played by the recorded motion, from its first frame (one listener feeds both)
     expected, _ = play(motion.positions(), motion.skeleton)
-    n = min(len(audio), len(expected)) - 960
-    match = max(np.corrcoef(audio[k * 960 : k * 960 + n].ravel(), expected[:n].ravel())[0, 1] for k in (0, 1))
-    assert match > 0.999, match
+    assert len(audio) == len(expected)
+    assert np.corrcoef(audio.ravel(), expected.ravel())[0, 1] > 0.999
     assert panel.instrument.exciter.clock == 0  # the live instrument's filters were left alone
 
     path, mime = download(panel, "session", tmp_path)

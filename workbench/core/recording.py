@@ -94,12 +94,14 @@ class WavStream:
 
 class LiveRecorder(Background):
     """Records ``engine``'s performance into ``folder``: motion.bvh, session.json and, when ``sound``
-    (a `LiveSound`) is given, audio.wav — written incrementally, flushed every ``every`` seconds."""
+    (a `LiveSound`) is given, audio.wav — written incrementally, flushed every ``every`` seconds. With
+    ``listen=False`` the caller hands it the frames (`on_frame`), so that one listener feeds both the
+    motion and the sound it records, frame for frame."""
 
     thread_name = "workbench-recorder"
     join_timeout = None  # the last flush must not run beside one still writing
 
-    def __init__(self, engine, folder, sound=None, every: float = 1.0):
+    def __init__(self, engine, folder, sound=None, every: float = 1.0, listen: bool = True):
         self.engine, self.folder, self.sound, self.every = engine, Path(folder), sound, every
         self.folder.mkdir(parents=True, exist_ok=True)
         motion = engine.motion
@@ -110,7 +112,8 @@ class LiveRecorder(Background):
         self._audio: list[np.ndarray] = []
         self._lock = threading.Lock()
         super().__init__()
-        engine.add_listener(self.on_frame)
+        if listen:
+            engine.add_listener(self.on_frame)
         if sound is not None:
             sound.taps.append(self.on_audio)
         self.start()

@@ -110,13 +110,18 @@ class RecordPanel(widgets.VBox):
         live = self.instrument
         self._take_instrument = Instrument(live.skeleton, live.bank.config, live.exciter.config)
         self._take_sound = LiveSound(self.engine, self._take_instrument)  # not started: it only feeds the recorder
-        self._recorder = LiveRecorder(self.engine, self.take_folder, self._take_sound)
+        # one listener feeds the take's motion and its sound, so that they start on the same frame
+        self._recorder = LiveRecorder(self.engine, self.take_folder, self._take_sound, listen=False)
         self.engine.add_listener(self.on_frame)
 
     def on_frame(self, index, rotations, positions) -> None:
-        """Engine listener (the clock's thread; touches no widget): the take's sound, one frame of it."""
+        """Engine listener (the clock's thread; touches no widget): one frame of the take, motion and sound."""
         take, live = self._take_instrument, self.instrument  # the take plays as the live instrument is set now
         take.bank.config, take.exciter.config, take.points = live.bank.config, live.exciter.config, live.points
+        recorder = self._recorder
+        if recorder is None:  # the take ended while this frame was on its way
+            return
+        recorder.on_frame(index, rotations, positions)
         self._take_sound.on_frame(index, rotations, positions)
         self.frames += 1
 
@@ -135,7 +140,7 @@ class RecordPanel(widgets.VBox):
             self.line.value = (f"Nothing was recorded in take {self.take}: the dancer was not moving. "
                                "Press Record while it dances.")
         else:
-            frames = self.frames = recorder.bvh.frames  # a frame may have reached one listener and not the other
+            frames = self.frames = recorder.bvh.frames  # the frames the files hold
             self.line.value = (f"Take {self.take}: {frames / self.engine.motion.fps:.1f} s, {frames} frames of motion, "
                                "sound and controls. Save them:")
             self.downloads.layout.display = "flex"
