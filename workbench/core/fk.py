@@ -37,7 +37,9 @@ def forward_kinematics_with_rotations(rotations, offsets, parents):
     """
     xp = namespace(rotations)
     n_joints = rotations.shape[-2]
-    offsets = xp.asarray(np.asarray(offsets), dtype=rotations.dtype, device=device(rotations))
+    if namespace(offsets) is not xp:  # a list, or NumPy offsets for torch rotations; a tensor stays on its device
+        offsets = np.asarray(offsets)
+    offsets = xp.asarray(offsets, dtype=rotations.dtype, device=device(rotations))
     if offsets.ndim != 2 or offsets.shape[-1] != 3 or offsets.shape[0] < n_joints or len(parents) != offsets.shape[0]:
         raise ValueError(
             f"offsets must be (P, 3) with P >= {n_joints} joints and one parent each, "
