@@ -1,6 +1,6 @@
 """Does the dancer move like the dancer? Smoothness of the stream, reconstruction and the latent prior.
 
-    python benchmarks/motion_quality.py [--model DIR ...] [--frames 1000]
+    python benchmarks/motion_quality.py [--model DIR ...] [--frames 1000] [--hop 4]
 
 For each model (default: the shipped one), on each bundled dance clip and, for a model of another
 skeleton, on the clips it was trained on that fit it: 1000 frames of the stream (enc = 1, no control;
@@ -12,6 +12,9 @@ loop's jump from the last frame to the first counts on both sides), in positions
   (goal #16: within 1.15x plain, 1.5x with a control);
 - the share of the velocity's energy within 1 Hz of the hop frequency (12.5 Hz at hop 4, where the
   blender's overlapping windows wobble when they disagree) and its ratio to the recording's (goal: 2x).
+
+``--hop`` sets the blending hop: 4 frames is the paper's (every frame a blend of two windows); at 2 every
+frame is a blend of four, for twice the steps a second (its band is then at 25 Hz).
 
 Then the model's validation figures as its card computed them (the last 15 % of every clip, never trained
 on): position and rotation error, and the range over dimensions of the latent mean and standard deviation
@@ -30,12 +33,9 @@ from workbench.core.motion import windows
 from workbench.core.perform import acceleration, hop_band_share
 from workbench.core.training import evaluate, split_by_time
 
-HOP = 4
-
-
-def stream(model, motion, frames: int, control: str) -> np.ndarray:
-    """``frames`` of the stream's positions under ``control``."""
-    engine = wb.Engine(model, motion, hop=HOP)
+def stream(model, motion, frames: int, control: str, hop: int = 4) -> np.ndarray:
+    """``frames`` of the stream's positions under ``control``, blended ``hop`` frames apart."""
+    engine = wb.Engine(model, motion, hop=hop)
     aliases = motion.skeleton.aliases
     if control == "plain":
         engine.set_iterations(enc=1, int=0)
@@ -71,16 +71,17 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", action="append", help="a model directory (default: the shipped model); may be repeated")
     parser.add_argument("--frames", type=int, default=1000)
+    parser.add_argument("--hop", type=int, default=4, help="frames between blended windows (default 4, the paper's)")
     args = parser.parse_args()
     for path in args.model or [None]:
         model = wb.load_model(path) if path else wb.load_model()
-        print(f"model {model.path}")
+        print(f"model {model.path}, hop {args.hop}")
         for motion in clips_for(model):
             recorded = np.resize(motion.positions(), (args.frames,) + motion.positions().shape[1:])  # looped
-            acc_rec, band_rec = acceleration(recorded), hop_band_share(recorded)
+            acc_rec, band_rec = acceleration(recorded), hop_band_share(recorded, args.hop)
             for control in ("plain", "orientation", "position"):
-                generated = stream(model, motion, args.frames, control)
-                acc, band = acceleration(generated), hop_band_share(generated)
+                generated = stream(model, motion, args.frames, control, args.hop)
+                acc, band = acceleration(generated), hop_band_share(generated, args.hop)
                 print(f"  {motion.source:<22} {control:<12} acceleration {acc:7.0f} / {acc_rec:7.0f} cm/s2 = {acc / acc_rec:5.2f}x"
                       f"   hop band {band:.4f} / {band_rec:.4f} = {band / band_rec:6.1f}x", flush=True)
         v = validation(model)

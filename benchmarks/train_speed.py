@@ -1,6 +1,6 @@
 """Training time and validation error: the default settings against the fixed 200 epochs of before #15.
 
-    python benchmarks/train_speed.py [--minutes-of-data 5] [--baseline-epochs 200] [--windows-seen N]
+    python benchmarks/train_speed.py [--minutes-of-data 5] [--baseline-epochs 200] [--windows-seen N] [--seed 0]
 
 The data is what a workshop brings: five minutes of 50 fps mocap of one 31-joint skeleton, built from the
 two CMU recordings this machine has (01_01.bvh, 01_03.bvh, Debian's assimp-testmodels, 60 s together).
@@ -53,6 +53,7 @@ def batch_ms(clips, batch_sizes=(16, 32, 64, 128), threads=(1, 2)) -> dict:
     x = torch.from_numpy(wb.windows(clips[0].rotations, 8)).float()
     config = wb.ModelConfig(n_joints=clips[0].skeleton.n_joints)
     before, out = torch.get_num_threads(), {}
+    torch.set_flush_denormal(True)  # as training does (workbench.core.fitting.fit)
     for n in threads:
         torch.set_num_threads(n)
         for b in batch_sizes:
@@ -66,6 +67,7 @@ def batch_ms(clips, batch_sizes=(16, 32, 64, 128), threads=(1, 2)) -> dict:
                 trainer.step(x[start : start + b], generator)
             out[b, n] = (time.perf_counter() - began) / 20 * 1e3
     torch.set_num_threads(before)
+    torch.set_flush_denormal(False)
     return out
 
 
@@ -91,6 +93,8 @@ def main():
     parser.add_argument("--minutes-of-data", type=float, default=5.0)
     parser.add_argument("--baseline-epochs", type=int, default=200, help="0: the default settings only")
     parser.add_argument("--windows-seen", type=int, help="cap the default settings' run at this many windows (a quick check)")
+    parser.add_argument("--seed", type=int, default=0, help="of both runs' weights, windows and augmentations: how much "
+                        "the validation error varies from run to run")
     parser.add_argument("--out", help="where to write the two models (default: a temporary directory); run again "
                         "with the same --out to go on from the checkpoints of a benchmark that was stopped")
     args = parser.parse_args()
@@ -103,12 +107,12 @@ def main():
         print(f"one batch, {n} thread{'s' * (n > 1)}: " + ", ".join(
             f"{b} windows {ms:.1f} ms ({ms / b * 1e3:.0f} us each)" for (b, m), ms in times.items() if m == n))
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", flush=True)
-    configs = {"default settings": wb.TrainConfig()}
+    configs = {"default settings": wb.TrainConfig(seed=args.seed)}
     if args.windows_seen:
-        configs = {f"default settings, at most {args.windows_seen} windows": wb.TrainConfig(windows_seen=args.windows_seen)}
+        configs = {f"default settings, at most {args.windows_seen} windows": wb.TrainConfig(windows_seen=args.windows_seen, seed=args.seed)}
     if args.baseline_epochs:  # TrainConfig's defaults before #15
         configs[f"before #15, {args.baseline_epochs} epochs"] = wb.TrainConfig(
-            epochs=args.baseline_epochs, patience=0, window_stride=1, batch_size=32, lr=1e-3)
+            epochs=args.baseline_epochs, patience=0, window_stride=1, batch_size=32, lr=1e-3, seed=args.seed)
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
         for label, config in configs.items():

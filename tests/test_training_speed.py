@@ -56,3 +56,13 @@ def test_a_recording_too_short_to_train_on_is_refused_and_nothing_is_lost(cmu_di
     with pytest.raises(wb.MotionFileError, match=r"short\.bvh: too short to train on: " + message):
         wb.train([short], out, SMALL, progress=False)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def test_subnormal_floats_count_as_zero_while_training_and_only_then(dance_a, tmp_path):
+    torch = pytest.importorskip("torch")
+    tiny = 1e-39  # below float32's smallest normal number, 1.2e-38: the CPU's slow path
+    seen = []
+    wb.train([dance_a], tmp_path, SMALL, wb.TrainConfig(epochs=2, mirror=False), progress=False,
+             on_epoch=lambda row: seen.append((torch.tensor([tiny]) * 1.0).item()))
+    assert seen == [0.0, 0.0], "training flushes subnormals (fitting.fit)"
+    assert (torch.tensor([tiny]) * 1.0).item() == pytest.approx(tiny, rel=1e-3), "and gives the setting back"

@@ -173,13 +173,21 @@ def _card(model, mc: ModelConfig, tc: TrainConfig, train_x, val_x, steps, max_ep
 
 def fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x: np.ndarray, val_x: np.ndarray, out: Path, resume, progress,
         on_epoch, on_plan) -> tuple[Model, dict]:
-    """Train on ``train_x`` with ``tc.threads`` torch threads; the model of the best epoch and its card."""
+    """Train on ``train_x`` with ``tc.threads`` torch threads; the model of the best epoch and its card.
+
+    Subnormal floats (below 1.2e-38) count as zero meanwhile: in stretches of a training they appear in
+    the arithmetic, and the CPU's slow path for them made batches up to three times slower
+    (models/README.md); as zero they change no figure that matters.
+    """
     threads = torch.get_num_threads()
     torch.set_num_threads(tc.threads)
+    flushing = torch.set_flush_denormal(True)
     try:
         return _fit(skeleton, mc, tc, torch.from_numpy(train_x), val_x, out, resume, progress, on_epoch, on_plan)
     finally:
         torch.set_num_threads(threads)
+        if flushing:
+            torch.set_flush_denormal(False)
 
 
 def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, resume, progress, on_epoch, on_plan):

@@ -12,7 +12,7 @@ import functools
 import numpy as np
 from array_api_compat import device
 
-from .quat import namespace, quat_mul, quat_rotate
+from .quat import hamilton, namespace, rotated
 
 __all__ = ["forward_kinematics", "forward_kinematics_with_rotations"]
 
@@ -47,18 +47,22 @@ def forward_kinematics_with_rotations(rotations, offsets, parents):
         )
     plan = _plan(tuple(int(p) for p in parents), n_joints)
     index = functools.partial(xp.asarray, device=device(rotations))
-    # the global rotations depth by depth, each level from the one above it (a few batched steps instead
-    # of one per joint); then every point's step from its parent at once, summed along the chains by one
-    # matrix product: far fewer operations for the training loss's backward pass than a walk point by point
-    level = rotations[..., :1, :]
+    # each quaternion component in an array of its own, (4, ..., J): contiguous, where the components of
+    # (..., J, 4) are strided (the training loss's forward and backward pass a quarter faster). The global
+    # rotations depth by depth, each level from the one above it (a few batched steps instead of one per
+    # joint); then every point's step from its parent at once, summed along the chains by one matrix
+    # product: far fewer operations for the backward pass than a walk point by point
+    planes = xp.stack(xp.unstack(rotations, axis=-1))
+    level = planes[..., :1]
     levels = [level]
     for joints, parents_in_level_above in plan.levels:
-        level = quat_mul(xp.take(level, index(parents_in_level_above), axis=-2), xp.take(rotations, index(joints), axis=-2))
+        level = xp.stack(hamilton(xp.unstack(xp.take(level, index(parents_in_level_above), axis=-1)),
+                                  xp.unstack(xp.take(planes, index(joints), axis=-1))))
         levels.append(level)
-    glob = xp.take(xp.concat(levels, axis=-2), index(plan.joint_order), axis=-2)
-    steps = quat_rotate(xp.take(glob, index(plan.point_parents), axis=-2), offsets[1:])
-    pos = xp.matmul(xp.asarray(plan.chains, dtype=rotations.dtype, device=device(rotations)), steps)
-    return pos, glob
+    glob = xp.take(xp.concat(levels, axis=-1), index(plan.joint_order), axis=-1)
+    steps = xp.stack(rotated(xp.unstack(xp.take(glob, index(plan.point_parents), axis=-1)), xp.unstack(offsets[1:].T)))
+    pos = xp.matmul(xp.asarray(plan.chains, dtype=rotations.dtype, device=device(rotations)), xp.moveaxis(steps, 0, -1))
+    return pos, xp.stack(xp.unstack(glob), axis=-1)
 
 
 class _Plan:

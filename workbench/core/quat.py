@@ -53,16 +53,20 @@ def quat_mul(a, b):
     _check_last(a, 4, "a")
     _check_last(b, 4, "b")
     xp = namespace(a, b)
-    aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
-    bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    return xp.stack(
-        (
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ),
-        axis=-1,
+    return xp.stack(hamilton(xp.unstack(a, axis=-1), xp.unstack(b, axis=-1)), axis=-1)
+
+
+def hamilton(a, b):
+    """The Hamilton product of quaternions given as their components ``(w, x, y, z)``, each an array:
+    the one formula behind `quat_mul` and forward kinematics, which keeps each component in an array of
+    its own (`workbench.core.fk`)."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
     )
 
 
@@ -77,16 +81,17 @@ def quat_rotate(q, v):
     _check_last(q, 4, "q")
     _check_last(v, 3, "v")
     xp = namespace(q, v)
-    u, v = xp.broadcast_arrays(q[..., 1:], v)
-    t = 2.0 * _cross(xp, u, v)
-    return v + q[..., :1] * t + _cross(xp, u, t)
+    return xp.stack(rotated(xp.unstack(q, axis=-1), xp.unstack(v, axis=-1)), axis=-1)
 
 
-def _cross(xp, a, b):
-    """Cross product over the last axis, written out: torch.linalg.cross's backward is several times slower."""
-    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
-    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
-    return xp.stack((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx), axis=-1)
+def rotated(q, v):
+    """Vectors given as their components ``(x, y, z)`` rotated by unit quaternions given as theirs
+    ``(w, x, y, z)``: v + 2w (u × v) + 2u × (u × v), the cross products written out (torch.linalg.cross's
+    backward is several times slower)."""
+    w, x, y, z = q
+    vx, vy, vz = v
+    tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)
+    return vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz), vz + w * tz + (x * ty - y * tx)
 
 
 def quat_from_axis_angle(axis, angle):

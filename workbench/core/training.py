@@ -29,15 +29,15 @@ class TrainConfig:
     """How to train; saved in the model card next to the model's own config.
 
     The defaults are sized for "record in the morning, puppeteer after lunch": five minutes of mocap,
-    mirrored, trains in about 15 minutes on a 2-core CPU (16 on this project's machine) and validates
-    better than 200 full epochs (benchmarks/train_speed.py measures both; models/README.md has the figures). What the model
+    mirrored, trains in about 13 minutes on this project's 2-core CPU and validates as well as 200 full
+    epochs (benchmarks/train_speed.py measures both; models/README.md has the figures). What the model
     learns grows with the number of batches far more than with their size, so the speed comes from
     cheap batches and from not passing over the same frames more often than it helps.
     """
 
     epochs: int | None = None  # at most this many epochs; None: sized by the data (see `max_epochs`)
     passes: int = 200  # with epochs None: at most this many passes over every training window, as before #15,
-    windows_seen: int = 1_600_000  # and at most this many windows in all (16 minutes on 2 quiet cores: models/README.md)
+    windows_seen: int = 1_600_000  # and at most this many windows in all (12.5-13.3 minutes on 2 quiet cores: models/README.md)
     patience: float = 0.5  # stop when the validation error has not improved for this share of the epochs (0: never):
     #                        while the learning rate is high a run that went on learning went 54 of 217 epochs
     #                        without a new best, so only a longer stretch means learning has ended
