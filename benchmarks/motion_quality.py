@@ -57,7 +57,8 @@ def validation(model) -> dict:
     for source in tc["sources"]:
         motion = wb.load_motion(source)
         _, (a, b) = split_by_time(motion, seq, tc["val_fraction"])
-        parts.append(windows(motion.rotations[a:b], seq))
+        for version in [motion, motion.mirrored()] if tc["mirror"] else [motion]:  # as training held them out (training._training_data)
+            parts.append(windows(version.rotations[a:b], seq))
     return evaluate(model, np.concatenate(parts))
 
 

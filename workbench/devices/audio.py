@@ -2,9 +2,12 @@
 
 The engine's clock drives the sound: every frame the engine emits (50 fps, on its thread) is played
 into the instrument, and the 960 samples it yields go into a bounded buffer. The sound card's callback
-(on PortAudio's thread) takes blocks from that buffer; when it finds too little it plays silence for the
-rest and counts an underrun, and when the buffer holds more than ``max_latency`` the oldest audio is
-dropped, so sound never lags the dancer by more than that.
+(on PortAudio's thread) takes blocks from that buffer. It starts playing only once ``cushion`` seconds are
+buffered, and starts again so after an underrun (it found too little: silence for the rest, counted), so
+that a stall of the clock's thread shorter than the cushion is not heard: with about one frame buffered,
+one step slowed to 50 ms by a training and a browser beside it was heard as 12 underruns
+(models/README.md). When the buffer holds more than ``max_latency`` the oldest audio is dropped, so sound
+never lags the dancer by more than that.
 """
 
 from __future__ import annotations
@@ -20,14 +23,23 @@ __all__ = ["AudioError", "LiveSound"]
 
 
 class LiveSound:
-    """Feeds an `Instrument` from an `Engine`'s live frames and plays it on the sound card."""
+    """Feeds an `Instrument` from an `Engine`'s live frames and plays it on the sound card.
+
+    The default ``cushion``, 60 ms, is latency the sound adds; it still comes before the page's picture,
+    which plays the frames 100 ms late (`workbench.widgets.view`). ``cushion=0`` plays as soon as there is
+    sound.
+    """
 
     def __init__(self, engine, instrument, block: int = 256, latency: str | float = "low", max_latency: float = 0.2,
-                 device=None):
+                 cushion: float = 0.06, device=None):
+        if not 0 <= cushion < max_latency:
+            raise AudioError(f"the cushion ({cushion} s) must be at least 0 and less than max_latency ({max_latency} s)")
         self.engine, self.instrument = engine, instrument
         self.block, self.latency, self.device = block, latency, device
         self.sample_rate = instrument.bank.config.sample_rate
         self._max_samples = int(max_latency * self.sample_rate)
+        self._cushion = int(cushion * self.sample_rate)
+        self._playing = False  # the cushion was full and nothing ran short since
         self._buffer: deque[np.ndarray] = deque()
         self._buffered = 0
         self._lock = threading.Lock()
@@ -54,7 +66,8 @@ class LiveSound:
         """Fill ``out (frames, 2)`` from the buffer (the sound card callback's work); silence on underrun."""
         need, k = len(out), 0
         with self._lock:
-            while k < need and self._buffer:
+            self._playing = self._playing or self._buffered >= self._cushion
+            while self._playing and k < need and self._buffer:
                 chunk = self._buffer[0]
                 take = min(need - k, len(chunk))
                 out[k : k + take] = chunk[:take]
@@ -64,9 +77,11 @@ class LiveSound:
                 else:
                     self._buffer[0] = chunk[take:]
                 self._buffered -= take
-        if k < need:
-            out[k:] = 0.0
-            self.underruns += 1
+            if k < need:
+                out[k:] = 0.0
+                if self._playing:  # ran short while playing: heard (waiting for the cushion is not)
+                    self.underruns += 1
+                self._playing = False
         self.peak = max(self.peak, float(np.abs(out).max()) if need else 0.0)
 
     def start(self) -> None:
