@@ -2,12 +2,12 @@
 
 The engine's clock drives the sound: every frame the engine emits (50 fps, on its thread) is played
 into the instrument, and the 960 samples it yields go into a bounded buffer. The sound card's callback
-(on PortAudio's thread) takes blocks from that buffer. It starts playing only once ``cushion`` seconds are
-buffered, and starts again so after an underrun (it found too little: silence for the rest, counted), so
-that a stall of the clock's thread shorter than the cushion is not heard: with about one frame buffered,
-one step slowed to 50 ms by a training and a browser beside it was heard as 12 underruns
-(models/README.md). When the buffer holds more than ``max_latency`` the oldest audio is dropped, so sound
-never lags the dancer by more than that.
+(on PortAudio's thread) takes blocks from that buffer. It plays only once ``cushion`` seconds are
+buffered, at the start and again after an underrun (a block it found too little for: silence for the
+rest, counted), so that a stall of the clock's thread shorter than the cushion is not heard: with about
+one frame buffered, one step slowed to 50 ms by a training and a browser beside it was heard as 12
+underruns (models/README.md). When the buffer holds more than ``max_latency`` the oldest audio is
+dropped, so sound never lags the dancer by more than that.
 """
 
 from __future__ import annotations
@@ -63,7 +63,8 @@ class LiveSound:
                 self.dropped_samples += len(old)
 
     def fill(self, out: np.ndarray) -> None:
-        """Fill ``out (frames, 2)`` from the buffer (the sound card callback's work); silence on underrun."""
+        """Fill ``out (frames, 2)`` from the buffer (the sound card callback's work); silence while the
+        cushion fills and on underrun."""
         need, k = len(out), 0
         with self._lock:
             self._playing = self._playing or self._buffered >= self._cushion
