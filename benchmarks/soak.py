@@ -149,14 +149,12 @@ class LiveChain:
         self.simulator.start()
         self.sensor.start()
         self.driver.start()
-        self.engine.start()
-        time.sleep(0.5)  # the sound buffer's first frames, as a sound card starts after its stream opens
-        self.sound.underruns = 0
-        for t in self._threads:
+        for t in self._threads:  # the sound card plays from the start, as `LiveSound.start` opens it first
             t.start()
+        self.engine.start()
         time.sleep(2.0)
         # count from here: start-up (compiling, first index build) is not the show
-        self.engine.late_frames, self.engine.max_step_ms = 0, 0.0
+        self.engine.late_frames, self.engine.max_step_ms, self.sound.underruns = 0, 0.0, 0
         self.rss_start, self.threads_start, self.began = rss_mb(), os_threads(), time.monotonic()
         return self
 

@@ -25,13 +25,14 @@ __all__ = ["AudioError", "LiveSound"]
 class LiveSound:
     """Feeds an `Instrument` from an `Engine`'s live frames and plays it on the sound card.
 
-    The default ``cushion``, 60 ms, is latency the sound adds; it still comes before the page's picture,
-    which plays the frames 100 ms late (`workbench.widgets.view`). ``cushion=0`` plays as soon as there is
-    sound.
+    The default ``cushion``, 100 ms, is latency the sound adds, as long as the page's picture waits before
+    it plays the frames (`DancerView.delay_ms`), so that sound and a projected page stay in step; on two
+    cores beside a browser and a training, the clock's thread stalled for up to 120 ms in three minutes
+    (models/README.md). ``cushion=0`` plays as soon as there is sound.
     """
 
     def __init__(self, engine, instrument, block: int = 256, latency: str | float = "low", max_latency: float = 0.2,
-                 cushion: float = 0.06, device=None):
+                 cushion: float = 0.1, device=None):
         if not 0 <= cushion < max_latency:
             raise AudioError(f"the cushion ({cushion} s) must be at least 0 and less than max_latency ({max_latency} s)")
         self.engine, self.instrument = engine, instrument
