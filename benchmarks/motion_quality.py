@@ -18,7 +18,8 @@ frame is a blend of four, for twice the steps a second (its band is then at 25 H
 
 Then the model's validation figures as its card computed them (the last 15 % of every clip, never trained
 on): position and rotation error, and the range over dimensions of the latent mean and standard deviation
-(goals: 3 cm, 5 degrees, mean within +-0.25, std within 0.6 .. 1.4), recomputed here from the same windows.
+(goals: 3 cm, 5 degrees, mean within +-0.25, std within 0.6 .. 1.4), recomputed here from the same windows;
+and the same figures on the windows it was trained on.
 """
 
 from __future__ import annotations
@@ -49,17 +50,24 @@ def stream(model, motion, frames: int, control: str, hop: int = 4) -> np.ndarray
     return engine.render(frames).positions
 
 
-def validation(model) -> dict:
-    """The model's validation windows as its card's training made them, and their metrics."""
+def split_metrics(model, part: int) -> dict:
+    """The metrics of the model's validation windows (``part`` 1) or training windows (0), split as its
+    card's training split them."""
     tc = model.card["train_config"]
     seq = model.config.seq_len
     parts = []
     for source in tc["sources"]:
         motion = wb.load_motion(source)
-        _, (a, b) = split_by_time(motion, seq, tc["val_fraction"])
+        a, b = split_by_time(motion, seq, tc["val_fraction"])[part]
         for version in [motion, motion.mirrored()] if tc["mirror"] else [motion]:  # as training held them out (training._training_data)
             parts.append(windows(version.rotations[a:b], seq))
     return evaluate(model, np.concatenate(parts))
+
+
+def latent_ranges(metrics: dict) -> str:
+    mean, std = np.asarray(metrics["latent_mean"]), np.asarray(metrics["latent_std"])
+    return (f"latent mean {mean.min():+.2f} .. {mean.max():+.2f}, std {std.min():.2f} .. {std.max():.2f}"
+            f" ({int((abs(mean) > 0.25).sum())} and {int(((std < 0.6) | (std > 1.4)).sum())} of {len(mean)} dimensions outside)")
 
 
 def clips_for(model) -> list:
@@ -85,11 +93,10 @@ def main() -> int:
                 acc, band = acceleration(generated), hop_band_share(generated, args.hop)
                 print(f"  {motion.source:<22} {control:<12} acceleration {acc:7.0f} / {acc_rec:7.0f} cm/s2 = {acc / acc_rec:5.2f}x"
                       f"   hop band {band:.4f} / {band_rec:.4f} = {band / band_rec:6.1f}x", flush=True)
-        v = validation(model)
-        mean, std = np.asarray(v["latent_mean"]), np.asarray(v["latent_std"])
+        v, t = split_metrics(model, 1), split_metrics(model, 0)
         print(f"  validation ({v['windows']} windows): {v['position_error_cm']:.2f} cm, {v['rotation_error_deg']:.1f} deg;"
-              f" latent mean {mean.min():+.2f} .. {mean.max():+.2f}, std {std.min():.2f} .. {std.max():.2f}"
-              f" (card: {model.card['metrics']['validation']['position_error_cm']:.2f} cm)")
+              f" {latent_ranges(v)} (card: {model.card['metrics']['validation']['position_error_cm']:.2f} cm)")
+        print(f"  training ({t['windows']} windows): {t['position_error_cm']:.2f} cm, {t['rotation_error_deg']:.1f} deg; {latent_ranges(t)}")
     print("goals (#16): acceleration <= 1.15x plain, <= 1.5x with a control; hop band <= 2x; validation <= 3 cm, <= 5 deg;"
           " latent mean within +-0.25, std 0.6 .. 1.4")
     return 0

@@ -300,3 +300,34 @@ def test_the_second_pass_loss_is_the_first_pass_loss_of_the_decoded_windows(danc
     expected = config.w_rotation * rotation + config.w_position * position
     assert float(parts["iterate"]) == pytest.approx(expected.item(), rel=1e-5)
     assert (with_second - without).item() == pytest.approx(expected.item(), rel=1e-5)
+
+
+def test_the_gradient_penalty_is_the_discriminators_slope_at_the_prior_samples_and_trains_it():
+    """With w_penalty the discriminator's loss grows by w/2 times the mean squared gradient of its logit at
+    the prior samples (R1): here the slope is estimated by central differences, not by autograd; and the
+    term reaches the discriminator's weights."""
+    from workbench.core.network import discriminator_loss
+
+    torch.manual_seed(0)
+    net = AdversarialAutoencoder(ModelConfig(hidden=16, dense=16, disc_hidden=16)).double()
+    z = torch.randn(32, 32, dtype=torch.float64)
+    plain = discriminator_loss(net, z, torch.Generator().manual_seed(5)).detach()
+    real = torch.randn(z.shape, generator=torch.Generator().manual_seed(5), dtype=z.dtype)  # the samples it draws
+    h, slope = 1e-6, torch.zeros_like(real)
+    with torch.no_grad():
+        for d in range(real.shape[1]):
+            step = torch.zeros_like(real)
+            step[:, d] = h
+            slope[:, d] = (net.discriminator(real + step) - net.discriminator(real - step))[:, 0] / (2 * h)
+    net.config = ModelConfig(hidden=16, dense=16, disc_hidden=16, w_penalty=4.0)
+    penalised = discriminator_loss(net, z, torch.Generator().manual_seed(5)).detach()
+    assert float(penalised - plain) == pytest.approx(0.5 * 4.0 * float((slope**2).sum(-1).mean()), rel=1e-6)
+    assert float(penalised - plain) > 1e-3
+
+    grads = []
+    for config in (ModelConfig(hidden=16, dense=16, disc_hidden=16), net.config):
+        net.config = config
+        net.zero_grad()
+        discriminator_loss(net, z, torch.Generator().manual_seed(5)).backward()
+        grads.append(torch.cat([p.grad.flatten() for p in net.discriminator.parameters()]))
+    assert not torch.allclose(grads[0], grads[1]), "the penalty must train the discriminator"

@@ -33,6 +33,8 @@ class ModelConfig:
     w_norm: float = 0.1  # weight of the loss that keeps decoded quaternions of unit length
     w_prior: float = 0.3  # weight of the adversarial loss that pulls the latents toward the Gaussian prior
     position_scale_cm: float = 10.0  # the position loss is the mean squared error in units of this
+    w_penalty: float = 0.0  # weight of the discriminator's gradient penalty on prior samples (R1, #16): its slope
+    #                         where the prior lies kept small, so that a faster discriminator does not swing the game
     w_moments: float = 0.0  # weight of a moment-matching term beside the adversarial one (#16): each latent
     #                         dimension's batch mean toward 0 and standard deviation toward 1, as the prior's
     w_blend: float = 0.0  # weight of the loss on three consecutive windows blended as the stream blends them (#16):

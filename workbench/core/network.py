@@ -159,12 +159,18 @@ def hann_weights(length: int, like: torch.Tensor) -> torch.Tensor:
 
 
 def discriminator_loss(model: AdversarialAutoencoder, z: torch.Tensor, generator: torch.Generator | None = None):
-    """Binary cross-entropy of the discriminator: prior samples are real (1), encodings fake (0)."""
-    real = torch.randn(z.shape, generator=generator, dtype=z.dtype).to(z.device)
+    """Binary cross-entropy of the discriminator: prior samples are real (1), encodings fake (0); with
+    ``w_penalty``, plus half that times the mean squared gradient of its logit at the prior samples (R1)."""
+    penalty = model.config.w_penalty
+    real = torch.randn(z.shape, generator=generator, dtype=z.dtype).to(z.device).requires_grad_(penalty > 0)
     logits_real = model.discriminator(real)
     logits_fake = model.discriminator(z.detach())
-    return (F.binary_cross_entropy_with_logits(logits_real, torch.ones_like(logits_real))
+    loss = (F.binary_cross_entropy_with_logits(logits_real, torch.ones_like(logits_real))
             + F.binary_cross_entropy_with_logits(logits_fake, torch.zeros_like(logits_fake)))
+    if penalty > 0:
+        (slope,) = torch.autograd.grad(logits_real.sum(), real, create_graph=True)
+        loss = loss + 0.5 * penalty * (slope**2).sum(-1).mean()
+    return loss
 
 
 def weights_of(net: AdversarialAutoencoder) -> dict[str, np.ndarray]:

@@ -46,7 +46,7 @@ class TrainConfig:
     batch_size: int = 32  # larger batches learned no more per batch and cost more each (benchmarks/train_speed.py)
     lr: float = 2e-3  # on five minutes of mocap in as many batches: 1e-3 validated 3.98 cm, 2e-3 3.77, 3e-3 3.93
     lr_final: float = 2e-5  # the learning rate decays from lr to this over the epochs (cosine)
-    lr_discriminator: float = 5e-4  # a stronger discriminator (2e-3) made the game unstable (models/README.md)
+    lr_discriminator: float = 5e-4  # 2e-3 made the game unstable, except with ModelConfig.w_penalty (models/README.md)
     discriminator_steps: int = 1  # discriminator updates per autoencoder update
     val_fraction: float = 0.15  # the end of every clip held out for validation, this share of its frames
     mirror: bool = True  # add every clip mirrored left/right
