@@ -4,7 +4,8 @@
 
 For each model (default: the shipped one), on each bundled dance clip and, for a model of another
 skeleton, on the clips it was trained on that fit it: 1000 frames of the stream (enc = 1, no control;
-then orientation control at enc = int = 10; then position control at png 20, sca 1), against the
+then orientation control at enc = int = 10 and position control at png 20, sca 1, each with four poses or
+targets, `CONTROLS`, and their mean and largest figures), against the
 recording as the stream plays it (looped to the same length: the short clips loop many times, and each
 loop's jump from the last frame to the first counts on both sides), in positions relative to the root (cm):
 
@@ -12,6 +13,9 @@ loop's jump from the last frame to the first counts on both sides), in positions
   (goal #16: within 1.15x plain, 1.5x with a control);
 - the share of the velocity's energy within 1 Hz of the hop frequency (12.5 Hz at hop 4, where the
   blender's overlapping windows wobble when they disagree) and its ratio to the recording's (goal: 2x).
+
+Each stream is measured twice: with the blend alone (the paper's) and with the notch at the hop frequency
+that the engine puts after it (`HopNotch`, pole ``Engine.NOTCH``; ``--notch`` sets another pole).
 
 ``--hop`` sets the blending hop: 4 frames is the paper's (every frame a blend of two windows); at 2 every
 frame is a blend of four, for twice the steps a second (its band is then at 25 Hz).
@@ -34,19 +38,29 @@ from workbench.core.motion import windows
 from workbench.core.perform import acceleration, hop_band_share
 from workbench.core.training import evaluate, split_by_time
 
-def stream(model, motion, frames: int, control: str, hop: int = 4) -> np.ndarray:
-    """``frames`` of the stream's positions under ``control``, blended ``hop`` frames apart."""
-    engine = wb.Engine(model, motion, hop=hop)
-    aliases = motion.skeleton.aliases
-    if control == "plain":
+#: the controls each stream is measured under: one held pose or one reach does not rank models (a model's
+#: figure for the paper's pose moved 0.75x .. 6.7x from seed to seed), so each control takes several,
+#: the paper's first (docs/results.md, Figure 2; the right hand 30 cm up and 20 cm out), then their mirrors
+#: and two more
+ORIENTATIONS = [("right_shoulder", (0, 0, -120)), ("left_shoulder", (0, 0, -120)), ("right_shoulder", (0, 0, -60)),
+                ("right_shoulder", (60, 0, -90))]
+REACHES = [("right_hand", (0, 30, 20)), ("left_hand", (0, 30, -20)), ("right_hand", (30, 0, 0)), ("left_hand", (30, -20, 0))]
+CONTROLS = [("plain", None)] + [("orientation", o) for o in ORIENTATIONS] + [("position", r) for r in REACHES]
+
+
+def stream(model, motion, frames: int, control: str, pose=None, hop: int = 4, notch: float | None = None) -> np.ndarray:
+    """``frames`` of the stream's positions under ``control`` with ``pose`` (a joint's common name and its
+    Euler angles at enc = int = 10, or a hand's and its target's offset from the hand's mean position at
+    png 20, sca 1), blended ``hop`` frames apart, through the hop's notch at pole ``notch`` (None: the blend
+    alone)."""
+    engine = wb.Engine(model, motion, hop=hop, notch=notch)
+    if control == "orientation":
+        engine.set_orientation(pose[0], euler=pose[1], enc=10, int=10)
+    else:
         engine.set_iterations(enc=1, int=0)
-    elif control == "orientation":
-        engine.set_orientation(aliases.get("right_shoulder", motion.skeleton.names[1]), euler=(0, 0, -120), enc=10, int=10)
-    elif control == "position":
-        engine.set_iterations(enc=1, int=0)
-        hand = aliases.get("right_hand", motion.skeleton.names[-1])
-        reach = motion.positions()[:, motion.skeleton.index(hand)].mean(0) + (0.0, 30.0, 20.0)
-        engine.set_reach(hand, target=reach, png=20, sca=1.0)
+    if control == "position":
+        hand = motion.skeleton.index(pose[0])
+        engine.set_reach(pose[0], target=motion.positions()[:, hand].mean(0) + pose[1], png=20, sca=1.0)
     return engine.render(frames).positions
 
 
@@ -81,18 +95,28 @@ def main() -> int:
     parser.add_argument("--model", action="append", help="a model directory (default: the shipped model); may be repeated")
     parser.add_argument("--frames", type=int, default=1000)
     parser.add_argument("--hop", type=int, default=4, help="frames between blended windows (default 4, the paper's)")
+    parser.add_argument("--notch", type=float, default=wb.Engine.NOTCH, help=f"the notch's pole (default {wb.Engine.NOTCH}, the engine's)")
     args = parser.parse_args()
     for path in args.model or [None]:
         model = wb.load_model(path) if path else wb.load_model()
-        print(f"model {model.path}, hop {args.hop}")
+        print(f"model {model.path}, hop {args.hop}; each stream with the blend alone, then with the notch at pole {args.notch}")
         for motion in clips_for(model):
             recorded = np.resize(motion.positions(), (args.frames,) + motion.positions().shape[1:])  # looped
             acc_rec, band_rec = acceleration(recorded), hop_band_share(recorded, args.hop)
-            for control in ("plain", "orientation", "position"):
-                generated = stream(model, motion, args.frames, control, args.hop)
-                acc, band = acceleration(generated), hop_band_share(generated, args.hop)
-                print(f"  {motion.source:<22} {control:<12} acceleration {acc:7.0f} / {acc_rec:7.0f} cm/s2 = {acc / acc_rec:5.2f}x"
-                      f"   hop band {band:.4f} / {band_rec:.4f} = {band / band_rec:6.1f}x", flush=True)
+            ratios = {}
+            for control, pose in CONTROLS:
+                line = f"  {motion.source:<22} {control:<12} {'' if pose is None else f'{pose[0]} {pose[1]}':<30}"
+                for notch, label in ((None, "blend"), (args.notch, "notch")):
+                    generated = stream(model, motion, args.frames, control, pose, args.hop, notch)
+                    acc, band = acceleration(generated) / acc_rec, hop_band_share(generated, args.hop) / band_rec
+                    ratios.setdefault((control, label), []).append((acc, band))
+                    line += f"  {label}: acceleration {acc:5.2f}x, hop band {band:5.1f}x"
+                print(line, flush=True)
+            for (control, label), values in ratios.items():
+                if control != "plain":
+                    acc, band = np.array(values).T
+                    print(f"  {motion.source:<22} {control:<12} {label} over {len(acc)}: acceleration mean {acc.mean():.2f}x, max {acc.max():.2f}x;"
+                          f" hop band mean {band.mean():.1f}x, max {band.max():.1f}x")
         v, t = split_metrics(model, 1), split_metrics(model, 0)
         print(f"  validation ({v['windows']} windows): {v['position_error_cm']:.2f} cm, {v['rotation_error_deg']:.1f} deg;"
               f" {latent_ranges(v)} (card: {model.card['metrics']['validation']['position_error_cm']:.2f} cm)")

@@ -62,3 +62,50 @@ def test_bad_sequences_are_refused_without_losing_the_stream(dance_a):
     assert blender.push(dance_a.rotations[4:12]).shape == (4, 13, 4)
     with pytest.raises(ValueError, match="hop"):
         wb.StreamBlender(8, 9)
+
+
+def twitch(frames: int, hop: int = 4, degrees: float = 5.0) -> np.ndarray:
+    """One joint turning ``degrees`` each way about x, once a hop: the wobble of disagreeing windows."""
+    angle = np.radians(degrees) * np.sin(2 * np.pi * np.arange(frames) / hop)
+    return np.stack([np.cos(angle / 2), np.sin(angle / 2), 0 * angle, 0 * angle], -1)[:, None]
+
+
+@pytest.mark.parametrize("hop", [2, 3, 4, 8])
+def test_the_notch_takes_the_hop_frequency_out(hop):
+    still = wb.HopNotch(hop)(twitch(200, hop))
+    assert np.degrees(quat_angle(still[-50:], np.array([1.0, 0, 0, 0]))).max() < 0.05
+
+
+def test_the_notch_leaves_the_dance_as_it_is(dance_b):
+    """The recording itself (a dance, nearly all below 6 Hz) comes through within a degree, and a held pose
+    exactly: the filter changes nothing at rest."""
+    rot = dance_b.rotations
+    through = wb.HopNotch(4)(rot)
+    assert np.degrees(quat_angle(through, rot)).mean() < 1.0
+    held = np.repeat(rot[:1], 30, 0)
+    assert np.degrees(quat_angle(wb.HopNotch(4)(held), held)).max() < 1e-6
+
+
+def test_the_notch_streams_in_hops_as_it_filters_the_whole_and_ignores_signs(dance_a):
+    rot = dance_a.rotations[:80]
+    whole = wb.HopNotch(4)(rot)
+    notch = wb.HopNotch(4)
+    flips = np.where(np.arange(80) % 3 == 0, -1.0, 1.0)[:, None, None]  # q and -q are one rotation
+    hops = np.concatenate([notch(chunk) for chunk in np.split(rot * flips, 20)])
+    assert np.degrees(quat_angle(hops, whole)).max() < 1e-9
+    notch.reset()
+    assert np.degrees(quat_angle(notch(rot[:4]), whole[:4])).max() < 1e-9  # reset: a new stream
+
+
+def test_without_a_wobble_frequency_or_a_pole_the_notch_passes_and_a_bad_pole_is_refused(dance_a):
+    rot = dance_a.rotations[:20]
+    assert np.array_equal(wb.HopNotch(1)(rot), rot) and np.array_equal(wb.HopNotch(4, None)(rot), rot)
+    with pytest.raises(ValueError, match="pole"):
+        wb.HopNotch(4, 1.0)
+
+
+def test_the_engine_plays_through_the_notch(dance_a):
+    model = wb.load_model()
+    plain, notched = (wb.Engine(model, dance_a, notch=n) for n in (None, wb.Engine.NOTCH))
+    blend = plain.render(40).rotations
+    assert np.degrees(quat_angle(notched.render(40).rotations, wb.HopNotch(4)(blend))).max() < 1e-9

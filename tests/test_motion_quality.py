@@ -10,9 +10,11 @@ import pytest
 import workbench as wb
 from workbench.core.perform import smoothness
 
-#: the shipped model's plain stream, 400 frames at enc = 1 (benchmarks/motion_quality.py; docs/results.md),
-#: with a margin: acceleration and hop-band energy as ratios to the looped recording's
-BOUNDS = {"deepmimic:dance_a": (1.7, 6.5), "deepmimic:dance_b": (1.35, 10.0)}
+#: the goals of #16 for the shipped model's plain stream, 400 frames at enc = 1 through the engine's notch:
+#: acceleration and hop-band energy as ratios to the looped recording's. Measured 1.04 and 1.22 (dance_a),
+#: 0.69 and 0.38 (dance_b); the blend alone, without the notch, gives 1.21 and 4.19, 0.90 and 3.08
+#: (benchmarks/motion_quality.py; docs/results.md)
+BOUNDS = {"deepmimic:dance_a": (1.15, 2.0), "deepmimic:dance_b": (1.15, 2.0)}
 
 
 @pytest.fixture(scope="module")

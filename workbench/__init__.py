@@ -42,6 +42,7 @@ from .core import (
     MotionFileError,
     Skeleton,
     SkeletonError,
+    HopNotch,
     StreamBlender,
     WorkbenchError,
     blend_sequences,

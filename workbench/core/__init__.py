@@ -3,7 +3,7 @@
 Nothing here imports torch: training imports it when it runs (`training.train`, `network`, `fitting`).
 """
 
-from .blend import StreamBlender, blend_sequences, hann_window
+from .blend import HopNotch, StreamBlender, blend_sequences, hann_window
 from .errors import (ClockError, ControlError, ExportError, ModelFileError, MotionFileError, NotInstalledError, SkeletonError,
                      TrainingError, WorkbenchError)
 from .fk import forward_kinematics, forward_kinematics_with_rotations

@@ -5,6 +5,10 @@ joint's rotation is SLERPed toward the new sequence by the new window weight ove
 so the result is a normalised, window-weighted running mean on the sphere: consecutive windows of one
 motion come out as that motion, whatever the hop. The window is a Hann window sampled between its
 zeros, sin²(π(k + ½)/L): no frame gets zero weight, and at H = L/2 the weights sum to one.
+
+Where consecutive decoded windows disagree, the blend turns the disagreement into a wobble with the hop's
+period (12.5 Hz at 50 fps and hop 4). `HopNotch`, which the engine puts after the blender, takes that
+frequency out of the stream and leaves the dance's own (below 6 Hz) as it is (docs/design.md §2).
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ import numpy as np
 
 from .quat import quat_make_continuous, quat_slerp_shortest
 
-__all__ = ["hann_window", "StreamBlender", "blend_sequences"]
+__all__ = ["hann_window", "StreamBlender", "HopNotch", "blend_sequences"]
 
 
 def hann_window(length: int) -> np.ndarray:
@@ -73,6 +77,58 @@ class StreamBlender:
         """Forget the pending frames: the next push starts a new stream."""
         self._pending = None  # (L, J, 4): the frames not yet finished
         self._weight = np.zeros(self.length)
+
+
+class HopNotch:
+    """A second-order notch filter at the hop frequency on a stream of rotations ``(T, J, 4)``, frame by frame.
+
+    Each quaternion component goes through y[n] = g (x[n] − 2c x[n−1] + x[n−2]) + 2rc y[n−1] − r² y[n−2],
+    with c = cos(2π / hop): zero gain at the hop frequency, gain one at rest (g), poles at radius ``pole``
+    (nearer one: a narrower notch that rings longer). At 0.75 and hop 4 it passes 97 % or more of every
+    frequency up to 6 Hz and delays slow motion by 0.28 frames. Inputs are brought into the hemisphere of
+    the frame before, outputs renormalised. Hop 1 has no wobble frequency (every frame is a new window's):
+    the filter then passes the stream unchanged, as it does with ``pole=None`` (the paper's blend alone).
+
+    Examples
+    --------
+    >>> t = np.arange(40)
+    >>> angle = np.radians(5) * np.sin(np.pi * t / 2)  # a joint twitching 5° each way, once a hop
+    >>> wobble = np.stack([np.cos(angle / 2), np.sin(angle / 2), 0 * t, 0 * t], -1)[:, None]
+    >>> still = HopNotch(hop=4)(wobble)
+    >>> print(f"{np.degrees(2 * np.arcsin(np.abs(still[-8:, 0, 1]))).max():.2f}°")
+    0.00°
+    """
+
+    def __init__(self, hop: int = 4, pole: float | None = 0.75):
+        if pole is not None and not 0 <= pole < 1:
+            raise ValueError(f"the notch's pole must be in [0, 1) or None, got {pole}")
+        c = np.cos(2 * np.pi / hop)
+        self.hop, self.pole = hop, pole
+        self.passes = hop == 1 or pole is None
+        if not self.passes:
+            gain = (1 - 2 * pole * c + pole**2) / (2 - 2 * c)
+            self.b = gain * np.array([1.0, -2 * c, 1.0])
+            self.a = np.array([2 * pole * c, -(pole**2)])
+        self.reset()
+
+    def __call__(self, rotations) -> np.ndarray:
+        """The next frames ``(T, J, 4)`` of the stream, filtered."""
+        x_all = np.asarray(rotations, dtype=np.float64)
+        if self.passes or len(x_all) == 0:
+            return x_all
+        if self._x1 is None:  # at rest on the first frame: no start-up transient
+            self._x1 = self._x2 = self._y1 = self._y2 = x_all[0].copy()
+        (b0, b1, b2), (a1, a2) = self.b, self.a
+        out = np.empty_like(x_all)
+        for t, x in enumerate(x_all):
+            x = x * np.copysign(1.0, (x * self._x1).sum(-1))[:, None]
+            out[t] = b0 * x + b1 * self._x1 + b2 * self._x2 + a1 * self._y1 + a2 * self._y2
+            self._x1, self._x2, self._y1, self._y2 = x, self._x1, out[t], self._y1
+        return out / np.linalg.norm(out, axis=-1, keepdims=True)
+
+    def reset(self) -> None:
+        """Forget the past frames: the next call starts a new stream."""
+        self._x1 = self._x2 = self._y1 = self._y2 = None  # (J, 4): the last two inputs and outputs
 
 
 def blend_sequences(sequences, hop: int = 4) -> np.ndarray:

@@ -2,7 +2,7 @@
 
 Each step takes the window at the playhead, runs the step's maths on it (`core/step.py`: joint orientation
 control, joint position control), adds latent navigation, and blends the decoded sequence into the output
-stream, which yields ``hop`` new frames. Controls are checked by `core/controls.py`, replaced whole under
+stream, which yields ``hop`` new frames; a notch at the hop frequency takes out the blend's wobble. Controls are checked by `core/controls.py`, replaced whole under
 a lock and read once per step, so a change made from another thread (a widget, the sensor, OSC, MIDI)
 takes effect at the next step and is never half-applied. The live clock is `core/live_clock.py`.
 """
@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .blend import StreamBlender
+from .blend import HopNotch, StreamBlender
 from .callbacks import Callbacks
 from . import step as maths
 from .controls import (Controls, Orientation, Playhead, Reach, checked_iterations, checked_offset, checked_playhead,
@@ -75,8 +75,11 @@ class Engine:
     #: the mean-reversion of the latent random walk per step, so that it wanders but stays near the prior
     WALK_DECAY = 0.98
 
-    def __init__(self, model: Model, motion: Motion, hop: int = 4, seed: int = 0, cache: bool = True):
-        self.model, self.hop, self.cache, self.seed = model, hop, cache, seed
+    #: the pole of the notch at the hop frequency after the blender (`HopNotch`; None: the paper's blend alone)
+    NOTCH = 0.75
+
+    def __init__(self, model: Model, motion: Motion, hop: int = 4, seed: int = 0, cache: bool = True, notch: float | None = NOTCH):
+        self.model, self.hop, self.cache, self.seed, self.notch = model, hop, cache, seed, notch
         self.seq_len = model.config.seq_len
         self._check_motion(motion)
         self.motion = motion
@@ -85,6 +88,7 @@ class Engine:
         self._indices: dict[int, LatentIndex] = {}
         self._index_lock = threading.Lock()
         self._blender = StreamBlender(self.seq_len, hop)
+        self._notch = HopNotch(hop, notch)
         self._position = 0
         self._emitted = 0
         self._walk = np.zeros(model.config.latent_dim)
@@ -288,7 +292,7 @@ class Engine:
             self._advance(c.playhead, start)
         window = motion.rotations[start : start + self.seq_len]
         z = maths.encode(self._codec, c, window) + maths.reach_shift(c, indices, window, motion.skeleton) + self._navigation(c)
-        rotations = self._blender.push(maths.decode(self._codec, c, z))
+        rotations = self._notch(self._blender.push(maths.decode(self._codec, c, z)))
         positions = forward_kinematics(rotations, motion.skeleton.offsets, motion.skeleton.parents)
         self.playhead_frame = start
         ms = (time.perf_counter() - began) * 1e3
