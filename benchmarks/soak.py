@@ -5,16 +5,19 @@
 Running together: the engine at 50 fps on dance_b; joint orientation control on the left shoulder whose
 Euler angles (and enc/int) change every second along a scripted path; the BNO055 simulator on a pty,
 read by the sensor client and driving the right hand's target (position control, png/sca changing every
-second too); the instrument rendering every frame into the sound card's buffer (`LiveSound`), drained
-by a stand-in for the sound card's callback at the card's pace (256 samples at 48 kHz); OSC out to a
+second too); the instrument rendering every frame for `LiveSound`, whose writer thread writes it to a stand-in for
+the sound card (`StandInCard`: its buffer plays at 48 kHz by the wall clock, whatever this process
+does); OSC out to a
 loopback listener that checks every frame arrives; a MIDI controller on a pty (raw MIDI bytes, read by
 `MidiInput`) moving instrument parameters every second. Once a
 minute a progress line goes to stderr; the last line on stdout is one JSON object: minutes, steps,
 late_steps (live frames that missed their 20 ms slot), max_step_ms (both after the first 2 s), nan_or_inf (anywhere in poses or
-audio), audio_peak, audio_underruns, rss_start_mb, rss_end_mb, threads_start, threads_end,
+audio), audio_peak, audio_underruns (times the card ran dry: heard), audio_dropped_ms (sound that waited
+too long and was dropped: heard as a skip), rss_start_mb, rss_end_mb, threads_start, threads_end,
 sensor_reconnects, midi_messages, midi_reconnects, osc_sent, osc_dropped. Beside it, optionally: the
 your-own-dancer panel's training (its state and epochs are added) and `puppeteer app` open in Chromium
-with its sound started (its frames drawn per second and underruns are added).
+with its sound started (its frames drawn per second and underruns are added). ``--latency`` sets
+`LiveSound`'s.
 """
 
 from __future__ import annotations
@@ -92,20 +95,51 @@ class OscListener:
         self.socket.close()
 
 
+class StandInCard:
+    """A sound card's output stream as PortAudio's blocking API presents it (`write` blocks while the card's
+    buffer is full and says whether the card ran dry since the last one), played by the wall clock: the
+    buffer drains at the sample rate while this process stalls, as a card's does outside it."""
+
+    def __init__(self, sample_rate: int, buffer_s: float):
+        self.rate, self.capacity = sample_rate, int(buffer_s * sample_rate)
+        self.began, self.written = 0.0, 0  # samples written, counted from the start of play
+
+    def played(self) -> int:
+        return int((time.perf_counter() - self.began) * self.rate)
+
+    def start(self) -> None:
+        self.began = time.perf_counter()
+
+    def write(self, data) -> bool:
+        dry = self.played() > self.written
+        if dry:  # the card played silence meanwhile
+            self.written = self.played()
+        while (excess := self.written + len(data) - self.played() - self.capacity) > 0:
+            time.sleep(excess / self.rate)
+        self.written += len(data)
+        return dry
+
+    def stop(self) -> None:
+        pass
+
+    close = stop
+
+
 class LiveChain:
     """Everything of a show running at once (see the module docstring); `start`, `result`, `stop`.
 
     The fault-injection tests run the same chain and break parts of it while it plays."""
 
-    def __init__(self):
+    def __init__(self, **sound):
         os.environ.setdefault("PUPPETEER_CACHE", tempfile.mkdtemp(prefix="soak-cache-"))
         motion = wb.load_motion("deepmimic:dance_b")
         self.engine = wb.Engine(wb.load_model(), motion, seed=1)
         self.instrument = wb.Instrument(motion.skeleton)
-        self.sound = LiveSound(self.engine, self.instrument)
+        self.sound = LiveSound(self.engine, self.instrument, **sound)  # latency: LiveSound's own by default
+        self.card = StandInCard(self.sound.sample_rate, self.sound.latency)  # PortAudio's buffer is the latency asked for
         self.bad = 0
         self.engine.add_listener(self.check)
-        self.engine.add_listener(self.sound.on_frame)
+        self.sound.taps.append(self.check_audio)
         self.listener = OscListener()
         self.bridge = OscBridge(self.engine, self.instrument, send=self.listener.socket.getsockname(), listen=("127.0.0.1", 0))
         self.simulator = Bno055Simulator(sweep(period=12.0, elevation=40.0))
@@ -115,22 +149,15 @@ class LiveChain:
         self.midi = MidiInput(MidiMapping([Binding("coupling_horizontal", 1), Binding("t60", 2), Binding("master", 3)]),
                               self.instrument, f"serial:{self.controller.path}")
         self._stop = threading.Event()
-        self._threads = [threading.Thread(target=f, daemon=True) for f in (self._sound_card, self._conductor)]
+        self._conductor_thread = threading.Thread(target=self._conductor, daemon=True)
 
     def check(self, index, rotations, positions):
         if not (np.isfinite(rotations).all() and np.isfinite(positions).all()):
             self.bad += 1
 
-    def _sound_card(self):  # the PortAudio callback's work, at its pace: 256 samples every 5.33 ms
-        block = np.zeros((256, 2))
-        period = 256 / self.instrument.bank.config.sample_rate
-        deadline = time.perf_counter()
-        while not self._stop.is_set():
-            self.sound.fill(block)
-            if not np.isfinite(block).all():
-                self.bad += 1
-            deadline += period
-            self._stop.wait(max(0.0, deadline - time.perf_counter()))
+    def check_audio(self, audio):
+        if not np.isfinite(audio).all():
+            self.bad += 1
 
     def _conductor(self):  # both controls and three MIDI faders move once a second along a scripted path
         k = 0
@@ -149,12 +176,11 @@ class LiveChain:
         self.simulator.start()
         self.sensor.start()
         self.driver.start()
-        for t in self._threads:  # the sound card plays from the start, as `LiveSound.start` opens it first
-            t.start()
-        self.engine.start()
+        self._conductor_thread.start()
+        self.sound.start(stream=self.card)  # the card first, then the engine's clock, as on stage
         time.sleep(2.0)
         # count from here: start-up (compiling, first index build) is not the show
-        self.engine.late_frames, self.engine.max_step_ms, self.sound.underruns = 0, 0.0, 0
+        self.engine.late_frames, self.engine.max_step_ms, self.sound.underruns, self.sound.dropped_samples = 0, 0.0, 0, 0
         self.rss_start, self.threads_start, self.began = rss_mb(), os_threads(), time.monotonic()
         return self
 
@@ -167,6 +193,8 @@ class LiveChain:
             "nan_or_inf": self.bad,
             "audio_peak": round(self.sound.peak, 4),
             "audio_underruns": self.sound.underruns,
+            "audio_dropped_ms": round(self.sound.dropped_samples / self.sound.sample_rate * 1e3, 1),
+            "latency": self.sound.latency,
             "rss_start_mb": round(self.rss_start, 1),
             "rss_end_mb": round(rss_mb(), 1),
             "threads_start": self.threads_start,
@@ -180,8 +208,8 @@ class LiveChain:
 
     def stop(self) -> None:
         self._stop.set()
-        for t in self._threads:
-            t.join()
+        self._conductor_thread.join()
+        self.sound.stop()
         self.engine.stop()
         time.sleep(0.3)  # the last frames reach the OSC listener
         self.driver.stop()
@@ -234,11 +262,11 @@ def page_beside(folder: Path):
         yield figures
 
 
-def soak(minutes: float, progress=sys.stderr, training: bool = False, page: bool = False) -> dict:
+def soak(minutes: float, progress=sys.stderr, training: bool = False, page: bool = False, **sound) -> dict:
     with tempfile.TemporaryDirectory(prefix="soak-beside-") as folder, ExitStack() as beside:
         run = beside.enter_context(training_beside(Path(folder))) if training else None
         figures = beside.enter_context(page_beside(Path(folder))) if page else None
-        result = _soak(minutes, progress)
+        result = _soak(minutes, progress, **sound)
         if run is not None:
             run.poll()
             result.update(training_state=run.state, training_epochs=run.epoch, training_error=run.error)
@@ -247,8 +275,8 @@ def soak(minutes: float, progress=sys.stderr, training: bool = False, page: bool
     return result
 
 
-def _soak(minutes: float, progress) -> dict:
-    chain = LiveChain().start()
+def _soak(minutes: float, progress, **sound) -> dict:
+    chain = LiveChain(**sound).start()
     end, next_report = chain.began + minutes * 60, chain.began + 60
     try:
         while time.monotonic() < end:
@@ -270,8 +298,10 @@ def main() -> int:
     parser.add_argument("--minutes", type=float, default=2.0)
     parser.add_argument("--beside-training", action="store_true", help="with the your-own-dancer panel's training running")
     parser.add_argument("--beside-page", action="store_true", help="with `puppeteer app` open in Chromium, its sound started")
+    parser.add_argument("--latency", type=float, help="LiveSound's latency, the card's buffer, in seconds (default: its own)")
     args = parser.parse_args()
-    print(json.dumps(soak(args.minutes, training=args.beside_training, page=args.beside_page)))
+    sound = {} if args.latency is None else {"latency": args.latency}
+    print(json.dumps(soak(args.minutes, training=args.beside_training, page=args.beside_page, **sound)))
     return 0
 
 

@@ -29,18 +29,15 @@ sys.path.insert(0, str(ROOT / "tests"))
 from browser import app_server, chromium_page  # noqa: E402
 
 CHAIN = """
-import time, numpy as np, workbench as wb
+import time, workbench as wb
 from workbench.devices.audio import LiveSound
 motion = wb.load_motion("deepmimic:dance_b")
 engine = wb.Engine(wb.load_model(), motion)
 engine.set_orientation("right_shoulder", euler=(0, 0, 60), enc=10, int=10)
 sound = LiveSound(engine, wb.Instrument(motion.skeleton))
-engine.add_listener(sound.on_frame)
+engine.add_listener(sound.on_frame)  # the instrument plays every frame (no sound card here)
 engine.start()
-block, end = np.zeros((256, 2)), time.monotonic() + 5
-while time.monotonic() < end:  # the sound card's callback, at its pace
-    sound.fill(block)
-    time.sleep(256 / 48_000)
+time.sleep(5)
 engine.stop()
 print(next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmRSS:")) / 1024)
 """

@@ -1,8 +1,12 @@
-"""Live sound driven by the engine's clock, with the sound card's pace played by a thread."""
+"""Live sound driven by the engine's clock, written to a stand-in for the sound card that plays by the
+wall clock (`benchmarks/soak.py`'s `StandInCard`), as a card plays outside the process."""
 
+import os
+import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +15,9 @@ import workbench as wb
 from workbench.core.instrument import Instrument
 from workbench.devices.audio import AudioError, LiveSound
 
+sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+from soak import StandInCard  # noqa: E402
+
 
 @pytest.fixture()
 def engine(tmp_path, monkeypatch):
@@ -18,32 +25,62 @@ def engine(tmp_path, monkeypatch):
     return wb.Engine(wb.load_model(), wb.load_motion("deepmimic:dance_b"))
 
 
-def test_the_engine_clock_feeds_the_sound_card_without_underruns(engine):
-    sound = LiveSound(engine, Instrument(engine.motion.skeleton), block=256, max_latency=0.2)
-    engine.add_listener(sound.on_frame)
-    engine.start()
-    time.sleep(0.1)  # the first frames arrive
-    played, stop = [], threading.Event()
-
-    def card():  # a sound card pulling 256 frames every 5.3 ms
-        period, deadline = 256 / 48_000, time.perf_counter()
-        while not stop.is_set():
-            out = np.empty((256, 2), dtype=np.float32)
-            sound.fill(out)
-            played.append(out)
-            deadline += period
-            time.sleep(max(0.0, deadline - time.perf_counter()))
-
-    thread = threading.Thread(target=card)
-    thread.start()
-    time.sleep(1.5)
-    stop.set()
-    thread.join()
+def test_the_engine_clock_feeds_the_card_without_underruns(engine):
+    card = StandInCard(48_000, 0.1)
+    sound = LiveSound(engine, Instrument(engine.motion.skeleton), latency=0.1)
+    played = []
+    sound.taps.append(played.append)
+    sound.start(stream=card)
+    assert engine.running, "starting the sound starts the engine's clock"
+    time.sleep(0.5)
+    level = (card.written - card.played()) / 48_000
+    time.sleep(1.0)
+    sound.stop()
     engine.stop()
     audio = np.concatenate(played)
-    assert sound.underruns <= 3, sound.underruns
-    assert np.isfinite(audio).all() and np.abs(audio).max() <= 1.0 and np.abs(audio).max() > 0
-    assert sound._buffered <= 0.2 * 48_000 + 960
+    assert sound.underruns == 0 and sound.dropped_samples == 0
+    assert 0.08 <= level <= 0.1 + 0.02, "the card's buffer is kept as full as the latency asked, about one frame more"
+    assert np.isfinite(audio).all() and 0 < np.abs(audio).max() <= 1.0 and sound.peak == np.abs(audio).max()
+    assert not sound._writer and not engine.listeners, "stopped: no writer, no listener"
+
+
+@pytest.mark.parametrize("latency, heard", [(0.1, True), (0.4, False)])
+def test_the_card_plays_on_while_the_whole_process_is_stopped(engine, latency, heard):
+    """The process stopped for 0.25 s (SIGSTOP: every thread, the writer's too): the card's buffer runs dry
+    if it holds less than that, and carries the sound over the stall if it holds more."""
+    card = StandInCard(48_000, latency)
+    sound = LiveSound(engine, Instrument(engine.motion.skeleton), latency=latency, max_latency=0.2)
+    sound.start(stream=card)
+    time.sleep(latency + 0.3)  # the card's buffer full
+    subprocess.run(["sh", "-c", f"kill -STOP {os.getpid()}; sleep 0.25; kill -CONT {os.getpid()}"], check=True)
+    time.sleep(0.5)
+    level = (card.written - card.played()) / 48_000
+    sound.stop()
+    engine.stop()
+    assert sound.underruns == (1 if heard else 0), sound.underruns
+    assert heard or sound.dropped_samples == 0, "carried over the stall, every frame is played"
+    assert latency - 0.03 <= level <= latency + 0.03, f"the card's buffer as full as before, run dry or not: {level}"
+
+
+def test_sound_the_card_cannot_take_waits_no_longer_than_max_latency(engine):
+    class StuckCard(StandInCard):  # takes the first writes, then blocks, as a card that stopped playing
+        def __init__(self):
+            super().__init__(48_000, 0.1)
+            self.stuck = threading.Event()
+
+        def write(self, data):
+            if self.written >= self.capacity:
+                self.stuck.wait()
+            return super().write(data)
+
+    card = StuckCard()
+    sound = LiveSound(engine, Instrument(engine.motion.skeleton), latency=0.1, max_latency=0.2)
+    sound.start(stream=card)
+    time.sleep(0.8)
+    assert sound._queued <= 0.2 * 48_000 + 960 and sound.dropped_samples > 0
+    card.stuck.set()
+    sound.stop()
+    engine.stop()
 
 
 def test_missing_sound_library_is_a_clear_error(engine, monkeypatch):
@@ -54,41 +91,18 @@ def test_missing_sound_library_is_a_clear_error(engine, monkeypatch):
     assert not engine.running and len(engine.listeners) == 0
 
 
-def test_the_cushion_fills_before_playing_and_again_after_an_underrun(engine):
-    sound = LiveSound(engine, Instrument(engine.motion.skeleton), cushion=0.06)  # 2,880 samples, three frames
-    positions = engine.motion.positions()
-    frame = iter(range(10_000))
-
-    def produce(frames):
-        for _ in range(frames):
-            k = next(frame)
-            sound.on_frame(k, None, positions[k % len(positions)])
-
-    def play(blocks):
-        out = np.ones((blocks, 256, 2), dtype=np.float32)
-        for block in out:
-            sound.fill(block)
-        return out
-
-    assert not play(3).any() and sound.underruns == 0, "waiting for the cushion is silence, not an underrun"
-    produce(2)
-    assert not play(1).any() and sound._buffered == 2 * 960, "two frames are not yet the cushion"
-    produce(1)
-    play(1)
-    assert sound._buffered == 3 * 960 - 256 and sound.underruns == 0
-    for k in range(20):  # the clock and the card at one pace: four frames of 960 samples, fifteen blocks of 256
-        produce(1)
-        play(3 if k % 4 == 3 else 4)
-    assert sound.underruns == 0
-    held = sound._buffered
-    play(held // 256)  # the clock's thread stalls for as long as the cushion holds: not heard
-    assert sound.underruns == 0
-    play(2)  # longer: heard once, then silence while the cushion fills again
-    assert sound.underruns == 1 and not sound._playing
-    produce(2)
-    assert not play(3).any() and sound.underruns == 1 and sound._buffered == 2 * 960
+@pytest.mark.parametrize("setting", ["latency", "max_latency"])
+def test_no_latency_is_refused_by_name(engine, setting):
+    with pytest.raises(AudioError, match=rf"^{setting} \(0 s\) must be more than 0"):
+        LiveSound(engine, Instrument(engine.motion.skeleton), **{setting: 0})
 
 
-def test_a_cushion_as_long_as_the_latency_allowed_is_refused(engine):
-    with pytest.raises(AudioError, match=r"cushion \(0.2 s\) must be .* less than max_latency \(0.2 s\)"):
-        LiveSound(engine, Instrument(engine.motion.skeleton), cushion=0.2, max_latency=0.2)
+def test_a_card_that_will_not_start_is_a_clear_error(engine):
+    class Unplugged(StandInCard):
+        def start(self):
+            raise OSError("Device unavailable [PaErrorCode -9985]")
+
+    sound = LiveSound(engine, Instrument(engine.motion.skeleton))
+    with pytest.raises(AudioError, match="cannot start the sound output.*Device unavailable"):
+        sound.start(stream=Unplugged(48_000, 0.1))
+    assert not engine.running and len(engine.listeners) == 0 and sound._writer is None
