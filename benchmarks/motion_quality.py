@@ -109,14 +109,14 @@ def main() -> int:
                 for notch, label in ((None, "blend"), (args.notch, "notch")):
                     generated = stream(model, motion, args.frames, control, pose, args.hop, notch)
                     acc, band = acceleration(generated) / acc_rec, hop_band_share(generated, args.hop) / band_rec
-                    ratios.setdefault((control, label), []).append((acc, band))
+                    if pose is not None:  # a control's poses, summed up below
+                        ratios.setdefault((control, label), []).append((acc, band))
                     line += f"  {label}: acceleration {acc:5.2f}x, hop band {band:5.1f}x"
                 print(line, flush=True)
             for (control, label), values in ratios.items():
-                if control != "plain":
-                    acc, band = np.array(values).T
-                    print(f"  {motion.source:<22} {control:<12} {label} over {len(acc)}: acceleration mean {acc.mean():.2f}x, max {acc.max():.2f}x;"
-                          f" hop band mean {band.mean():.1f}x, max {band.max():.1f}x")
+                acc, band = np.array(values).T
+                print(f"  {motion.source:<22} {control:<12} {label} over {len(acc)}: acceleration mean {acc.mean():.2f}x, max {acc.max():.2f}x;"
+                      f" hop band mean {band.mean():.1f}x, max {band.max():.1f}x")
         v, t = split_metrics(model, 1), split_metrics(model, 0)
         print(f"  validation ({v['windows']} windows): {v['position_error_cm']:.2f} cm, {v['rotation_error_deg']:.1f} deg;"
               f" {latent_ranges(v)} (card: {model.card['metrics']['validation']['position_error_cm']:.2f} cm)")

@@ -39,7 +39,7 @@ class LiveSound:
             if not seconds > 0:
                 raise AudioError(f"{name} ({seconds} s) must be more than 0")
         self.engine, self.instrument = engine, instrument
-        self.block, self.latency, self.max_latency, self.device = block, latency, max_latency, device
+        self.block, self.latency, self.device = block, latency, device
         self.sample_rate = instrument.bank.config.sample_rate
         self._queue_max = int(max_latency * self.sample_rate)
         self._queue: deque[np.ndarray] = deque()
