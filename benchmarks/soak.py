@@ -15,7 +15,8 @@ audio), audio_peak, audio_underruns (times the card ran dry: heard), audio_dropp
 too long and was dropped: heard as a skip), rss_start_mb, rss_end_mb, threads_start, threads_end,
 sensor_reconnects, midi_messages, midi_reconnects, osc_sent, osc_dropped. Beside it, optionally: the
 your-own-dancer panel's training (its state and epochs are added) and `puppeteer app` open in Chromium
-with its sound started (its frames drawn per second and underruns are added). ``--latency`` sets
+with its sound started (its frames drawn per second, underruns and longest wait between two chunks of
+sound are added). ``--latency`` sets
 `LiveSound`'s.
 """
 
@@ -250,13 +251,15 @@ def page_beside(folder: Path):
         page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 50", timeout=120_000)
         page.locator(".workbench-sound-start").click()
         page.wait_for_function("window.__workbench_sounds[0].playing === true", timeout=20_000)
-        stats = "({drawn: window.__workbench_views[0].drawn, underruns: window.__workbench_sounds[0].underruns})"
+        stats = ("({drawn: window.__workbench_views[0].drawn, underruns: window.__workbench_sounds[0].underruns, "
+                 "gap: window.__workbench_sounds[0].longestGap})")
         first, began = page.evaluate(stats), time.monotonic()
 
         def figures() -> dict:
             now = page.evaluate(stats)
             return {"page_drawn_per_s": round((now["drawn"] - first["drawn"]) / (time.monotonic() - began), 1),
-                    "page_underruns": now["underruns"] - first["underruns"], "page_errors": len(page.problems)}
+                    "page_underruns": now["underruns"] - first["underruns"], "page_longest_gap_ms": round(now["gap"]),
+                    "page_errors": len(page.problems)}
 
         yield figures
 

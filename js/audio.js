@@ -74,7 +74,9 @@ function render({ model, el }) {
   root.append(button, status);
   el.append(root);
 
-  const stats = { state: "stopped", received: 0, lost: 0, underruns: 0, dropped: 0, fill: 0, played: 0, lastSeq: -1 };
+  // longestGap: the longest wait between two chunks in ms (what the jitter buffer must carry)
+  const stats = { state: "stopped", received: 0, lost: 0, underruns: 0, dropped: 0, fill: 0, played: 0, lastSeq: -1,
+                  longestGap: 0, lastArrival: null };
   (window.__workbench_sounds = window.__workbench_sounds || []).push(stats);
   let context = null, node = null;
 
@@ -82,6 +84,9 @@ function render({ model, el }) {
     if (!node || !msg || msg.type !== "pcm") return;
     if (stats.lastSeq >= 0 && msg.seq > stats.lastSeq + 1) stats.lost += msg.seq - stats.lastSeq - 1;
     stats.lastSeq = msg.seq;
+    const now = performance.now();
+    if (stats.lastArrival !== null) stats.longestGap = Math.max(stats.longestGap, now - stats.lastArrival);
+    stats.lastArrival = now;
     const view = buffers[0];
     const pcm = new Int16Array(view.buffer.slice(view.byteOffset, view.byteOffset + view.byteLength));
     const chunk = new Float32Array(pcm.length);

@@ -84,6 +84,7 @@ def test_a_minute_of_sound_without_underruns_while_the_view_keeps_up(page):
     assert end["lost"] == 0, end  # every chunk's sequence number arrived
     assert end["played"] > 55.0, end
     assert end["fill"] <= 0.5, end  # the jitter buffer stays bounded
+    assert end["longestGap"] >= 75, end  # the longest wait between chunks is at least their mean, 80 ms
     growth = (page.evaluate("performance.memory.usedJSHeapSize") - heap_start) / 2**20
     assert growth < 40, f"JS heap grew {growth:.1f} MB in a minute"
 
