@@ -16,8 +16,7 @@ too long and was dropped: heard as a skip), rss_start_mb, rss_end_mb, threads_st
 sensor_reconnects, midi_messages, midi_reconnects, osc_sent, osc_dropped. Beside it, optionally: the
 your-own-dancer panel's training (its state and epochs are added) and `puppeteer app` open in Chromium
 with its sound started (its frames drawn per second, underruns and longest wait between two chunks of
-sound are added). ``--latency`` sets
-`LiveSound`'s.
+sound are added). ``--latency`` sets `LiveSound`'s.
 """
 
 from __future__ import annotations

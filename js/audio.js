@@ -98,6 +98,7 @@ function render({ model, el }) {
 
   const start = async () => {
     button.disabled = true;
+    stats.lastArrival = null; // a wait while the sound was off is not one the buffer had to carry
     context = new AudioContext({ sampleRate: model.get("sample_rate"), latencyHint: "interactive" });
     const url = URL.createObjectURL(new Blob([WORKLET], { type: "application/javascript" }));
     await context.audioWorklet.addModule(url);
