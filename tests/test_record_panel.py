@@ -5,7 +5,6 @@ goes on. (tests/test_record_page.py drives the same panel in a real page.)"""
 
 import errno
 import importlib.util
-import io
 import time
 import wave
 from pathlib import Path
