@@ -4,7 +4,8 @@
 
 Cases: plain autoencoding (enc = 1), joint orientation control at enc = int = 10 (right shoulder), joint
 position control at png = 20 (right hand), both at once, the plain case again with the blend alone (no
-notch after it: what the notch costs), and the index build rate (windows/s).
+notch after it: what the notch costs), orientation control again with the paper's controls alone (no glide:
+what the glide's plain pass costs), and the index build rate (windows/s).
 Headroom = the hop's duration (4 frames at 50 fps = 80 ms) / p99. Goal: p99 <= 8 ms (10x headroom) for
 each control alone; index build >= 2,000 windows/s.
 """
@@ -46,16 +47,16 @@ def main():
         "position control, png = 20": lambda e: e.set_reach("right_hand", (-60, 0, 0), png=20, sca=1.0),
         "both at once": lambda e: (e.set_orientation("right_shoulder", euler=(0, 0, -120), enc=10, int=10),
                                    e.set_reach("right_hand", (-60, 0, 0), png=20, sca=1.0)),
-        "plain, the blend alone (notch=None)": None,
     }
+    bare = {"plain, the blend alone (notch=None)": (cases["plain autoencoding (enc = 1)"], {"notch": None}),
+            "orientation, no glide (glide=None)": (cases["orientation control, enc = int = 10"], {"glide": None})}
     with tempfile.TemporaryDirectory() as cache:
         import os
 
         os.environ["PUPPETEER_CACHE"] = cache
-        for name, setup in cases.items():
-            engine = wb.Engine(model, motion, notch=wb.Engine.NOTCH if setup else None)
-            if setup:
-                setup(engine)
+        for name, (setup, options) in {**{n: (s, {}) for n, s in cases.items()}, **bare}.items():
+            engine = wb.Engine(model, motion, **options)
+            setup(engine)
             p50, p99, worst = measure(engine, args.steps)
             print(f"{name:40s} p50 {p50:6.2f} ms  p99 {p99:6.2f} ms  max {worst:6.2f} ms  headroom {budget_ms / p99:5.1f}x")
         big = wb.load_motion("deepmimic:dance_a")

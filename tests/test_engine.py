@@ -71,6 +71,25 @@ def test_int_counts_the_passes_in_which_the_joint_is_overwritten(model, dance_b,
         assert held == [k < overwrite for k in range(enc)], (enc, overwrite, held)
 
 
+def test_the_glide_leaves_the_plain_stream_as_the_papers_and_settles_on_the_papers_encoding(model, dance_b):
+    """With no control the glide adds nothing (the plain stream is the paper's, bit for bit); under a held
+    joint and a reach on a still window it closes the gap to the paper's encoding by its pole each step."""
+    glided, papers = wb.Engine(model, dance_b), wb.Engine(model, dance_b, glide=None)
+    assert np.array_equal(glided.render(60).rotations, papers.render(60).rotations)
+    engine = wb.Engine(model, dance_b)
+    engine.set_orientation("right_shoulder", euler=(0, 0, -120), enc=10, int=10)
+    c, window = engine.controls, dance_b.rotations[:8]
+    shift = np.linspace(-0.5, 0.5, model.config.latent_dim)  # what a reach would add
+    papers = encode_passes(model.codec, c, window) + shift
+    added, gaps = np.zeros(model.config.latent_dim), []
+    for _ in range(8):
+        z, added = wb.core.step.glide(model.codec, c, window, encode_passes(model.codec, c, window), shift, added, wb.Engine.GLIDE)
+        gaps.append(np.linalg.norm(z - papers))
+    assert np.allclose(np.array(gaps[1:]) / gaps[:-1], wb.Engine.GLIDE, rtol=1e-6), gaps
+    with pytest.raises(ValueError, match="glide's pole"):
+        wb.Engine(model, dance_b, glide=1.0)
+
+
 def test_position_control_approaches_with_positive_sca_and_leaves_with_negative(model, dance_b):
     hand = dance_b.skeleton.index("right_hand")
     target = np.array([40.0, 70.0, 40.0])  # a place the right hand visits in the recording (hand raised)

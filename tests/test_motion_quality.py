@@ -1,14 +1,21 @@
 """The dancer moves like the dancer (#16): the stream's smoothness against the recording it plays.
 
 The measures (`workbench.core.perform.smoothness`) must see a tremor at the hop rate, and the shipped
-model's plain stream must stay within bounds taken from `benchmarks/motion_quality.py` with a margin.
+model's plain stream and its stream under each control must stay within bounds taken from
+`benchmarks/motion_quality.py` with a margin.
 """
+
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import workbench as wb
 from workbench.core.perform import smoothness
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+from motion_quality import stream  # noqa: E402
 
 #: the goals of #16 for the shipped model's plain stream, 400 frames at enc = 1 through the engine's notch:
 #: acceleration and hop-band energy as ratios to the looped recording's. Measured 1.04 and 1.22 (dance_a),
@@ -40,3 +47,20 @@ def test_the_shipped_models_stream_stays_as_smooth_as_measured(clip):
     measured = smoothness(engine.render(400).positions, motion)
     acceleration, hop_band = BOUNDS[clip]
     assert measured["acceleration_ratio"] <= acceleration and measured["hop_band_ratio"] <= hop_band, measured
+
+
+#: the worst held pose and the paper's reach (benchmarks/motion_quality.py), 400 frames through the notch:
+#: acceleration ratios measured with the engine's glide and without it, 1.26 and 2.64 (dance_b, left
+#: shoulder at enc = int = 10), 1.41 and 1.65 (dance_a, the right hand 30 cm up and 20 cm out, png 20)
+CONTROLLED = [("deepmimic:dance_b", "orientation", ("left_shoulder", (0, 0, -120))),
+              ("deepmimic:dance_a", "position", ("right_hand", (0, 30, 20)))]
+
+
+@pytest.mark.parametrize("clip, control, pose", CONTROLLED)
+def test_under_a_control_the_glide_keeps_the_body_within_the_goal(clip, control, pose):
+    """#16's goal with a control, 1.5x the recording's acceleration, is met by the engine's glide of what
+    the controls add (the paper's controls alone tremble past it)."""
+    motion, model = wb.load_motion(clip), wb.load_model()
+    ratio = {glide: smoothness(stream(model, motion, 400, control, pose, notch=wb.Engine.NOTCH, glide=glide), motion)["acceleration_ratio"]
+             for glide in (wb.Engine.GLIDE, None)}
+    assert ratio[wb.Engine.GLIDE] <= 1.5 < ratio[None], ratio

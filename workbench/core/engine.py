@@ -1,8 +1,9 @@
 """The real-time engine (docs/design.md §3–5): playhead → autoencoding with controls → blended stream.
 
 Each step takes the window at the playhead, runs the step's maths on it (`core/step.py`: joint orientation
-control, joint position control), adds latent navigation, and blends the decoded sequence into the output
-stream, which yields ``hop`` new frames; a notch at the hop frequency takes out the blend's wobble. Controls are checked by `core/controls.py`, replaced whole under
+control, joint position control), adds latent navigation, glides what these add to one plain encoding
+from step to step, and blends the decoded sequence into the output stream, which yields ``hop`` new
+frames; a notch at the hop frequency takes out the blend's wobble. Controls are checked by `core/controls.py`, replaced whole under
 a lock and read once per step, so a change made from another thread (a widget, the sensor, OSC, MIDI)
 takes effect at the next step and is never half-applied. The live clock is `core/live_clock.py`.
 """
@@ -78,8 +79,15 @@ class Engine:
     #: the pole of the notch at the hop frequency after the blender (`HopNotch`; None: the paper's blend alone)
     NOTCH = 0.75
 
-    def __init__(self, model: Model, motion: Motion, hop: int = 4, seed: int = 0, cache: bool = True, notch: float | None = NOTCH):
-        self.model, self.hop, self.cache, self.seed, self.notch = model, hop, cache, seed, notch
+    #: the pole of the controls' glide: what the controls add to one plain pass's encoding, low-passed from
+    #: step to step (`step.glide`; about 0.16 s to settle; None: the paper's controls alone)
+    GLIDE = 0.6
+
+    def __init__(self, model: Model, motion: Motion, hop: int = 4, seed: int = 0, cache: bool = True, notch: float | None = NOTCH,
+                 glide: float | None = GLIDE):
+        if glide is not None and not 0 <= glide < 1:
+            raise ValueError(f"the glide's pole must be in [0, 1) or None, got {glide}")
+        self.model, self.hop, self.cache, self.seed, self.notch, self.glide = model, hop, cache, seed, notch, glide
         self.seq_len = model.config.seq_len
         self._check_motion(motion)
         self.motion = motion
@@ -92,6 +100,7 @@ class Engine:
         self._position = 0
         self._emitted = 0
         self._walk = np.zeros(model.config.latent_dim)
+        self._added = np.zeros(model.config.latent_dim)  # what the controls add, glided (step.glide)
         self._rng = np.random.default_rng(seed)
         self._codec = model.codec
         self.step_times_ms: deque[float] = deque(maxlen=10_000)
@@ -291,7 +300,12 @@ class Engine:
             start = self._window_start(c.playhead)
             self._advance(c.playhead, start)
         window = motion.rotations[start : start + self.seq_len]
-        z = maths.encode(self._codec, c, window) + maths.reach_shift(c, indices, window, motion.skeleton) + self._navigation(c)
+        z = maths.encode(self._codec, c, window)
+        shift = maths.reach_shift(c, indices, window, motion.skeleton) + self._navigation(c)
+        if self.glide is None:
+            z = z + shift
+        else:
+            z, self._added = maths.glide(self._codec, c, window, z, shift, self._added, self.glide)
         rotations = self._notch(self._blender.push(maths.decode(self._codec, c, z)))
         positions = forward_kinematics(rotations, motion.skeleton.offsets, motion.skeleton.parents)
         self.playhead_frame = start

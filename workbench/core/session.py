@@ -2,7 +2,7 @@
 
 A `SessionRecorder` listens to an engine's steps and notes, at each step whose controls or recording
 differ from the previous step's, the step number, the controls (`Controls.to_dict`) and the recording's
-source. `replay` runs a fresh engine with the same model, recording, hop, notch and seed, applying each
+source. `replay` runs a fresh engine with the same model, recording, hop, notch, glide and seed, applying each
 entry before its step: the same frames come out, bit for bit.
 """
 
@@ -43,7 +43,7 @@ class SessionRecorder:
 
     def to_dict(self) -> dict:
         return {"format": FORMAT, "version": 1, "model": str(self.engine.model.path), "hop": self.engine.hop,
-                "notch": self.engine.notch, "seed": self.engine.seed, "steps": self.steps, "timeline": self.timeline}
+                "notch": self.engine.notch, "glide": self.engine.glide, "seed": self.engine.seed, "steps": self.steps, "timeline": self.timeline}
 
     def save(self, path) -> None:
         Path(path).write_text(json.dumps(self.to_dict(), indent=1) + "\n")
@@ -60,9 +60,10 @@ def load_session(path) -> dict:
     for field, kind in (("model", str), ("hop", int), ("seed", int), ("steps", int), ("timeline", list)):
         if not isinstance(session.get(field), kind):
             raise SessionError(f"{path}: field {field!r} missing or not a {kind.__name__}")
-    notch = session.setdefault("notch", None)  # files from before the notch: the blend alone
-    if notch is not None and not (type(notch) in (int, float) and 0 <= notch < 1):
-        raise SessionError(f"{path}: field 'notch' must be null or a number in [0, 1), got {notch!r}")
+    for field in ("notch", "glide"):  # files from before either: the paper's blend and passes alone
+        pole = session.setdefault(field, None)
+        if pole is not None and not (type(pole) in (int, float) and 0 <= pole < 1):
+            raise SessionError(f"{path}: field {field!r} must be null or a number in [0, 1), got {pole!r}")
     if not session["timeline"] or session["timeline"][0].get("step") != 0:
         raise SessionError(f"{path}: the timeline must start at step 0")
     session["path"] = str(path)
@@ -75,7 +76,8 @@ def replay(session: dict, model: Model | None = None) -> tuple[Frames, Engine]:
     model = model or load_model(session["model"])
     entries = {e["step"]: e for e in session["timeline"]}
     first = session["timeline"][0]
-    engine = Engine(model, load_motion(first["motion"]), hop=session["hop"], seed=session["seed"], notch=session.get("notch"))
+    engine = Engine(model, load_motion(first["motion"]), hop=session["hop"], seed=session["seed"], notch=session.get("notch"),
+                    glide=session.get("glide"))
     steps = []
     for k in range(session["steps"]):
         entry = entries.get(k)

@@ -3,7 +3,7 @@ decoded sequence that the blender takes.
 
 Functions of the codec, the controls and the window only: the engine reads its controls, recording and
 indices once under its lock and hands them here, and keeps what lasts from step to step (the playhead,
-the blender, the random walk) itself, so that this part can be read, tested and timed on its own.
+the blender, the random walk, the controls' glide) itself, so that this part can be read, tested and timed on its own.
 
 Examples
 --------
@@ -24,7 +24,7 @@ from .controls import Controls
 from .fk import forward_kinematics
 from .index import window_positions
 
-__all__ = ["encode", "reach_shift", "decode"]
+__all__ = ["encode", "glide", "reach_shift", "decode"]
 
 
 def encode(codec, controls: Controls, window: np.ndarray) -> np.ndarray:
@@ -40,6 +40,23 @@ def encode(codec, controls: Controls, window: np.ndarray) -> np.ndarray:
         if i < controls.enc - 1:
             x = codec.decode(z)
     return z.astype(np.float64)
+
+
+def glide(codec, controls: Controls, window: np.ndarray, z: np.ndarray, shift, added: np.ndarray, pole: float) -> tuple:
+    """``(z, added)``: the step's encoding with what the controls add to one plain pass's encoding of
+    ``window`` low-passed from step to step, and that new low-passed ``added`` (``added``: the last step's;
+    pole ``pole``). ``z`` is `encode`'s, ``shift`` what position control and navigation add to it.
+
+    Each window's passes settle on a fixed point of their own, and consecutive windows' points lie apart
+    as if at random; the reach's nearest encodings change by jumps: blended, both tremble the body at
+    4–11 Hz (docs/design.md §4, docs/results.md). The dance that the plain encoding carries passes
+    unfiltered; a held pose or a reach shows in full after a few steps."""
+    if controls.enc > 1 or (controls.orientation is not None and controls.int > 0):
+        plain = codec.encode(window.astype(np.float32)).astype(np.float64)
+    else:
+        plain = z  # one pass, nothing written in: `encode`'s is the plain encoding
+    added = pole * added + (1 - pole) * (z + shift - plain)
+    return plain + added, added
 
 
 def reach_shift(controls: Controls, indices: dict, window: np.ndarray, skeleton) -> np.ndarray | float:
