@@ -15,8 +15,8 @@ audio), audio_peak, audio_underruns (times the card ran dry: heard), audio_dropp
 too long and was dropped: heard as a skip), rss_start_mb, rss_end_mb, threads_start, threads_end,
 sensor_reconnects, midi_messages, midi_reconnects, osc_sent, osc_dropped. Beside it, optionally: the
 your-own-dancer panel's training (its state and epochs are added) and `puppeteer app` open in Chromium
-with its sound started (its frames drawn per second, underruns and longest wait between two chunks of
-sound are added). ``--latency`` sets `LiveSound`'s.
+with its sound started, at a user's priorities (`as_a_users_browser`; its frames drawn per second,
+underruns and longest wait between two chunks of sound are added). ``--latency`` sets `LiveSound`'s.
 """
 
 from __future__ import annotations
@@ -238,13 +238,28 @@ def training_beside(folder: Path):
         run.cancel()
 
 
+def as_a_users_browser() -> None:
+    """Run as root, Chromium raises its display threads (the GPU process, the compositors) to nice -8,
+    above the live clock; a user's browser keeps them at 0 unless the system grants it more. So that the
+    page beside the soak competes as a user's would, the processes started from here on (Linux, root
+    only) lose the right to raise their priority (CAP_SYS_NICE leaves the bounding set)."""
+    if sys.platform == "linux" and os.geteuid() == 0:
+        import ctypes
+
+        PR_CAPBSET_DROP, CAP_SYS_NICE = 24, 23
+        if ctypes.CDLL(None, use_errno=True).prctl(PR_CAPBSET_DROP, CAP_SYS_NICE, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP, CAP_SYS_NICE) failed")
+
+
 @contextmanager
 def page_beside(folder: Path):
     """`puppeteer app` open in headless Chromium with the sound started (a second live engine, drawn in
-    software WebGL); yields a function that returns the page's figures (drawn frames, sound underruns)."""
+    software WebGL), as a user's browser; yields a function that returns the page's figures (drawn frames,
+    sound underruns)."""
     sys.path.insert(0, str(Path(__file__).parents[1] / "tests"))
     from browser import app_server, chromium_page
 
+    as_a_users_browser()
     with app_server(folder) as url, chromium_page(folder) as page:
         page.goto(url)
         page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 50", timeout=120_000)

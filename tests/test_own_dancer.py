@@ -8,6 +8,7 @@ import signal
 import time
 from dataclasses import replace
 from datetime import datetime, timezone
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -138,6 +139,10 @@ def test_quick_training_runs_in_its_own_process_and_play_swaps_the_workbenchs_sk
         assert panel.run.process.pid != os.getpid() and os.getpriority(os.PRIO_PROCESS, panel.run.process.pid) > os.nice(0)
         if hasattr(os, "sched_getscheduler"):  # Linux: only what the live chain leaves idle
             assert os.sched_getscheduler(panel.run.process.pid) == os.SCHED_IDLE
+        assert os.getsid(panel.run.process.pid) != os.getsid(0)  # a session of its own: a group of its own
+        group = Path(f"/proc/{panel.run.process.pid}/autogroup")
+        if group.is_file():  # a kernel that groups sessions: the training's group at the lowest priority too
+            assert group.read_text().split()[-1] == "19", group.read_text()
         assert panel.cancel_button.disabled is False and panel.train_button.disabled
         assert bench.engine.running  # the dancer goes on while it trains
         assert panel.wait(120) == "done", panel.status.value

@@ -25,12 +25,21 @@ __all__ = ["TrainingProcess"]
 NICENESS = 19
 
 
-def _lower_priority() -> None:  # in the child, before it runs python
+def _lower_priority() -> None:  # in the child, in a session of its own, before it runs python
     """The lowest priority there is: on Linux the idle class, which runs only on a core nothing else wants,
-    so that the live clock, the sound and the browser are never kept waiting by the training."""
+    so that the live clock, the sound and the browser are never kept waiting by the training.
+
+    Where the kernel groups each session's processes (autogroup, on by default in most distributions), the
+    idle class ranks a process only within its group; a training in the kernel's group would spend that
+    group's share of the cores, and the live clock would wait on the browser's group for it. So the
+    training runs in a session of its own, and its group too is set to the lowest priority."""
     os.nice(NICENESS)
     if hasattr(os, "sched_setscheduler"):
         os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+    try:
+        Path("/proc/self/autogroup").write_text(f"{NICENESS}\n")
+    except OSError:  # no autogroups here (another system, or a kernel without them)
+        pass
 
 
 class TrainingProcess:
@@ -71,7 +80,7 @@ class TrainingProcess:
         env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
         with open(self.log_path, "w") as log:
             self.process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env,
-                                            preexec_fn=_lower_priority if hasattr(os, "nice") else None)
+                                            start_new_session=True, preexec_fn=_lower_priority if hasattr(os, "nice") else None)
 
     @property
     def epoch(self) -> int:
