@@ -21,6 +21,34 @@ import numpy as np
 import workbench as wb
 
 
+def plain(engine):
+    pass
+
+
+def orientation(engine):
+    engine.set_orientation("right_shoulder", euler=(0, 0, -120), enc=10, int=10)
+
+
+def position(engine):
+    engine.set_reach("right_hand", (-60, 0, 0), png=20, sca=1.0)
+
+
+def both(engine):
+    orientation(engine)
+    position(engine)
+
+
+#: name: (the controls, the engine's options)
+CASES = {
+    "plain autoencoding (enc = 1)": (plain, {}),
+    "orientation control, enc = int = 10": (orientation, {}),
+    "position control, png = 20": (position, {}),
+    "both at once": (both, {}),
+    "plain, the blend alone (notch=None)": (plain, {"notch": None}),
+    "orientation, no glide (glide=None)": (orientation, {"glide": None}),
+}
+
+
 def measure(engine, steps):
     for _ in range(20):
         engine.step()
@@ -41,20 +69,11 @@ def main():
     motion = wb.load_motion(args.motion)
     budget_ms = 4 / wb.FPS * 1e3
     print(f"model {model.path}, motion {motion.source} ({motion.n_frames} frames), 1 thread, {args.steps} steps each")
-    cases = {
-        "plain autoencoding (enc = 1)": lambda e: None,
-        "orientation control, enc = int = 10": lambda e: e.set_orientation("right_shoulder", euler=(0, 0, -120), enc=10, int=10),
-        "position control, png = 20": lambda e: e.set_reach("right_hand", (-60, 0, 0), png=20, sca=1.0),
-        "both at once": lambda e: (e.set_orientation("right_shoulder", euler=(0, 0, -120), enc=10, int=10),
-                                   e.set_reach("right_hand", (-60, 0, 0), png=20, sca=1.0)),
-    }
-    bare = {"plain, the blend alone (notch=None)": (cases["plain autoencoding (enc = 1)"], {"notch": None}),
-            "orientation, no glide (glide=None)": (cases["orientation control, enc = int = 10"], {"glide": None})}
     with tempfile.TemporaryDirectory() as cache:
         import os
 
         os.environ["PUPPETEER_CACHE"] = cache
-        for name, (setup, options) in {**{n: (s, {}) for n, s in cases.items()}, **bare}.items():
+        for name, (setup, options) in CASES.items():
             engine = wb.Engine(model, motion, **options)
             setup(engine)
             p50, p99, worst = measure(engine, args.steps)

@@ -3,7 +3,8 @@ decoded sequence that the blender takes.
 
 Functions of the codec, the controls and the window only: the engine reads its controls, recording and
 indices once under its lock and hands them here, and keeps what lasts from step to step (the playhead,
-the blender, the random walk, the controls' glide) itself, so that this part can be read, tested and timed on its own.
+the blender, the random walk, the controls' glide) itself, so that this part can be read, tested and
+timed on its own.
 
 Examples
 --------
