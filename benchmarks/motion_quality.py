@@ -14,9 +14,9 @@ loop's jump from the last frame to the first counts on both sides), in positions
 - the share of the velocity's energy within 1 Hz of the hop frequency (12.5 Hz at hop 4, where the
   blender's overlapping windows wobble when they disagree) and its ratio to the recording's (goal: 2x).
 
-Each stream is measured three times: with the paper's blend and passes alone, with the notch at the hop
+Each stream is measured three times: with the paper's blend and controls alone, with the notch at the hop
 frequency that the engine puts after the blend (`HopNotch`, pole ``Engine.NOTCH``; ``--notch`` sets
-another pole), and with the notch and the engine's glide of what the passes add (`step.glide`, pole
+another pole), and with the notch and the engine's glide of what the controls add (`step.glide`, pole
 ``Engine.GLIDE``; ``--glide``), as the engine plays.
 
 ``--hop`` sets the blending hop: 4 frames is the paper's (every frame a blend of two windows); at 2 every
@@ -55,7 +55,7 @@ def stream(model, motion, frames: int, control: str, pose=None, hop: int = 4, no
     """``frames`` of the stream's positions under ``control`` with ``pose`` (a joint's common name and its
     Euler angles at enc = int = 10, or a hand's and its target's offset from the hand's mean position at
     png 20, sca 1), blended ``hop`` frames apart, through the hop's notch at pole ``notch`` and with the
-    passes' glide at pole ``glide`` (None: the paper's blend and passes alone)."""
+    controls' glide at pole ``glide`` (None: the paper's blend and controls alone)."""
     engine = wb.Engine(model, motion, hop=hop, notch=notch, glide=glide)
     if control == "orientation":
         engine.set_orientation(pose[0], euler=pose[1], enc=10, int=10)

@@ -74,8 +74,8 @@ def test_int_counts_the_passes_in_which_the_joint_is_overwritten(model, dance_b,
 def test_the_glide_leaves_the_plain_stream_as_the_papers_and_settles_on_the_papers_encoding(model, dance_b):
     """With no control the glide adds nothing (the plain stream is the paper's, bit for bit); under a held
     joint and a reach on a still window it closes the gap to the paper's encoding by its pole each step."""
-    glided, papers = wb.Engine(model, dance_b), wb.Engine(model, dance_b, glide=None)
-    assert np.array_equal(glided.render(60).rotations, papers.render(60).rotations)
+    glided, unglided = wb.Engine(model, dance_b), wb.Engine(model, dance_b, glide=None)
+    assert np.array_equal(glided.render(60).rotations, unglided.render(60).rotations)
     engine = wb.Engine(model, dance_b)
     engine.set_orientation("right_shoulder", euler=(0, 0, -120), enc=10, int=10)
     c, window = engine.controls, dance_b.rotations[:8]
