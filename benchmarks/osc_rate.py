@@ -6,7 +6,9 @@ The engine runs live (its 50 fps clock) with the instrument rendering every fram
 sending each frame to a receiver on loopback, which timestamps every ``/workbench/frame`` message.
 Printed: frames per second received, frames dropped (gaps in the frame indices), and the jitter, the
 difference between consecutive arrivals and the 20 ms frame period, as p50 / p99 / max. Goal (60 s): no
-frame dropped, jitter p99 ≤ 5 ms.
+frame dropped, jitter p99 ≤ 5 ms. Then what sending one frame costs the live clock's thread (CPU time:
+the world rotations, the encoding, the send), and the encoding of its three messages alone, against
+python-osc's message builder in the same run.
 """
 
 from __future__ import annotations
@@ -20,10 +22,26 @@ import threading
 import time
 
 import numpy as np
-from pythonosc import osc_packet
+from pythonosc import osc_message_builder, osc_packet
 
 import workbench as wb
-from workbench.devices.osc import OscBridge
+from workbench.devices.osc import OscBridge, OscSender, _message, world_rotations
+
+
+def built_by_python_osc(address: str, values) -> bytes:
+    """The baseline: python-osc's builder, as the sender used it before it encoded messages itself."""
+    builder = osc_message_builder.OscMessageBuilder(address=address)
+    for v in values:
+        builder.add_arg(*((int(v), "i") if isinstance(v, (int, np.integer)) else (float(v), "f")))
+    return builder.build().dgram
+
+
+def microseconds(work, n: int = 1000) -> float:
+    """CPU time of this thread per call of ``work(k)``."""
+    start = time.thread_time()
+    for k in range(n):
+        work(k)
+    return (time.thread_time() - start) / n * 1e6
 
 
 def main() -> int:
@@ -71,6 +89,16 @@ def main() -> int:
     print(f"frames dropped    {expected - len(np.unique(indices))}   (goal 0; OSC messages sent {bridge.sent}, send errors {bridge.sender.send_errors})")
     print(f"strikes sent      {instrument.exciter.strikes}")
     print(f"jitter            p50 {np.percentile(jitter, 50):.2f} ms, p99 {np.percentile(jitter, 99):.2f} ms, max {jitter.max():.2f} ms   (goal p99 <= 5)")
+    rotations, positions, skeleton = motion.rotations, motion.positions(), motion.skeleton
+    sender = OscSender(receiver.getsockname())
+    frame = microseconds(lambda k: sender.send_frame(k, rotations[k % len(rotations)], positions[k % len(positions)], skeleton))
+    sender.close()
+    messages = [("/mocap/0/joint/pos_world", positions[0].astype(np.float32).reshape(-1)),
+                ("/mocap/0/joint/rot_world", world_rotations(rotations[0], skeleton).astype(np.float32).reshape(-1)),
+                ("/workbench/frame", [12345])]
+    ours, theirs = (microseconds(lambda k, encode=encode: [encode(a, v) for a, v in messages]) for encode in (_message, built_by_python_osc))
+    print(f"one frame out     {frame:.0f} us of the clock's thread; its three messages encoded in {ours:.1f} us"
+          f" (python-osc's builder: {theirs:.0f} us, {theirs / ours:.0f}x)")
     return 0
 
 

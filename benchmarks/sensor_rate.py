@@ -7,7 +7,9 @@ UART register mode (each poll: the quaternion and CALIB_STAT, answers paced at t
 text-line mode (goal ≥ 90 Hz). Latency: the simulated wearer switches between two filters every
 0.5 s; the time from each switch to the engine's position-control target changing (measured by an
 engine watcher), printed as p50 / p99 / max. It adds the poll period, the serial transfer and the
-mapping; the engine then uses the new target at its next step (at most one 80 ms hop later).
+mapping; the engine then uses the new target at its next step (at most one 80 ms hop later). Last, what
+mapping one reading onto the cylinder costs the reader thread (`SensorMapping.aim`, 100 times a second),
+against the pointing direction worked out by its three quaternion products, as it was until 2026-12-18.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ import numpy as np
 
 import workbench as wb
 from workbench.devices.bno055 import euler_to_quat
+from workbench.core.quat import quat_conj, quat_mul, quat_rotate
+from workbench.core.sensor_mapping import SENSOR_TO_WORLD, SensorMapping
 from workbench.devices.bno055_sim import Bno055Simulator
 from workbench.devices.sensor import Sensor, SensorDriver
 
@@ -70,6 +74,25 @@ def latency(seconds: float) -> np.ndarray:
     return np.array(delays) * 1e3
 
 
+def mapping_cost(n: int = 2000) -> tuple[float, float]:
+    """CPU microseconds a reading: `SensorMapping.aim`, and the quaternion chain that `direction` replaces."""
+    mapping, readings = SensorMapping(), np.random.default_rng(0).normal(size=(n, 4))
+    mapping.set_zero(euler_to_quat(30.0, 10.0, -5.0))
+    x_axis = np.array([1.0, 0.0, 0.0])
+
+    def by_quaternions(q):
+        relative = quat_mul(quat_conj(mapping.zero), q / np.linalg.norm(q))
+        return quat_rotate(quat_mul(quat_mul(SENSOR_TO_WORLD, relative), quat_conj(SENSOR_TO_WORLD)), x_axis)
+
+    costs = []
+    for work in (mapping.aim, by_quaternions):
+        start = time.thread_time()
+        for q in readings:
+            work(q)
+        costs.append((time.thread_time() - start) / n * 1e6)
+    return costs[0], costs[1]
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0)
@@ -81,6 +104,8 @@ def main() -> int:
     ms = latency(args.seconds)
     print(f"sensor-to-target latency: p50 {np.percentile(ms, 50):.1f} ms, p99 {np.percentile(ms, 99):.1f} ms, "
           f"max {ms.max():.1f} ms over {len(ms)} switches")
+    aim, chain = mapping_cost()
+    print(f"mapping a reading: {aim:.0f} us (its direction by quaternion products alone: {chain:.0f} us, {chain / aim:.0f}x)")
     return 0
 
 

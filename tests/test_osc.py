@@ -153,3 +153,23 @@ def test_the_sensor_mapping_is_switched_on_and_off_over_osc(dance_a, listener):
             assert wait_for(lambda: [r.name for r in engine.controls.reaches] == ["right_hand"], timeout=8), bridge.last_problem
             client.send_message("/workbench/sensor/drive", 0)
             assert wait_for(lambda: engine.controls.reaches == ()) and not driver.active
+
+
+def test_messages_out_are_byte_for_byte_what_python_osc_builds():
+    """The sender encodes OSC itself (python-osc's builder parses each message it builds, too slow for the
+    live clock); the bytes must be the builder's for every kind of argument it sends."""
+    from pythonosc.osc_message_builder import OscMessageBuilder
+
+    from workbench.devices.osc import _message
+
+    def built(address, values):
+        builder = OscMessageBuilder(address=address)
+        for v in values:
+            builder.add_arg(*((v, "s") if isinstance(v, str) else (int(v), "i") if isinstance(v, (int, np.integer)) else (float(v), "f")))
+        return builder.build().dgram
+
+    poses = np.random.default_rng(3).normal(size=(2, 60)).astype(np.float32)
+    for address, values in [("/workbench/frame", [123456]), ("/workbench/instrument/strike", [np.int64(17), 0.25]),
+                            ("/workbench/controls", ['{"reaches": []}']), ("/x", ["left_hand", -2, 1.5, "é"]), ("/abc", []),
+                            ("/mocap/0/joint/pos_world", poses[0]), ("/mocap/0/joint/rot_world", poses[1].astype(np.float64))]:
+        assert _message(address, values) == built(address, values), address

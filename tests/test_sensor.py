@@ -157,6 +157,23 @@ def test_the_mapping_puts_a_known_orientation_on_the_expected_ring_and_filter():
     assert continuous.azimuth == pytest.approx(50)
 
 
+def test_the_pointing_direction_is_the_reading_turned_out_of_zero_into_world_axes():
+    """`direction` works with a matrix made at set zero; it must equal the quaternions' own chain."""
+    from workbench.core.quat import quat_conj, quat_rotate
+    from workbench.core.sensor_mapping import SENSOR_TO_WORLD
+
+    rng = np.random.default_rng(7)
+    mapping = SensorMapping()
+    for _ in range(3):
+        zero = rng.normal(size=4)
+        mapping.set_zero(zero)
+        zero = zero / np.linalg.norm(zero)
+        for q in rng.normal(size=(50, 4)):
+            relative = quat_mul(quat_conj(zero), q / np.linalg.norm(q))
+            world = quat_mul(quat_mul(SENSOR_TO_WORLD, relative), quat_conj(SENSOR_TO_WORLD))
+            np.testing.assert_allclose(mapping.direction(q), quat_rotate(world, np.array([1.0, 0.0, 0.0])), atol=1e-12)
+
+
 def test_the_sensor_drives_the_hand_target_and_release_on_loss(tmp_path, monkeypatch):
     monkeypatch.setenv("PUPPETEER_CACHE", str(tmp_path / "cache"))
     engine = wb.Engine(wb.load_model(), wb.load_motion("deepmimic:dance_a"))

@@ -12,6 +12,7 @@ continuous, it is that point on the cylinder itself. Targets are cm relative to 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,12 +49,17 @@ class SensorMapping:
             raise ValueError(f"smoothing must be in [0, 1), got {smoothing}")
         self.bank = bank or BankConfig()
         self.discrete, self.smoothing = discrete, smoothing
-        self.zero = np.array([1.0, 0.0, 0.0, 0.0])
         self._smoothed: np.ndarray | None = None
+        self.set_zero((1.0, 0.0, 0.0, 0.0))
 
     def set_zero(self, quat) -> None:
         """Take ``quat`` as facing forward, level."""
         self.zero = np.asarray(quat, dtype=np.float64) / np.linalg.norm(quat)
+        # what `direction` turns each reading's pointing axis by: out of the zero orientation, into world
+        # axes (SENSOR_TO_WORLD turns about the pointing axis itself, so once is enough), as a matrix made
+        # here rather than three quaternion products a reading, 100 readings a second
+        turn = quat_mul(SENSOR_TO_WORLD, quat_conj(self.zero))
+        self._to_world = np.asarray(quat_rotate(np.broadcast_to(turn, (3, 4)), np.eye(3))).T
         self._smoothed = None
 
     def direction(self, quat) -> np.ndarray:
@@ -63,21 +69,21 @@ class SensorMapping:
         if self.smoothing > 0 and self._smoothed is not None:
             q = quat_slerp_shortest(q, self._smoothed, self.smoothing)
         self._smoothed = q
-        relative = quat_mul(quat_conj(self.zero), q)
-        world = quat_mul(quat_mul(SENSOR_TO_WORLD, relative), quat_conj(SENSOR_TO_WORLD))
-        return quat_rotate(world, np.array([1.0, 0.0, 0.0]))
+        w, x, y, z = q
+        pointing = np.array([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)])  # q turns +X to this
+        return self._to_world @ pointing
 
     def aim(self, quat) -> Aim:
         c = self.bank
-        d = self.direction(quat)
-        azimuth = np.arctan2(d[2], d[0]) % (2 * np.pi)  # 0 forward, rising toward the dancer's right (+Z)
-        elevation = np.arcsin(np.clip(d[1], -1.0, 1.0))
-        share = elevation / np.pi + 0.5  # 0 straight down … 1 straight up
-        ring = int(np.clip(round(share * (c.rings - 1)), 0, c.rings - 1))
-        k = int(round(azimuth / (2 * np.pi / c.per_ring))) % c.per_ring
+        x, y, z = (float(v) for v in self.direction(quat))
+        azimuth = math.atan2(z, x) % (2 * math.pi)  # 0 forward, rising toward the dancer's right (+Z)
+        elevation = math.asin(min(1.0, max(-1.0, y)))
+        share = elevation / math.pi + 0.5  # 0 straight down … 1 straight up
+        ring = min(max(round(share * (c.rings - 1)), 0), c.rings - 1)
+        k = round(azimuth / (2 * math.pi / c.per_ring)) % c.per_ring
         if self.discrete:
-            angle, height = 2 * np.pi * k / c.per_ring, np.linspace(c.bottom_cm, c.top_cm, c.rings)[ring]
+            angle, height = 2 * math.pi * k / c.per_ring, c.bottom_cm + ring * (c.top_cm - c.bottom_cm) / max(1, c.rings - 1)
         else:
             angle, height = azimuth, c.bottom_cm + share * (c.top_cm - c.bottom_cm)
-        target = (float(c.radius_cm * np.cos(angle)), float(height), float(c.radius_cm * np.sin(angle)))
-        return Aim(float(np.degrees(azimuth)), float(np.degrees(elevation)), ring, ring * c.per_ring + k, target)
+        target = (c.radius_cm * math.cos(angle), height, c.radius_cm * math.sin(angle))
+        return Aim(math.degrees(azimuth), math.degrees(elevation), ring, ring * c.per_ring + k, target)

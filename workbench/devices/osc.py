@@ -1,4 +1,4 @@
-"""OSC in and out (extra ``[osc]``: python-osc): the workbench among Max/MSP, Pure Data, TouchDesigner,
+"""OSC in and out (what comes in needs the extra ``[osc]``: python-osc): the workbench among Max/MSP, Pure Data, TouchDesigner,
 Unity and Blender.
 
 **Out** (default 127.0.0.1:9004), every frame the engine emits (50 fps), in the address scheme of the
@@ -21,6 +21,7 @@ import itertools
 import json
 import logging
 import socket
+import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,11 +41,12 @@ LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
 
 def _osc():
+    """python-osc's packet parser, for what comes in."""
     try:
-        from pythonosc import osc_message_builder, osc_packet
+        from pythonosc import osc_packet
     except ImportError:
         raise OscError("OSC needs the [osc] extra: pip install 'puppeteering-workbench[osc]'") from None
-    return osc_message_builder, osc_packet
+    return osc_packet
 
 
 @dataclass(frozen=True)
@@ -128,17 +130,30 @@ def _convert(types: str, args: tuple) -> tuple:
     return tuple(out)
 
 
+def _osc_string(text: str) -> bytes:
+    """An OSC string: its bytes, then NULs (at least one) to a multiple of four."""
+    raw = text.encode("utf-8") + b"\0"
+    return raw + b"\0" * (-len(raw) % 4)
+
+
 def _message(address: str, values) -> bytes:
-    builder_module, _ = _osc()
-    builder = builder_module.OscMessageBuilder(address=address)
+    """One OSC 1.0 message, encoded here rather than by python-osc's builder, which parses every message it
+    builds again: a frame's three messages took 0.7 ms of the live clock's thread that way (benchmarks/osc_rate.py).
+    Strings go as s, ints as i, everything else as f; an array of floats in one piece."""
+    if isinstance(values, np.ndarray) and values.dtype.kind == "f":
+        return _osc_string(address) + _osc_string("," + "f" * values.size) + values.astype(">f4").tobytes()
+    tags, data = ",", []
     for v in values:
         if isinstance(v, str):
-            builder.add_arg(v, "s")
+            tags += "s"
+            data.append(_osc_string(v))
         elif isinstance(v, (int, np.integer)):
-            builder.add_arg(int(v), "i")
+            tags += "i"
+            data.append(struct.pack(">i", int(v)))
         else:
-            builder.add_arg(float(v), "f")
-    return builder.build().dgram
+            tags += "f"
+            data.append(struct.pack(">f", float(v)))
+    return _osc_string(address) + _osc_string(tags) + b"".join(data)
 
 
 def world_rotations(rotations: np.ndarray, skeleton) -> np.ndarray:
@@ -154,7 +169,6 @@ class OscSender:
     """Sends OSC messages to ``HOST, PORT``; counts what went out and what could not."""
 
     def __init__(self, send=DEFAULT_SEND):
-        _osc()
         self.send_to = tuple(send)
         self.sent = self.send_errors = 0
         self.last_problem = ""
@@ -278,7 +292,7 @@ class OscBridge(Background):
 
     def handle_packet(self, data: bytes) -> None:
         """Parse one datagram (a message or a bundle) and apply what it holds."""
-        _, osc_packet = _osc()
+        osc_packet = _osc()
         try:  # the arguments are decoded lazily: read them here, where bad bytes are caught
             messages = [(m.message.address, tuple(m.message.params)) for m in osc_packet.OscPacket(data).messages]
         except Exception as exc:  # ParseError, UnicodeDecodeError, and whatever else odd bytes make the parser raise
