@@ -6,9 +6,11 @@ The engine runs live (its 50 fps clock) with the instrument rendering every fram
 sending each frame to a receiver on loopback, which timestamps every ``/workbench/frame`` message.
 Printed: frames per second received, frames dropped (gaps in the frame indices), and the jitter, the
 difference between consecutive arrivals and the 20 ms frame period, as p50 / p99 / max. Goal (60 s): no
-frame dropped, jitter p99 ≤ 5 ms. Then what sending one frame costs the live clock's thread (CPU time:
-the world rotations, the encoding, the send), and the encoding of its three messages alone, against
-python-osc's message builder in the same run.
+frame dropped, jitter p99 ≤ 5 ms. Then what sending one frame costs (CPU time): the live clock's thread (the
+encoding, the send), the stepping thread (the frame's share of its step's world rotations, worked out
+by `OscBridge.on_step` for the step's four frames at once), against the world rotations worked out frame
+by frame on the clock's thread; and the encoding of its three messages alone, against python-osc's
+message builder, in the same run.
 """
 
 from __future__ import annotations
@@ -90,15 +92,19 @@ def main() -> int:
     print(f"strikes sent      {instrument.exciter.strikes}")
     print(f"jitter            p50 {np.percentile(jitter, 50):.2f} ms, p99 {np.percentile(jitter, 99):.2f} ms, max {jitter.max():.2f} ms   (goal p99 <= 5)")
     rotations, positions, skeleton = motion.rotations, motion.positions(), motion.skeleton
+    world = world_rotations(rotations, skeleton)
     sender = OscSender(receiver.getsockname())
-    frame = microseconds(lambda k: sender.send_frame(k, rotations[k % len(rotations)], positions[k % len(positions)], skeleton))
+    n = len(rotations)
+    clock = microseconds(lambda k: sender.send_frame(k, rotations[k % n], positions[k % n], skeleton, world[k % n]))
+    step = microseconds(lambda k: world_rotations(rotations[4 * k % (n - 4):][:4], skeleton), 250) / 4
+    alone = microseconds(lambda k: sender.send_frame(k, rotations[k % n], positions[k % n], skeleton))
     sender.close()
     messages = [("/mocap/0/joint/pos_world", positions[0].astype(np.float32).reshape(-1)),
-                ("/mocap/0/joint/rot_world", world_rotations(rotations[0], skeleton).astype(np.float32).reshape(-1)),
-                ("/workbench/frame", [12345])]
+                ("/mocap/0/joint/rot_world", world[0].astype(np.float32).reshape(-1)), ("/workbench/frame", [12345])]
     ours, theirs = (microseconds(lambda k, encode=encode: [encode(a, v) for a, v in messages]) for encode in (_message, built_by_python_osc))
-    print(f"one frame out     {frame:.0f} us of the clock's thread; its three messages encoded in {ours:.1f} us"
-          f" (python-osc's builder: {theirs:.0f} us, {theirs / ours:.0f}x)")
+    print(f"one frame out     {clock:.0f} us of the clock's thread, and {step:.0f} us of the stepping thread for its share of its"
+          f" step's world rotations (worked out frame by frame on the clock's thread: {alone:.0f} us)")
+    print(f"                  its three messages encoded in {ours:.1f} us (python-osc's builder: {theirs:.0f} us, {theirs / ours:.0f}x)")
     return 0
 
 

@@ -13,7 +13,9 @@ progress line goes to stderr; the last line on stdout is one JSON object: minute
 late_steps (live frames that missed their 20 ms slot), max_step_ms (both after the first 2 s), nan_or_inf (anywhere in poses or
 audio), audio_peak, audio_underruns (times the card ran dry: heard), audio_dropped_ms (sound that waited
 too long and was dropped: heard as a skip), rss_start_mb, rss_end_mb, threads_start, threads_end,
-sensor_reconnects, midi_messages, midi_reconnects, osc_sent, osc_dropped. Beside it, optionally: the
+sensor_reconnects, midi_messages, midi_reconnects, osc_sent, osc_dropped, and on Linux each busy thread's
+share of a core spent running (threads_cpu_pct) and spent ready to run but waiting for a core
+(threads_waiting_pct: what a frame or a block of sound that came late waited on). Beside it, optionally: the
 your-own-dancer panel's training (its state and epochs are added) and `puppeteer app` open in Chromium
 with its sound started, at a user's priorities (`as_a_users_browser`; its frames drawn per second,
 underruns and longest wait between two chunks of sound are added). ``--latency`` sets `LiveSound`'s.
@@ -48,6 +50,19 @@ def rss_mb() -> float:
         if line.startswith("VmRSS:"):
             return int(line.split()[1]) / 1024
     return float("nan")
+
+
+def thread_times() -> dict[str, tuple[float, float]]:
+    """Each thread of this process by name: seconds it ran, and seconds it was ready but waited for a core
+    (Linux's schedstat; nothing elsewhere)."""
+    times = {}
+    for thread in threading.enumerate():
+        try:
+            ran, waited, _ = Path(f"/proc/self/task/{thread.native_id}/schedstat").read_text().split()
+        except (OSError, ValueError):
+            continue
+        times[thread.name] = int(ran) / 1e9, int(waited) / 1e9
+    return times
 
 
 def os_threads() -> int:
@@ -181,9 +196,14 @@ class LiveChain:
         # count from here: start-up (compiling, first index build) is not the show
         self.engine.late_frames, self.engine.max_step_ms, self.sound.underruns, self.sound.dropped_samples = 0, 0.0, 0, 0
         self.rss_start, self.threads_start, self.began = rss_mb(), os_threads(), time.monotonic()
+        self.times_start = thread_times()
         return self
 
     def result(self) -> dict:
+        seconds, now = time.monotonic() - self.began, thread_times()
+        shares = {name: [round(100 * (now[name][i] - start[i]) / seconds, 1) for i in (0, 1)]
+                  for name, start in self.times_start.items() if name in now}
+        busy = {name: share for name, share in shares.items() if max(share) >= 0.5}
         return {
             "minutes": round((time.monotonic() - self.began) / 60, 3),
             "steps": self.engine.steps,
@@ -203,6 +223,8 @@ class LiveChain:
             "midi_reconnects": self.midi.reconnects,
             "osc_sent": self.bridge.sent,
             "osc_dropped": self.listener.gaps if self.listener.received else -1,
+            "threads_cpu_pct": {name: share[0] for name, share in busy.items()},
+            "threads_waiting_pct": {name: share[1] for name, share in busy.items()},
         }
 
     def stop(self) -> None:

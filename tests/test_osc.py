@@ -97,6 +97,23 @@ def test_pose_frames_out_match_the_engine(bench, listener, dance_a):
     assert got["/workbench/frame"] == [frames.first]
 
 
+def test_the_world_rotations_sent_are_the_frames_own_whether_a_step_gave_them_or_not(bench, listener, dance_a):
+    """The bridge works out a step's world rotations at once, on the stepping thread; a frame no step gave
+    (a held pose, or one whose index a step gave with another pose) still goes out with its own."""
+    engine, _, bridge, _ = bench
+    skeleton = dance_a.skeleton
+    frames = engine.step()
+    held = engine.held((dance_a.rotations[40], dance_a.positions()[40]))
+    for index, rotations in [(frames.first + 3, frames.rotations[3]), (held.first, held.rotations[0]),
+                             (frames.first + 1, dance_a.rotations[7])]:
+        bridge.on_frame(index, rotations, dance_a.positions()[0])
+        got = dict(receive(listener, 3))
+        _, world = forward_kinematics_with_rotations(rotations[None], skeleton.offsets, skeleton.parents)
+        sent = np.asarray(got["/mocap/0/joint/rot_world"]).reshape(-1, 4)
+        np.testing.assert_allclose(sent[: skeleton.n_joints], np.asarray(world)[0], atol=1e-6)
+        assert got["/workbench/frame"] == [index]
+
+
 def test_live_the_frames_keep_coming_and_control_changes_are_announced(bench, listener):
     engine, _, bridge, client = bench
     engine.start()

@@ -157,11 +157,11 @@ def _message(address: str, values) -> bytes:
 
 
 def world_rotations(rotations: np.ndarray, skeleton) -> np.ndarray:
-    """World rotations ``(P, 4)`` of every point of one pose (sites take their parent's)."""
+    """World rotations ``(..., P, 4)`` of every point of poses ``(..., J, 4)`` (sites take their parent's)."""
     _, world = forward_kinematics_with_rotations(rotations[None], skeleton.offsets, skeleton.parents)
     world = np.asarray(world)[0]
-    if len(world) < len(skeleton.parents):  # the sites ride on their parents
-        world = np.concatenate([world, world[list(skeleton.parents[len(world):])]])
+    if world.shape[-2] < len(skeleton.parents):  # the sites ride on their parents
+        world = np.concatenate([world, world[..., list(skeleton.parents[world.shape[-2]:]), :]], axis=-2)
     return world
 
 
@@ -182,10 +182,11 @@ class OscSender:
             self.send_errors += 1
             self.last_problem = f"send {address}: {exc}"
 
-    def send_frame(self, index: int, rotations: np.ndarray, positions: np.ndarray, skeleton) -> None:
-        """One frame in the AI-Toolbox scheme, then its index."""
+    def send_frame(self, index: int, rotations: np.ndarray, positions: np.ndarray, skeleton, world=None) -> None:
+        """One frame in the AI-Toolbox scheme, then its index; ``world``: its world rotations, if known."""
+        world = world_rotations(rotations, skeleton) if world is None else world
         self.send("/mocap/0/joint/pos_world", np.asarray(positions, np.float32).reshape(-1))
-        self.send("/mocap/0/joint/rot_world", world_rotations(rotations, skeleton).astype(np.float32).reshape(-1))
+        self.send("/mocap/0/joint/rot_world", np.asarray(world, np.float32).reshape(-1))
         self.send("/workbench/frame", [int(index)])
 
     def close(self) -> None:
@@ -207,6 +208,7 @@ class OscBridge(Background):
         self.received = self.applied = self.malformed = self.unknown = self.rejected = 0
         self.last_problem = ""
         self._strikes_seen = 0
+        self._steps: tuple = ()  # the last two steps' (first index, rotations, world rotations, skeleton)
         self._in = None
         super().__init__()
 
@@ -226,11 +228,13 @@ class OscBridge(Background):
             self.listen_on = self._in.getsockname()
         if self.send_to is not None:
             self.sender = OscSender(self.send_to)
+            self.engine.add_step_listener(self.on_step)
             self.engine.add_listener(self.on_frame)
             self.engine.watch(self.on_controls)
 
     def stop(self) -> None:
         self.engine.remove_listener(self.on_frame)
+        self.engine.remove_step_listener(self.on_step)
         self.engine.unwatch(self.on_controls)
         super().stop()
 
@@ -242,9 +246,25 @@ class OscBridge(Background):
         self._in = None
 
     # ---- out ----
+    def on_step(self, frames, motion) -> None:
+        """Engine step listener, on the stepping thread: the world rotations of a step's frames at once. One
+        frame at a time they took the live clock's thread a third of a millisecond each (benchmarks/osc_rate.py)."""
+        self._steps = self._steps[-1:] + ((frames.first, frames.rotations, world_rotations(frames.rotations, motion.skeleton),
+                                           motion.skeleton),)
+
+    def _world(self, index, rotations, skeleton):
+        """The frame's world rotations: from its step where one gave this very pose, else worked out now (a held
+        frame after a failed step, a frame handed in from elsewhere)."""
+        for first, local, world, of in self._steps:
+            k = index - first
+            if 0 <= k < len(local) and of is skeleton and np.array_equal(local[k], rotations):
+                return world[k]
+        return world_rotations(rotations, skeleton)
+
     def on_frame(self, index, rotations, positions) -> None:
         """Engine listener: one frame out."""
-        self.sender.send_frame(index, rotations, positions, self.engine.motion.skeleton)
+        skeleton = self.engine.motion.skeleton
+        self.sender.send_frame(index, rotations, positions, skeleton, self._world(index, rotations, skeleton))
         if self.instrument is not None:
             exciter = self.instrument.exciter
             new = min(exciter.strikes - self._strikes_seen, len(exciter.events))
