@@ -11,6 +11,9 @@ loop's jump from the last frame to the first counts on both sides), in positions
 
 - the mean joint acceleration (cm/s², every point and frame) and its ratio to the recording's
   (goal #16: within 1.15x plain, 1.5x with a control);
+- for the plain stream, the same ratio with both below 8 Hz (`MOVEMENT_HZ`): a recording with much jitter
+  above it (the CMU files) makes any smooth stream's ratio small, so whether the stream moves less than
+  the dancer shows here;
 - the share of the velocity's energy within 1 Hz of the hop frequency (12.5 Hz at hop 4, where the
   blender's overlapping windows wobble when they disagree) and its ratio to the recording's (goal: 2x).
 
@@ -25,7 +28,9 @@ frame is a blend of four, for twice the steps a second (its band is then at 25 H
 Then the model's validation figures as its card computed them (the last 15 % of every clip, never trained
 on): position and rotation error, and the range over dimensions of the latent mean and standard deviation
 (goals: 3 cm, 5 degrees, mean within +-0.25, std within 0.6 .. 1.4), recomputed here from the same windows;
-and the same figures on the windows it was trained on.
+and the same figures on the windows it was trained on. The validation windows are few (the ends of the
+clips), so their latent means stray even where the prior holds: as a yardstick, the number of means outside
+±0.25 on stretches of the training part cut as the validation part is (`SLICES`).
 """
 
 from __future__ import annotations
@@ -36,7 +41,7 @@ import sys
 import numpy as np
 
 import workbench as wb
-from workbench.core.motion import windows
+from workbench.core.motion import FPS, windows
 from workbench.core.perform import acceleration, hop_band_share
 from workbench.core.training import evaluate, split_by_time
 
@@ -47,6 +52,12 @@ from workbench.core.training import evaluate, split_by_time
 ORIENTATIONS = [("right_shoulder", (0, 0, -120)), ("left_shoulder", (0, 0, -120)), ("right_shoulder", (0, 0, -60)),
                 ("right_shoulder", (60, 0, -90))]
 REACHES = [("right_hand", (0, 30, 20)), ("left_hand", (0, 30, -20)), ("right_hand", (30, 0, 0)), ("left_hand", (30, -20, 0))]
+#: where human movement ends and a recording's jitter begins (Hz): the plain stream's acceleration is measured
+#: again below it, since a recording with much above it (marker jitter) makes any smooth stream look damped
+MOVEMENT_HZ = 8.0
+#: stretches of the training part, cut as the validation part is, on which the prior's figure is taken again: how
+#: far that figure moves on so few windows where the prior holds on the whole
+SLICES = 12
 CONTROLS = [("plain", None)] + [("orientation", o) for o in ORIENTATIONS] + [("position", r) for r in REACHES]
 
 
@@ -67,18 +78,35 @@ def stream(model, motion, frames: int, control: str, pose=None, hop: int = 4, no
     return engine.render(frames).positions
 
 
-def split_metrics(model, part: int) -> dict:
-    """The metrics of the model's validation windows (``part`` 1) or training windows (0), split as its
-    card's training split them."""
+def below(positions: np.ndarray, hz: float = MOVEMENT_HZ) -> np.ndarray:
+    """``positions (T, P, 3)`` with what is above ``hz`` taken out (zero-phase 4th-order Butterworth)."""
+    from scipy.signal import butter, sosfiltfilt
+
+    return sosfiltfilt(butter(4, hz, fs=FPS, output="sos"), positions, axis=0)
+
+
+def split_windows(model, part: int, rng=None) -> np.ndarray:
+    """The model's validation windows (``part`` 1) or training windows (0), split as its card's training
+    split them; with ``rng`` (and ``part`` 0), from each clip's training part only a stretch as long as its
+    validation part, at a random place."""
     tc = model.card["train_config"]
     seq = model.config.seq_len
     parts = []
     for source in tc["sources"]:
         motion = wb.load_motion(source)
-        a, b = split_by_time(motion, seq, tc["val_fraction"])[part]
+        split = split_by_time(motion, seq, tc["val_fraction"])
+        a, b = split[part]
+        if rng is not None:
+            n = split[1][1] - split[1][0]
+            a = int(rng.integers(a, max(a, b - n) + 1))
+            b = a + n
         for version in [motion, motion.mirrored()] if tc["mirror"] else [motion]:  # as training held them out (training._training_data)
             parts.append(windows(version.rotations[a:b], seq))
-    return evaluate(model, np.concatenate(parts))
+    return np.concatenate(parts)
+
+
+def means_outside(model, x: np.ndarray) -> int:
+    return int((abs(np.asarray(evaluate(model, x)["latent_mean"])) > 0.25).sum())
 
 
 def latent_ranges(metrics: dict) -> str:
@@ -117,15 +145,22 @@ def main() -> int:
                     if pose is not None:  # a control's poses, summed up below
                         ratios.setdefault((control, label), []).append((acc, band))
                     line += f"  {label}: acceleration {acc:5.2f}x, hop band {band:5.1f}x"
+                if control == "plain":  # as the engine plays it
+                    line += (f"  below {MOVEMENT_HZ:.0f} Hz: acceleration {acceleration(below(generated)) / acceleration(below(recorded)):5.2f}x"
+                             f" (the recording keeps {acceleration(below(recorded)) / acc_rec:.2f} of its own there)")
                 print(line, flush=True)
             for (control, label), values in ratios.items():
                 acc, band = np.array(values).T
                 print(f"  {motion.source:<22} {control:<12} {label} over {len(acc)}: acceleration mean {acc.mean():.2f}x, max {acc.max():.2f}x;"
                       f" hop band mean {band.mean():.1f}x, max {band.max():.1f}x")
-        v, t = split_metrics(model, 1), split_metrics(model, 0)
+        v, t = evaluate(model, split_windows(model, 1)), evaluate(model, split_windows(model, 0))
         print(f"  validation ({v['windows']} windows): {v['position_error_cm']:.2f} cm, {v['rotation_error_deg']:.1f} deg;"
               f" {latent_ranges(v)} (card: {model.card['metrics']['validation']['position_error_cm']:.2f} cm)")
         print(f"  training ({t['windows']} windows): {t['position_error_cm']:.2f} cm, {t['rotation_error_deg']:.1f} deg; {latent_ranges(t)}")
+        rng = np.random.default_rng(0)
+        slices = [means_outside(model, split_windows(model, 0, rng)) for _ in range(SLICES)]
+        print(f"  latent means outside +-0.25 on {SLICES} stretches of the training part cut as the validation windows are"
+              f" (each clip's validation length, at random places): median {np.median(slices):g}, {min(slices)} .. {max(slices)}")
     print("goals (#16): acceleration <= 1.15x plain, <= 1.5x with a control; hop band <= 2x; validation <= 3 cm, <= 5 deg;"
           " latent mean within +-0.25, std 0.6 .. 1.4")
     return 0
