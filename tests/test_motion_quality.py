@@ -64,3 +64,18 @@ def test_under_a_control_the_glide_keeps_the_body_within_the_goal(clip, control,
     ratio = {glide: smoothness(stream(model, motion, 400, control, pose, notch=wb.Engine.NOTCH, glide=glide), motion)["acceleration_ratio"]
              for glide in (wb.Engine.GLIDE, None)}
     assert ratio[wb.Engine.GLIDE] <= 1.5 < ratio[None], ratio
+
+
+def test_the_priors_yardstick_cuts_stretches_of_the_training_part_as_long_as_the_validation_part():
+    """`benchmarks/motion_quality.py` judges the validation's latent means against stretches of the
+    training part cut as the validation part is: as many windows, every one of them a training window."""
+    from motion_quality import split_windows
+
+    model = wb.load_model()
+    validation, training = split_windows(model, 1), split_windows(model, 0)
+    trained = {w.tobytes() for w in training}
+    for seed in range(3):
+        stretch = split_windows(model, 0, np.random.default_rng(seed))
+        assert stretch.shape == validation.shape
+        assert all(w.tobytes() in trained for w in stretch)
+    assert not any(w.tobytes() in trained for w in validation)
