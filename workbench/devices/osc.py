@@ -1,5 +1,5 @@
-"""OSC in and out (what comes in needs the extra ``[osc]``: python-osc): the workbench among Max/MSP, Pure Data, TouchDesigner,
-Unity and Blender.
+"""OSC in and out (what comes in needs the extra ``[osc]``: python-osc): the workbench among Max/MSP, Pure
+Data, TouchDesigner, Unity and Blender.
 
 **Out** (default 127.0.0.1:9004), every frame the engine emits (50 fps), in the address scheme of the
 public "AI-Toolbox" tools so that their Max patches receive our dancer:
@@ -138,8 +138,8 @@ def _osc_string(text: str) -> bytes:
 
 def _message(address: str, values) -> bytes:
     """One OSC 1.0 message, encoded here rather than by python-osc's builder, which parses every message it
-    builds again: a frame's three messages took 0.7 ms of the live clock's thread that way (benchmarks/osc_rate.py).
-    Strings go as s, ints as i, everything else as f; an array of floats in one piece."""
+    builds again: a frame's three messages took the live clock's thread 0.3 ms that way, 40 times as long
+    (benchmarks/osc_rate.py). Strings go as s, ints as i, everything else as f; an array of floats in one piece."""
     if isinstance(values, np.ndarray) and values.dtype.kind == "f":
         return _osc_string(address) + _osc_string("," + "f" * values.size) + values.astype(">f4").tobytes()
     tags, data = ",", []
