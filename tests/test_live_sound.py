@@ -33,13 +33,15 @@ def test_the_engine_clock_feeds_the_card_without_underruns(engine):
     sound.start(stream=card)
     assert engine.running, "starting the sound starts the engine's clock"
     time.sleep(0.5)
-    level = (card.written - card.played()) / 48_000
-    time.sleep(1.0)
+    levels = []  # the card's buffer, every 10 ms for a second: full after each write, a frame less before the next
+    for _ in range(100):
+        levels.append((card.written - card.played()) / 48_000)
+        time.sleep(0.01)
     sound.stop()
     engine.stop()
     audio = np.concatenate(played)
     assert sound.underruns == 0 and sound.dropped_samples == 0
-    assert 0.08 <= level <= 0.1 + 0.02, "the card's buffer is kept as full as the latency asked, about one frame more"
+    assert 0.09 <= max(levels) <= 0.1 + 0.02, "the card's buffer is kept as full as the latency asked, about one frame more"
     assert np.isfinite(audio).all() and 0 < np.abs(audio).max() <= 1.0 and sound.peak == np.abs(audio).max()
     assert not sound._writer and not engine.listeners, "stopped: no writer, no listener"
 
