@@ -23,9 +23,9 @@ import time
 import numpy as np
 
 import workbench as wb
-from workbench.devices.bno055 import euler_to_quat
 from workbench.core.quat import quat_conj, quat_mul, quat_rotate
 from workbench.core.sensor_mapping import SENSOR_TO_WORLD, SensorMapping
+from workbench.devices.bno055 import euler_to_quat
 from workbench.devices.bno055_sim import Bno055Simulator
 from workbench.devices.sensor import Sensor, SensorDriver
 

@@ -205,7 +205,7 @@ class LiveChain:
                   for name, start in self.times_start.items() if name in now}
         busy = {name: share for name, share in shares.items() if max(share) >= 0.5}
         return {
-            "minutes": round((time.monotonic() - self.began) / 60, 3),
+            "minutes": round(seconds / 60, 3),
             "steps": self.engine.steps,
             "late_steps": self.engine.late_frames,
             "max_step_ms": round(self.engine.max_step_ms, 2),
