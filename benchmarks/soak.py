@@ -5,8 +5,8 @@
 Running together: the engine at 50 fps on dance_b; joint orientation control on the left shoulder whose
 Euler angles (and enc/int) change every second along a scripted path; the BNO055 simulator on a pty,
 read by the sensor client and driving the right hand's target (position control, png/sca changing every
-second too); the instrument rendering every frame for `LiveSound`, whose writer thread writes it to a
-stand-in for the sound card (`StandInCard`: its buffer plays at 48 kHz by the wall clock, whatever this
+second too); the instrument rendering every frame for `LiveSound`, which writes it, on the clock's
+thread, to a stand-in for the sound card (`StandInCard`: its buffer plays at 48 kHz by the wall clock, whatever this
 process does); OSC out to a loopback listener that checks every frame arrives; a MIDI controller on a
 pty (raw MIDI bytes, read by `MidiInput`) moving instrument parameters every second. Once a minute a
 progress line goes to stderr; the last line on stdout is one JSON object: minutes, steps,
@@ -110,9 +110,10 @@ class OscListener:
 
 
 class StandInCard:
-    """A sound card's output stream as PortAudio's blocking API presents it (`write` blocks while the card's
-    buffer is full and says whether the card ran dry since the last one), played by the wall clock: the
-    buffer drains at the sample rate while this process stalls, as a card's does outside it."""
+    """A sound card's output stream as PortAudio's blocking API presents it (`write_available`: room in the
+    card's buffer; `write` blocks while the buffer is full and says whether the card ran dry since the last
+    one), played by the wall clock: the buffer drains at the sample rate while this process stalls, as a
+    card's does outside it."""
 
     def __init__(self, sample_rate: int, buffer_s: float):
         self.rate, self.capacity = sample_rate, int(buffer_s * sample_rate)
@@ -123,6 +124,10 @@ class StandInCard:
 
     def start(self) -> None:
         self.began = time.perf_counter()
+
+    @property
+    def write_available(self) -> int:
+        return self.capacity - max(0, self.written - self.played())
 
     def write(self, data) -> bool:
         dry = self.played() > self.written
@@ -191,7 +196,7 @@ class LiveChain:
         self.sensor.start()
         self.driver.start()
         self._conductor_thread.start()
-        self.sound.start(stream=self.card)  # the card first, then the engine's clock, as on stage
+        self.sound.start(stream=self.card)  # the engine's clock, then the card, as on stage
         time.sleep(2.0)
         # count from here: start-up (compiling, first index build) is not the show
         self.engine.late_frames, self.engine.max_step_ms, self.sound.underruns, self.sound.dropped_samples = 0, 0.0, 0, 0
