@@ -6,8 +6,8 @@ Running together: the engine at 50 fps on dance_b; joint orientation control on 
 Euler angles (and enc/int) change every second along a scripted path; the BNO055 simulator on a pty,
 read by the sensor client and driving the right hand's target (position control, png/sca changing every
 second too); the instrument rendering every frame for `LiveSound`, which writes it, on the clock's
-thread, to a stand-in for the sound card (`StandInCard`: its buffer plays at 48 kHz by the wall clock, whatever this
-process does); OSC out to a loopback listener that checks every frame arrives; a MIDI controller on a
+thread, to a stand-in for the sound card (`StandInCard`: its buffer plays at 48 kHz by the wall clock,
+whatever this process does); OSC out to a loopback listener that checks every frame arrives; a MIDI controller on a
 pty (raw MIDI bytes, read by `MidiInput`) moving instrument parameters every second. Once a minute a
 progress line goes to stderr; the last line on stdout is one JSON object: minutes, steps,
 late_steps (live frames that missed their 20 ms slot), max_step_ms (both after the first 2 s), nan_or_inf (anywhere in poses or

@@ -1,7 +1,7 @@
 """The instrument live on the sound card (extra ``[audio]``: sounddevice, which needs the system's PortAudio).
 
-The engine's clock drives the sound: every frame the engine emits (50 fps, on its thread) is played
-into the instrument, and the 960 samples it yields go to the card at once, on the same thread, with
+The engine's clock drives the sound: every frame the engine emits (50 fps, on its thread) is played into
+the instrument, and the 960 samples it yields go to the card at once, on the same thread, with
 PortAudio's blocking ``write`` given no more than the card has room for (``write_available``), so that
 it never waits. The card's own buffer is kept ``latency`` seconds full: silence that long is written
 first, and again after the card ran dry. That buffer is outside this process, so the card plays on from
@@ -10,10 +10,10 @@ training happened for up to 120 ms (models/README.md). A callback could not do t
 thread of the process too and must hand over a block whether the frames have come or not. Nor does the
 sound need a thread of its own: a writer thread between the clock and the card ran it dry no less often
 (models/README.md), and a card that fails is now reported as any listener is (`Engine.problems`), where
-that thread died unseen. What the card has no room for yet waits in a queue for the
-next frame (the rest of a frame, or all of them while a card does not play), at most ``max_latency``
-seconds; beyond that the oldest audio is dropped, so that the sound never lags the dancer by more than
-that and the card's buffer.
+that thread died unseen. What the card has no room for yet waits in a queue for the next frame (the rest
+of a frame, or all of them while a card does not play), at most ``max_latency`` seconds; beyond that the
+oldest audio is dropped, so that the sound never lags the dancer by more than that and the card's
+buffer.
 """
 
 from __future__ import annotations
