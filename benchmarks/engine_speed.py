@@ -4,8 +4,9 @@
 
 Cases: plain autoencoding (enc = 1), joint orientation control at enc = int = 10 (right shoulder), joint
 position control at png = 20 (right hand), both at once, the plain case again with the blend alone (no
-notch after it: what the notch costs), orientation control again with the paper's controls alone (no glide:
-what the glide's plain pass costs), and the index build rate (windows/s).
+notch after it: what the notch costs), orientation control again with the alignment (`Engine(align=0.5)`, off by
+default: what its plain decode and second blend cost) and with the paper's controls alone (no glide: what
+its plain pass costs), and the index build rate (windows/s).
 Headroom = the hop's duration (4 frames at 50 fps = 80 ms) / p99. Goal: p99 <= 8 ms (10x headroom) for
 each control alone; index build >= 2,000 windows/s.
 """
@@ -45,6 +46,7 @@ CASES = {
     "position control, png = 20": (position, {}),
     "both at once": (both, {}),
     "plain, the blend alone (notch=None)": (plain, {"notch": None}),
+    "orientation, with the alignment (align=0.5)": (orientation, {"align": 0.5}),
     "orientation, no glide (glide=None)": (orientation, {"glide": None}),
 }
 

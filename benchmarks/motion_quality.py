@@ -17,10 +17,12 @@ loop's jump from the last frame to the first counts on both sides), in positions
 - the share of the velocity's energy within 1 Hz of the hop frequency (12.5 Hz at hop 4, where the
   blender's overlapping windows wobble when they disagree) and its ratio to the recording's (goal: 2x).
 
-Each stream is measured three times: with the paper's blend and controls alone, with the notch at the hop
+Each stream is measured four times: with the paper's blend and controls alone, with the notch at the hop
 frequency that the engine puts after the blend (`HopNotch`, pole ``Engine.NOTCH``; ``--notch`` sets
-another pole), and with the notch and the engine's glide of what the controls add (`step.glide`, pole
-``Engine.GLIDE``; ``--glide``), as the engine plays.
+another pole), with the notch and the engine's glide of what the controls add (`step.glide`, pole
+``Engine.GLIDE``; ``--glide``), as the engine plays, and with these and the alignment of each controlled
+sequence with the stream (`step.align`, share `ALIGN`; ``--align``), an option of the engine, off by
+default.
 
 ``--hop`` sets the blending hop: 4 frames is the paper's (every frame a blend of two windows); at 2 every
 frame is a blend of four, for twice the steps a second (its band is then at 25 Hz).
@@ -58,16 +60,19 @@ MOVEMENT_HZ = 8.0
 #: stretches of the training part, cut as the validation part is, on which the prior's figure is taken again: how
 #: far that figure moves on so few windows where the prior holds on the whole
 SLICES = 12
+#: the alignment's share measured (docs/results.md, *The controls' alignment*): `Engine(align=...)`, off by default
+ALIGN = 0.5
 CONTROLS = [("plain", None)] + [("orientation", o) for o in ORIENTATIONS] + [("position", r) for r in REACHES]
 
 
 def stream(model, motion, frames: int, control: str, pose=None, hop: int = 4, notch: float | None = None,
-           glide: float | None = None) -> np.ndarray:
+           glide: float | None = None, align: float | None = None) -> np.ndarray:
     """``frames`` of the stream's positions under ``control`` with ``pose`` (a joint's common name and its
     Euler angles at enc = int = 10, or a hand's and its target's offset from the hand's mean position at
-    png 20, sca 1), blended ``hop`` frames apart, through the hop's notch at pole ``notch`` and with the
-    controls' glide at pole ``glide`` (None: the paper's blend and controls alone)."""
-    engine = wb.Engine(model, motion, hop=hop, notch=notch, glide=glide)
+    png 20, sca 1), blended ``hop`` frames apart, through the hop's notch at pole ``notch``, with the
+    controls' glide at pole ``glide`` and their alignment at share ``align`` (None: the paper's blend and
+    controls alone)."""
+    engine = wb.Engine(model, motion, hop=hop, notch=notch, glide=glide, align=align)
     if control == "orientation":
         engine.set_orientation(pose[0], euler=pose[1], enc=10, int=10)
     else:
@@ -128,19 +133,21 @@ def main() -> int:
     parser.add_argument("--hop", type=int, default=4, help="frames between blended windows (default 4, the paper's)")
     parser.add_argument("--notch", type=float, default=wb.Engine.NOTCH, help=f"the notch's pole (default {wb.Engine.NOTCH}, the engine's)")
     parser.add_argument("--glide", type=float, default=wb.Engine.GLIDE, help=f"the glide's pole (default {wb.Engine.GLIDE}, the engine's)")
+    parser.add_argument("--align", type=float, default=ALIGN, help=f"the alignment's share (default {ALIGN})")
     args = parser.parse_args()
     for path in args.model or [None]:
         model = wb.load_model(path) if path else wb.load_model()
         print(f"model {model.path}, hop {args.hop}; each stream with the blend alone, then with the notch at pole {args.notch},"
-              f" then with the notch and the glide at pole {args.glide}")
+              f" then with the notch and the glide at pole {args.glide}, then with these and the alignment at {args.align}")
         for motion in clips_for(model):
             recorded = np.resize(motion.positions(), (args.frames,) + motion.positions().shape[1:])  # looped
             acc_rec, band_rec = acceleration(recorded), hop_band_share(recorded, args.hop)
             ratios = {}
             for control, pose in CONTROLS:
                 line = f"  {motion.source:<22} {control:<12} {'' if pose is None else f'{pose[0]} {pose[1]}':<30}"
-                for label, notch, glide in (("blend", None, None), ("notch", args.notch, None), ("glide", args.notch, args.glide)):
-                    generated = stream(model, motion, args.frames, control, pose, args.hop, notch, glide)
+                for label, notch, glide, align in (("blend", None, None, None), ("notch", args.notch, None, None),
+                                                   ("glide", args.notch, args.glide, None), ("align", args.notch, args.glide, args.align)):
+                    generated = stream(model, motion, args.frames, control, pose, args.hop, notch, glide, align)
                     acc, band = acceleration(generated) / acc_rec, hop_band_share(generated, args.hop) / band_rec
                     if pose is not None:  # a control's poses, summed up below
                         ratios.setdefault((control, label), []).append((acc, band))

@@ -83,11 +83,50 @@ def test_the_glide_leaves_the_plain_stream_as_the_papers_and_settles_on_the_pape
     papers = encode_passes(model.codec, c, window) + shift
     added, gaps = np.zeros(model.config.latent_dim), []
     for _ in range(8):
-        z, added = wb.core.step.glide(model.codec, c, window, encode_passes(model.codec, c, window), shift, added, wb.Engine.GLIDE)
+        z = encode_passes(model.codec, c, window)
+        z, added = wb.core.step.glide(wb.core.step.plain_encoding(model.codec, c, window, z), z, shift, added, wb.Engine.GLIDE)
         gaps.append(np.linalg.norm(z - papers))
     assert np.allclose(np.array(gaps[1:]) / gaps[:-1], wb.Engine.GLIDE, rtol=1e-6), gaps
     with pytest.raises(ValueError, match="glide's pole"):
         wb.Engine(model, dance_b, glide=1.0)
+
+
+def test_the_alignment_turns_back_a_share_of_the_disagreement_that_the_controls_add(model, dance_b):
+    """A controlled window turned 10° away from the stream, where the plain window agrees with the plain
+    stream, comes in turned 10° less the alignment's share; the held joint, set at int = enc, stays as set."""
+    from workbench.core.blend import StreamBlender
+    from workbench.core.quat import quat_angle, quat_from_axis_angle, quat_mul
+
+    engine, share = wb.Engine(model, dance_b), 0.5
+    engine.set_orientation("right_shoulder", euler=(0, 0, -120), enc=10, int=10)
+    recording, held = dance_b.rotations, dance_b.skeleton.index("right_shoulder")
+    stream, plain_stream = StreamBlender(8, 4), StreamBlender(8, 4)
+    stream.push(recording[:8]), plain_stream.push(recording[:8])
+    plain = recording[4:12]  # agrees with the stream where they overlap
+    turned = quat_mul(quat_from_axis_angle(np.array([0.6, 0.8, 0.0]), np.radians(10.0)), plain)
+    aligned = wb.core.step.align(turned, plain, stream, plain_stream, share, engine.controls)
+    left = np.degrees(quat_angle(stream.disagreement(aligned), np.array([1.0, 0, 0, 0])))
+    others = np.arange(dance_b.skeleton.n_joints) != held
+    assert np.allclose(left[others], 10 * (1 - share), atol=1e-6) and left[held] == pytest.approx(10, abs=1e-6)
+    assert np.allclose(wb.core.step.align(plain, plain, stream, plain_stream, share, engine.controls), plain)
+
+
+def test_with_no_control_the_alignment_leaves_the_papers_stream_and_lets_go_after_one(model, dance_b):
+    """No control: the stream is the paper's, bit for bit. A released control: within a few seconds the
+    stream is again the one the engine would play without the alignment."""
+    aligned, unaligned = wb.Engine(model, dance_b, align=0.5), wb.Engine(model, dance_b, glide=None)
+    assert np.array_equal(aligned.render(60).rotations, unaligned.render(60).rotations)
+    aligned, unaligned = wb.Engine(model, dance_b, align=0.5), wb.Engine(model, dance_b)
+    during = {}
+    for engine in (aligned, unaligned):
+        engine.set_reach("right_hand", (40.0, 70.0, 40.0))
+        during[engine] = engine.render(200).rotations
+        engine.clear_reach()
+        engine.render(400)
+    assert np.abs(during[aligned] - during[unaligned]).max() > 0.01
+    assert np.allclose(aligned.render(80).rotations, unaligned.render(80).rotations, atol=1e-5)
+    with pytest.raises(ValueError, match="alignment's share"):
+        wb.Engine(model, dance_b, align=1.0)
 
 
 def test_position_control_approaches_with_positive_sca_and_leaves_with_negative(model, dance_b):

@@ -15,7 +15,7 @@ import workbench as wb
 from workbench.core.perform import smoothness
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
-from motion_quality import stream  # noqa: E402
+from motion_quality import ALIGN, stream  # noqa: E402
 
 #: the goals of #16 for the shipped model's plain stream, 400 frames at enc = 1 through the engine's notch:
 #: acceleration and hop-band energy as ratios to the looped recording's. Measured 1.04 and 1.22 (dance_a),
@@ -51,19 +51,29 @@ def test_the_shipped_models_stream_stays_as_smooth_as_measured(clip):
 
 #: the worst held pose and the paper's reach (benchmarks/motion_quality.py), 400 frames through the notch:
 #: acceleration ratios measured with the engine's glide and without it, 1.26 and 2.64 (dance_b, left
-#: shoulder at enc = int = 10), 1.41 and 1.65 (dance_a, the right hand 30 cm up and 20 cm out, png 20)
+#: shoulder at enc = int = 10), 1.41 and 1.65 (dance_a, the right hand 30 cm up and 20 cm out, png 20);
+#: with the alignment as well (`Engine(align=0.5)`), 0.88 for that held joint
 CONTROLLED = [("deepmimic:dance_b", "orientation", ("left_shoulder", (0, 0, -120))),
               ("deepmimic:dance_a", "position", ("right_hand", (0, 30, 20)))]
+
+
+def controlled_ratios(clip, control, pose, runs) -> dict:
+    motion, model = wb.load_motion(clip), wb.load_model()
+    return {name: smoothness(stream(model, motion, 400, control, pose, notch=wb.Engine.NOTCH, glide=glide, align=align), motion)["acceleration_ratio"]
+            for name, glide, align in runs}
 
 
 @pytest.mark.parametrize("clip, control, pose", CONTROLLED)
 def test_under_a_control_the_glide_keeps_the_body_within_the_goal(clip, control, pose):
     """#16's goal with a control, 1.5x the recording's acceleration, is met by the engine's glide of what
     the controls add (the paper's controls alone tremble past it)."""
-    motion, model = wb.load_motion(clip), wb.load_model()
-    ratio = {glide: smoothness(stream(model, motion, 400, control, pose, notch=wb.Engine.NOTCH, glide=glide), motion)["acceleration_ratio"]
-             for glide in (wb.Engine.GLIDE, None)}
-    assert ratio[wb.Engine.GLIDE] <= 1.5 < ratio[None], ratio
+    ratio = controlled_ratios(clip, control, pose, (("glide", wb.Engine.GLIDE, None), ("paper", None, None)))
+    assert ratio["glide"] <= 1.5 < ratio["paper"], ratio
+
+
+def test_the_alignment_takes_out_much_of_what_the_glide_leaves_under_a_held_joint():
+    ratio = controlled_ratios(*CONTROLLED[0], (("aligned", wb.Engine.GLIDE, ALIGN), ("glide", wb.Engine.GLIDE, None)))
+    assert ratio["aligned"] <= 0.8 * ratio["glide"], ratio
 
 
 def test_the_priors_yardstick_cuts_stretches_of_the_training_part_as_long_as_the_validation_part():

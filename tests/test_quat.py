@@ -55,6 +55,14 @@ def test_slerp_endpoints_midpoint_and_short_path():
     assert np.allclose(Q.quat_slerp_shortest(a, a, 0.3), a)
 
 
+def test_power_is_the_slerp_from_the_identity_the_short_way():
+    q, identity = random_quats(50), np.tile([1.0, 0, 0, 0], (50, 1))
+    for t in (0.0, 0.3, 0.8, 1.0):
+        assert np.allclose(Q.quat_power(q, t), Q.quat_slerp_shortest(identity, q, t), atol=1e-12)
+        assert np.allclose(Q.quat_power(-q, t), Q.quat_slerp_shortest(identity, q, t), atol=1e-12)
+    assert np.array_equal(Q.quat_power(identity, 0.8), identity)
+
+
 def test_make_continuous_removes_sign_flips_only():
     q = random_quats(1)[0] * np.ones((20, 1))
     q = q + rng.normal(scale=0.01, size=q.shape)
@@ -77,7 +85,7 @@ def test_numpy_and_torch_compute_the_same_maths():
     a, b = random_quats(50), random_quats(50)[::-1].copy()
     v, t = rng.normal(size=(50, 3)), rng.random(50)
     cases = [(Q.quat_mul, (a, b)), (Q.quat_rotate, (a, v)), (Q.quat_conj, (a,)), (Q.quat_angle, (a, b)),
-             (Q.quat_slerp_shortest, (a, b, t)), (Q.quat_make_continuous, (a * np.sign(rng.normal(size=(50, 1))),)),
+             (Q.quat_slerp_shortest, (a, b, t)), (lambda q: Q.quat_power(q, 0.3), (a,)), (Q.quat_make_continuous, (a * np.sign(rng.normal(size=(50, 1))),)),
              (lambda q: Q.quat_mirror(q, 0), (a,)), (Q.quat_from_axis_angle, (v / np.linalg.norm(v, axis=1, keepdims=True), t)),
              (lambda e: Q.quat_from_euler(e, "ZXY"), (v * 50,))]
     for fn, args in cases:

@@ -45,15 +45,15 @@ def test_a_recorded_session_replays_bit_identically(tmp_path):
     assert np.array_equal(again.rotations, original.rotations) and np.array_equal(again.positions, original.positions)
 
 
-def test_a_session_file_from_before_the_notch_and_the_glide_replays_with_the_papers_blend_and_passes(tmp_path):
+def test_a_session_file_from_before_the_notch_glide_and_alignment_replays_with_the_papers_blend_and_passes(tmp_path):
     model = wb.load_model()
     _, recorder = perform_with_changes(model)
     session = recorder.to_dict()
-    assert (session["notch"], session["glide"]) == (wb.Engine.NOTCH, wb.Engine.GLIDE)
-    del session["notch"], session["glide"]  # as files were written before the engine had them
+    assert (session["notch"], session["glide"], session["align"]) == (wb.Engine.NOTCH, wb.Engine.GLIDE, None)
+    del session["notch"], session["glide"], session["align"]  # as files were written before the engine had them
     (tmp_path / "old.json").write_text(json.dumps(session))
     again, engine = replay(load_session(tmp_path / "old.json"), model)
-    assert engine.notch is None and engine.glide is None
+    assert engine.notch is None and engine.glide is None and engine.align is None
     blend_alone = wb.Engine(model, wb.load_motion("deepmimic:dance_a"), seed=7, notch=None).render(12)
     assert np.array_equal(again.rotations[:12], blend_alone.rotations)
 
@@ -76,6 +76,7 @@ def test_perform_replays_a_session_file(tmp_path, capsys):
     ('{"format": "puppeteering-workbench session", "model": "m", "hop": 4, "seed": 0, "steps": "x", "timeline": []}', "'steps'"),
     ('{"format": "puppeteering-workbench session", "model": "m", "hop": 4, "seed": 0, "steps": 1, "timeline": [], "notch": 1.5}', "'notch'"),
     ('{"format": "puppeteering-workbench session", "model": "m", "hop": 4, "seed": 0, "steps": 1, "timeline": [], "glide": "on"}', "'glide'"),
+    ('{"format": "puppeteering-workbench session", "model": "m", "hop": 4, "seed": 0, "steps": 1, "timeline": [], "align": 1}', "'align'"),
 ])
 def test_bad_session_files_are_refused_by_name(tmp_path, content, field):
     path = tmp_path / "bad.json"

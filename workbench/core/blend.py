@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .quat import quat_make_continuous, quat_slerp_shortest
+from .quat import quat_conj, quat_make_continuous, quat_mul, quat_slerp_shortest
 
 __all__ = ["hann_window", "StreamBlender", "HopNotch", "blend_sequences"]
 
@@ -50,13 +50,11 @@ class StreamBlender:
             raise ValueError(f"sequence must be ({self.length}, J, 4), got {seq.shape}")
         if self._pending is not None and self._pending.shape[1] != seq.shape[1]:
             raise ValueError(f"sequence has {seq.shape[1]} joints, the stream has {self._pending.shape[1]}")
-        seq = quat_make_continuous(seq)
+        seq = self._continued(seq)
         if self._pending is None:
             self._pending = seq.copy()
             self._weight = self.window.copy()
         else:
-            # keep the stream sign-continuous: bring the new sequence into the stream's hemisphere
-            seq = seq * np.where((seq[0] * self._pending[0]).sum(-1) < 0, -1.0, 1.0)[None, :, None]
             total = self._weight + self.window
             share = (self.window / total)[:, None]
             empty = (self._weight == 0)[:, None, None]
@@ -66,6 +64,35 @@ class StreamBlender:
         self._pending = np.concatenate([self._pending[self.hop :], self._pending[-1:].repeat(self.hop, 0)])
         self._weight = np.concatenate([self._weight[self.hop :], np.zeros(self.hop)])
         return done
+
+    def _continued(self, seq: np.ndarray) -> np.ndarray:
+        """``seq`` sign-continuous in time and, joint by joint, in the stream's hemisphere."""
+        seq = quat_make_continuous(seq)
+        if self._pending is None:
+            return seq
+        return seq * np.where((seq[0] * self._pending[0]).sum(-1) < 0, -1.0, 1.0)[None, :, None]
+
+    def disagreement(self, sequence) -> np.ndarray:
+        """Per joint ``(J, 4)``, the rotation that turns ``sequence (L, J, 4)`` onto the stream where the two
+        overlap (its first L − H frames and the pending ones, each frame weighted as much as both windows
+        weigh there); the identity before the first push and at H = L, where nothing overlaps."""
+        seq = np.asarray(sequence, dtype=np.float64)
+        turn = np.zeros(seq.shape[1:])
+        turn[:, 0] = 1.0
+        n = self.length - self.hop
+        if self._pending is None or n == 0:
+            return turn
+        turns = quat_mul(self._pending[:n], quat_conj(seq[:n]))
+        turns = turns * np.copysign(1.0, turns[..., :1])  # one hemisphere, so that the mean is a mean of rotations
+        mean = ((self._weight[:n] * self.window[:n])[:, None, None] * turns).sum(0)
+        return mean / np.linalg.norm(mean, axis=-1, keepdims=True)
+
+    def same_as(self, other: "StreamBlender", tolerance: float) -> bool:
+        """Whether ``other``'s pending frames are this one's within ``tolerance`` (every quaternion component)."""
+        if self._pending is None or other._pending is None:
+            return self._pending is other._pending
+        sign = np.copysign(1.0, (self._pending * other._pending).sum(-1, keepdims=True))
+        return bool(np.abs(self._pending - sign * other._pending).max() <= tolerance and np.array_equal(self._weight, other._weight))
 
     def flush(self) -> np.ndarray:
         """The frames still pending after the last push (``L - H`` of them); the stream starts anew."""

@@ -2,8 +2,9 @@
 
 Each step takes the window at the playhead, runs the step's maths on it (`core/step.py`: joint orientation
 control, joint position control), adds latent navigation, glides what these add to one plain encoding
-from step to step, and blends the decoded sequence into the output stream, which yields ``hop`` new
-frames; a notch at the hop frequency takes out the blend's wobble. Controls are checked by
+from step to step, optionally aligns the decoded sequence with the stream by a share of what the controls
+add to their disagreement, and blends it into the output stream, which yields ``hop`` new frames; a notch
+at the hop frequency takes out the blend's wobble. Controls are checked by
 `core/controls.py`, replaced whole under a lock and read once per step, so a change made from another
 thread (a widget, the sensor, OSC, MIDI) takes effect at the next step and is never half-applied. The
 live clock is `core/live_clock.py`.
@@ -11,6 +12,7 @@ live clock is `core/live_clock.py`.
 
 from __future__ import annotations
 
+import copy
 import threading
 import time
 from collections import deque
@@ -84,11 +86,19 @@ class Engine:
     #: step to step (`step.glide`; about 0.16 s to settle; None: the paper's controls alone)
     GLIDE = 0.6
 
+    #: how near the aligned stream must come to the plain one (quaternion components), and the step's
+    #: encoding to the plain one, for the two to count as one (``align``, `step.align`)
+    SAME = 1e-6
+
     def __init__(self, model: Model, motion: Motion, hop: int = 4, seed: int = 0, cache: bool = True, notch: float | None = NOTCH,
-                 glide: float | None = GLIDE):
-        if glide is not None and not 0 <= glide < 1:
-            raise ValueError(f"the glide's pole must be in [0, 1) or None, got {glide}")
-        self.model, self.hop, self.cache, self.seed, self.notch, self.glide = model, hop, cache, seed, notch, glide
+                 glide: float | None = GLIDE, align: float | None = None):
+        # align: a share in [0, 1) (0.5 measured best) by which each controlled sequence is aligned with the
+        # stream (`step.align`); None, the default, blends as the paper does: the alignment smooths a model
+        # that trembles under a control, and damps the dance's own motion under it as well (docs/results.md)
+        for name, pole in (("glide's pole", glide), ("alignment's share", align)):
+            if pole is not None and not 0 <= pole < 1:
+                raise ValueError(f"the {name} must be in [0, 1) or None, got {pole}")
+        self.model, self.hop, self.cache, self.seed, self.notch, self.glide, self.align = model, hop, cache, seed, notch, glide, align
         self.seq_len = model.config.seq_len
         self._check_motion(motion)
         self.motion = motion
@@ -97,6 +107,7 @@ class Engine:
         self._indices: dict[int, LatentIndex] = {}
         self._index_lock = threading.Lock()
         self._blender = StreamBlender(self.seq_len, hop)
+        self._plain_blender: StreamBlender | None = None  # the plain stream, while the controls' differs from it (step.align)
         self._notch = HopNotch(hop, notch)
         self._position = 0
         self._emitted = 0
@@ -302,12 +313,16 @@ class Engine:
             self._advance(c.playhead, start)
         window = motion.rotations[start : start + self.seq_len]
         z = maths.encode(self._codec, c, window)
+        plain = None if self.glide is None and self.align is None else maths.plain_encoding(self._codec, c, window, z)
         shift = maths.reach_shift(c, indices, window, motion.skeleton) + self._navigation(c)
         if self.glide is None:
             z = z + shift
         else:
-            z, self._added = maths.glide(self._codec, c, window, z, shift, self._added, self.glide)
-        rotations = self._notch(self._blender.push(maths.decode(self._codec, c, z)))
+            z, self._added = maths.glide(plain, z, shift, self._added, self.glide)
+        sequence = maths.decode(self._codec, c, z)
+        if self.align is not None:
+            sequence = self._aligned(c, sequence, z, plain)
+        rotations = self._notch(self._blender.push(sequence))
         positions = forward_kinematics(rotations, motion.skeleton.offsets, motion.skeleton.parents)
         self.playhead_frame = start
         ms = (time.perf_counter() - began) * 1e3
@@ -318,6 +333,22 @@ class Engine:
         self._emitted += len(rotations)
         self.step_listeners(frames, motion)
         return frames
+
+    def _aligned(self, c: Controls, sequence: np.ndarray, z: np.ndarray, plain: np.ndarray) -> np.ndarray:
+        """``sequence`` aligned with the stream (`step.align`) while the controls make it differ from the
+        plain one, whose stream is then followed beside the output from the step they begin (the two were
+        one until then) to the step they are one again; with no control the stream is the paper's."""
+        if self._plain_blender is None:
+            if np.abs(z - plain).max() <= self.SAME and not (c.orientation is not None and c.int >= c.enc):
+                return sequence
+            self._plain_blender = copy.deepcopy(self._blender)
+        plain_sequence = self._codec.decode(plain).astype(np.float64)
+        sequence = maths.align(sequence, plain_sequence, self._blender, self._plain_blender, self.align, c)
+        if np.abs(sequence - plain_sequence).max() <= self.SAME and self._plain_blender.same_as(self._blender, self.SAME):
+            self._plain_blender = None  # after this step's push the output stream is the plain one again
+        else:
+            self._plain_blender.push(plain_sequence)
+        return sequence
 
     def held(self, pose) -> Frames:
         """One hop of ``pose`` (rotations, positions; None: the recording's first) again, numbered on: what

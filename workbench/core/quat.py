@@ -24,6 +24,7 @@ __all__ = [
     "quat_rotate",
     "quat_from_axis_angle",
     "quat_slerp_shortest",
+    "quat_power",
     "quat_angle",
     "quat_make_continuous",
     "quat_mirror",
@@ -101,6 +102,19 @@ def quat_from_axis_angle(axis, angle):
     half = xp.asarray(angle, dtype=axis.dtype, device=device(axis))[..., None] / 2
     shape = tuple(np.broadcast_shapes(tuple(half.shape[:-1]), tuple(axis.shape[:-1])))
     return xp.concat((xp.broadcast_to(xp.cos(half), shape + (1,)), xp.sin(half) * xp.broadcast_to(axis, shape + (3,))), axis=-1)
+
+
+def quat_power(q, t: float):
+    """``q`` to the power ``t``: the rotation about the same axis by ``t`` times the angle, taken the short
+    way (as `quat_slerp_shortest` from the identity to ``q``, for a fraction of cheaper work). ``q (..., 4)`` unit."""
+    _check_last(q, 4, "q")
+    xp = namespace(q)
+    q = xp.where(q[..., :1] < 0, -q, q)
+    sin_half = xp.linalg.vector_norm(q[..., 1:], axis=-1, keepdims=True)
+    half = xp.atan2(sin_half, q[..., :1])
+    scale = xp.where(sin_half > 1e-12, xp.sin(t * half) / xp.where(sin_half > 1e-12, sin_half, xp.ones_like(sin_half)),
+                     _constant(xp, t, q))
+    return xp.concat((xp.cos(t * half), scale * q[..., 1:]), axis=-1)
 
 
 def quat_slerp_shortest(a, b, t):

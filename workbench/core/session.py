@@ -2,7 +2,7 @@
 
 A `SessionRecorder` listens to an engine's steps and notes, at each step whose controls or recording
 differ from the previous step's, the step number, the controls (`Controls.to_dict`) and the recording's
-source. `replay` runs a fresh engine with the same model, recording, hop, notch, glide and seed, applying each
+source. `replay` runs a fresh engine with the same model, recording, hop, notch, glide, alignment and seed, applying each
 entry before its step: the same frames come out, bit for bit.
 """
 
@@ -43,7 +43,7 @@ class SessionRecorder:
 
     def to_dict(self) -> dict:
         return {"format": FORMAT, "version": 1, "model": str(self.engine.model.path), "hop": self.engine.hop,
-                "notch": self.engine.notch, "glide": self.engine.glide, "seed": self.engine.seed, "steps": self.steps, "timeline": self.timeline}
+                "notch": self.engine.notch, "glide": self.engine.glide, "align": self.engine.align, "seed": self.engine.seed, "steps": self.steps, "timeline": self.timeline}
 
     def save(self, path) -> None:
         Path(path).write_text(json.dumps(self.to_dict(), indent=1) + "\n")
@@ -60,7 +60,7 @@ def load_session(path) -> dict:
     for field, kind in (("model", str), ("hop", int), ("seed", int), ("steps", int), ("timeline", list)):
         if not isinstance(session.get(field), kind):
             raise SessionError(f"{path}: field {field!r} missing or not a {kind.__name__}")
-    for field in ("notch", "glide"):  # files from before either: the paper's blend and passes alone
+    for field in ("notch", "glide", "align"):  # files from before any of them: the paper's blend and passes alone
         pole = session.setdefault(field, None)
         if pole is not None and not (type(pole) in (int, float) and 0 <= pole < 1):
             raise SessionError(f"{path}: field {field!r} must be null or a number in [0, 1), got {pole!r}")
@@ -77,7 +77,7 @@ def replay(session: dict, model: Model | None = None) -> tuple[Frames, Engine]:
     entries = {e["step"]: e for e in session["timeline"]}
     first = session["timeline"][0]
     engine = Engine(model, load_motion(first["motion"]), hop=session["hop"], seed=session["seed"], notch=session.get("notch"),
-                    glide=session.get("glide"))
+                    glide=session.get("glide"), align=session.get("align"))
     steps = []
     for k in range(session["steps"]):
         entry = entries.get(k)

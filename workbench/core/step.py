@@ -1,10 +1,10 @@
 """One engine step's maths (docs/design.md §3–5): the window at the playhead, under the controls, to the
 decoded sequence that the blender takes.
 
-Functions of the codec, the controls and the window only: the engine reads its controls, recording and
-indices once under its lock and hands them here, and keeps what lasts from step to step (the playhead,
-the blender, the random walk, the controls' glide) itself, so that this part can be read, tested and
-timed on its own.
+Functions of the codec, the controls and the window (and, for `align`, the streams it is blended into):
+the engine reads its controls, recording and indices once under its lock and hands them here, and keeps
+what lasts from step to step (the playhead, the blenders, the random walk, the controls' glide) itself,
+so that this part can be read, tested and timed on its own.
 
 Examples
 --------
@@ -24,8 +24,9 @@ import numpy as np
 from .controls import Controls
 from .fk import forward_kinematics
 from .index import window_positions
+from .quat import quat_conj, quat_mul, quat_power
 
-__all__ = ["encode", "glide", "reach_shift", "decode"]
+__all__ = ["encode", "plain_encoding", "glide", "align", "reach_shift", "decode"]
 
 
 def encode(codec, controls: Controls, window: np.ndarray) -> np.ndarray:
@@ -43,21 +44,41 @@ def encode(codec, controls: Controls, window: np.ndarray) -> np.ndarray:
     return z.astype(np.float64)
 
 
-def glide(codec, controls: Controls, window: np.ndarray, z: np.ndarray, shift, added: np.ndarray, pole: float) -> tuple:
-    """``(z, added)``: the step's encoding with what the controls add to one plain pass's encoding of
-    ``window`` low-passed from step to step, and that new low-passed ``added`` (``added``: the last step's;
+def plain_encoding(codec, controls: Controls, window: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """One plain pass's encoding of ``window``: ``z`` (`encode`'s) itself where that was one pass with
+    nothing written in."""
+    if controls.enc > 1 or (controls.orientation is not None and controls.int > 0):
+        return codec.encode(window.astype(np.float32)).astype(np.float64)
+    return z
+
+
+def glide(plain: np.ndarray, z: np.ndarray, shift, added: np.ndarray, pole: float) -> tuple:
+    """``(z, added)``: the step's encoding with what the controls add to the window's plain encoding
+    ``plain`` low-passed from step to step, and that new low-passed ``added`` (``added``: the last step's;
     pole ``pole``). ``z`` is `encode`'s, ``shift`` what position control and navigation add to it.
 
     Each window's passes settle on a fixed point of their own, and consecutive windows' points lie apart
     as if at random; the reach's nearest encodings change by jumps: blended, both tremble the body at
     4–11 Hz (docs/design.md §4, docs/results.md). The dance that the plain encoding carries passes
     unfiltered; a held pose or a reach shows in full after a few steps."""
-    if controls.enc > 1 or (controls.orientation is not None and controls.int > 0):
-        plain = codec.encode(window.astype(np.float32)).astype(np.float64)
-    else:
-        plain = z  # one pass, nothing written in: `encode`'s is the plain encoding
     added = pole * added + (1 - pole) * (z + shift - plain)
     return plain + added, added
+
+
+def align(sequence: np.ndarray, plain_sequence: np.ndarray, stream, plain_stream, share: float, controls: Controls) -> np.ndarray:
+    """``sequence`` (decoded under the controls) turned, joint by joint, toward the ``stream`` it is blended
+    into by ``share`` of what the controls add to its disagreement with it: its own disagreement
+    (`StreamBlender.disagreement`) less the plain pass's ``plain_sequence``'s with the ``plain_stream``.
+
+    Under a control, consecutive decoded windows disagree where they overlap about twice as much as plain
+    ones, while each window moves no more than the recording, and the blend turns the disagreement into the
+    body's tremor (docs/results.md). What the plain windows disagree about, the dance's own motion among
+    it, passes as the paper blends it; what the controls add to it is carried over from window to window,
+    ``share`` of it kept a step. The held joint, set in every frame at int = enc, stays as set."""
+    excess = quat_mul(stream.disagreement(sequence), quat_conj(plain_stream.disagreement(plain_sequence)))
+    if controls.orientation is not None and controls.int >= controls.enc:
+        excess[controls.orientation.joint] = (1.0, 0.0, 0.0, 0.0)
+    return quat_mul(quat_power(excess, share)[None], sequence)
 
 
 def reach_shift(controls: Controls, indices: dict, window: np.ndarray, skeleton) -> np.ndarray | float:
