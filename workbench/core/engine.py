@@ -92,9 +92,9 @@ class Engine:
 
     def __init__(self, model: Model, motion: Motion, hop: int = 4, seed: int = 0, cache: bool = True, notch: float | None = NOTCH,
                  glide: float | None = GLIDE, align: float | None = None):
-        # align: a share in [0, 1) (0.5 measured best) by which each controlled sequence is aligned with the
-        # stream (`step.align`); None, the default, blends as the paper does: the alignment smooths a model
-        # that trembles under a control, and damps the dance's own motion under it as well (docs/results.md)
+        # align: a share in [0, 1) (docs/results.md measures 0.5 and 0.8) by which each controlled sequence is
+        # aligned with the stream (`step.align`); None, the default, blends as the paper does: the alignment
+        # smooths a model that trembles under a control, and damps the dance's own motion under it as well
         for name, pole in (("glide's pole", glide), ("alignment's share", align)):
             if pole is not None and not 0 <= pole < 1:
                 raise ValueError(f"the {name} must be in [0, 1) or None, got {pole}")

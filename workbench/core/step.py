@@ -72,9 +72,10 @@ def align(sequence: np.ndarray, plain_sequence: np.ndarray, stream, plain_stream
 
     Under a control, consecutive decoded windows disagree where they overlap about twice as much as plain
     ones, while each window moves no more than the recording, and the blend turns the disagreement into the
-    body's tremor (docs/results.md). What the plain windows disagree about, the dance's own motion among
-    it, passes as the paper blends it; what the controls add to it is carried over from window to window,
-    ``share`` of it kept a step. The held joint, set in every frame at int = enc, stays as set."""
+    body's tremor (docs/results.md). What the plain windows disagree about passes as the paper blends it;
+    what the controls add to it is carried over from window to window, ``share`` of it kept a step, and the
+    dance under the control is damped with it (measured there). The held joint, set in every frame at
+    int = enc, stays as set."""
     excess = quat_mul(stream.disagreement(sequence), quat_conj(plain_stream.disagreement(plain_sequence)))
     if controls.orientation is not None and controls.int >= controls.enc:
         excess[controls.orientation.joint] = (1.0, 0.0, 0.0, 0.0)
