@@ -24,8 +24,10 @@ underruns and longest wait between two chunks of sound are added). ``--latency``
 from __future__ import annotations
 
 import argparse
+import atexit
 import json
 import os
+import shutil
 import socket
 import sys
 import tempfile
@@ -150,7 +152,9 @@ class LiveChain:
     The fault-injection tests run the same chain and break parts of it while it plays."""
 
     def __init__(self, **sound):
-        os.environ.setdefault("PUPPETEER_CACHE", tempfile.mkdtemp(prefix="soak-cache-"))
+        if "PUPPETEER_CACHE" not in os.environ:  # an index cache of this run's own, removed when the process ends
+            os.environ["PUPPETEER_CACHE"] = cache = tempfile.mkdtemp(prefix="soak-cache-")
+            atexit.register(shutil.rmtree, cache, ignore_errors=True)
         motion = wb.load_motion("deepmimic:dance_b")
         self.engine = wb.Engine(wb.load_model(), motion, seed=1)
         self.instrument = wb.Instrument(motion.skeleton)
