@@ -63,7 +63,8 @@ def test_the_body_has_volume_where_the_stick_figure_has_lines(page):
 
 def test_a_strike_lights_its_filter_and_the_joint_that_struck_glows(page):
     page.wait_for_function("window.__workbench_views[0].strikes > 0 && window.__workbench_views[0].glowing > 0", timeout=20_000)
-    for _ in range(20):
+    for _ in range(20):  # each time the view says a filter is lit, it must show amber (a lit filter fades in its T60)
+        page.wait_for_function("window.__workbench_views[0].lit > 0", timeout=20_000)
         pixels = canvas_pixels(page)
         r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
         amber = (r > 200) & (g > 100) & (g < 200) & (b < 90)  # a lit filter (the quiet ones are pale grey)
@@ -71,7 +72,6 @@ def test_a_strike_lights_its_filter_and_the_joint_that_struck_glows(page):
             break
         page.wait_for_timeout(250)
     assert amber.sum() >= 20, amber.sum()
-    assert view_stats(page)["lit"] > 0
 
 
 def test_clicking_a_joint_with_nothing_held_makes_it_reach(page, dance_a):
