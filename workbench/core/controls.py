@@ -114,6 +114,11 @@ class Controls:
         """The int in effect: ``overwrite``, or enc when it was never set."""
         return self.enc if self.overwrite is None else self.overwrite
 
+    @property
+    def held_throughout(self) -> bool:
+        """Whether a joint is held at int = enc: written into every pass, and so set in every frame of the output."""
+        return self.orientation is not None and self.int >= self.enc
+
     def to_dict(self) -> dict:
         """Plain JSON-able values (OSC's /workbench/controls, session files); `Engine.apply` reads them back."""
         p, o = self.playhead, self.orientation

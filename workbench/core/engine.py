@@ -339,7 +339,7 @@ class Engine:
         plain one, whose stream is then followed beside the output from the step they begin (the two were
         one until then) to the step they are one again; with no control the stream is the paper's."""
         if self._plain_blender is None:
-            if np.abs(z - plain).max() <= self.SAME and not (c.orientation is not None and c.int >= c.enc):
+            if np.abs(z - plain).max() <= self.SAME and not c.held_throughout:
                 return sequence
             self._plain_blender = copy.deepcopy(self._blender)
         plain_sequence = self._codec.decode(plain).astype(np.float64)

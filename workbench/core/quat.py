@@ -106,7 +106,7 @@ def quat_from_axis_angle(axis, angle):
 
 def quat_power(q, t: float):
     """``q`` to the power ``t``: the rotation about the same axis by ``t`` times the angle, taken the short
-    way (as `quat_slerp_shortest` from the identity to ``q``, for a fraction of cheaper work). ``q (..., 4)`` unit."""
+    way; the same as `quat_slerp_shortest` from the identity to ``q``, with less work. ``q (..., 4)`` unit."""
     _check_last(q, 4, "q")
     xp = namespace(q)
     q = xp.where(q[..., :1] < 0, -q, q)

@@ -77,7 +77,7 @@ def align(sequence: np.ndarray, plain_sequence: np.ndarray, stream, plain_stream
     dance under the control is damped with it (measured there). The held joint, set in every frame at
     int = enc, stays as set."""
     excess = quat_mul(stream.disagreement(sequence), quat_conj(plain_stream.disagreement(plain_sequence)))
-    if controls.orientation is not None and controls.int >= controls.enc:
+    if controls.held_throughout:
         excess[controls.orientation.joint] = (1.0, 0.0, 0.0, 0.0)
     return quat_mul(quat_power(excess, share)[None], sequence)
 
@@ -101,6 +101,6 @@ def decode(codec, controls: Controls, z: np.ndarray) -> np.ndarray:
     """The sequence ``(L, J, 4)`` of encoding ``z``, with the held joint set in it when int = enc, so that
     the set orientation shows fully (the last pass is one of those that overwrite it)."""
     sequence = codec.decode(z).astype(np.float64)
-    if controls.orientation is not None and controls.int >= controls.enc:
+    if controls.held_throughout:
         sequence[:, controls.orientation.joint] = controls.orientation.quat
     return sequence
