@@ -5,7 +5,7 @@
 For each model (default: the shipped one), on each bundled dance clip and, for a model of another
 skeleton, on the clips it was trained on that fit it: 1000 frames of the stream (enc = 1, no control;
 then orientation control at enc = int = 10 and position control at png 20, sca 1, each with four poses or
-targets, `CONTROLS`, and their mean and largest figures), against the
+targets, `perform.HELD_POSES` and `perform.REACHES`, and their mean and largest figures), against the
 recording as the stream plays it (looped to the same length: the short clips loop many times, and each
 loop's jump from the last frame to the first counts on both sides), in positions relative to the root (cm):
 
@@ -21,8 +21,8 @@ Each stream is measured four times: with the paper's blend and controls alone, w
 frequency that the engine puts after the blend (`HopNotch`, pole ``Engine.NOTCH``; ``--notch`` sets
 another pole), with the notch and the engine's glide of what the controls add (`step.glide`, pole
 ``Engine.GLIDE``; ``--glide``), as the engine plays, and with these and the alignment of each controlled
-sequence with the stream (`step.align`, share `ALIGN`; ``--align``), an option of the engine, off by
-default.
+sequence with the stream (`step.align`, share `perform.ALIGN`; ``--align``), which the engine applies to a
+model whose card gives it (`perform.alignment_for`).
 
 ``--hop`` sets the blending hop: 4 frames is the paper's (every frame a blend of two windows); at 2 every
 frame is a blend of four, for twice the steps a second (its band is then at 25 Hz).
@@ -44,43 +44,17 @@ import numpy as np
 
 import workbench as wb
 from workbench.core.motion import FPS, windows
-from workbench.core.perform import acceleration, hop_band_share
+from workbench.core.perform import ALIGN, HELD_POSES, REACHES, acceleration, controlled_stream, hop_band_share, judged_clips
 from workbench.core.training import evaluate, split_by_time
 
-#: the controls each stream is measured under: one held pose or one reach does not rank models (a model's
-#: figure for the paper's pose moved 0.75x .. 6.7x from seed to seed), so each control takes several,
-#: the paper's first (docs/results.md, Figure 2; the right hand 30 cm up and 20 cm out), then their mirrors
-#: and two more
-ORIENTATIONS = [("right_shoulder", (0, 0, -120)), ("left_shoulder", (0, 0, -120)), ("right_shoulder", (0, 0, -60)),
-                ("right_shoulder", (60, 0, -90))]
-REACHES = [("right_hand", (0, 30, 20)), ("left_hand", (0, 30, -20)), ("right_hand", (30, 0, 0)), ("left_hand", (30, -20, 0))]
 #: where human movement ends and a recording's jitter begins (Hz): the plain stream's acceleration is measured
 #: again below it, since a recording with much above it (marker jitter) makes any smooth stream look damped
 MOVEMENT_HZ = 8.0
 #: stretches of the training part, cut as the validation part is, on which the prior's figure is taken again: how
 #: far that figure moves on so few windows where the prior holds on the whole
 SLICES = 12
-#: the alignment's share measured (docs/results.md, *The controls' alignment*): `Engine(align=...)`, off by default
-ALIGN = 0.5
-CONTROLS = [("plain", None)] + [("orientation", o) for o in ORIENTATIONS] + [("position", r) for r in REACHES]
-
-
-def stream(model, motion, frames: int, control: str, pose=None, hop: int = 4, notch: float | None = None,
-           glide: float | None = None, align: float | None = None) -> np.ndarray:
-    """``frames`` of the stream's positions under ``control`` with ``pose`` (a joint's common name and its
-    Euler angles at enc = int = 10, or a hand's and its target's offset from the hand's mean position at
-    png 20, sca 1), blended ``hop`` frames apart, through the hop's notch at pole ``notch``, with the
-    controls' glide at pole ``glide`` and their alignment at share ``align`` (None: the paper's blend and
-    controls alone)."""
-    engine = wb.Engine(model, motion, hop=hop, notch=notch, glide=glide, align=align)
-    if control == "orientation":
-        engine.set_orientation(pose[0], euler=pose[1], enc=10, int=10)
-    else:
-        engine.set_iterations(enc=1, int=0)
-    if control == "position":
-        hand = motion.skeleton.index(pose[0])
-        engine.set_reach(pose[0], target=motion.positions()[:, hand].mean(0) + pose[1], png=20, sca=1.0)
-    return engine.render(frames).positions
+#: the controls each stream is measured under (`perform.HELD_POSES`, `perform.REACHES`)
+CONTROLS = [("plain", None)] + [("orientation", o) for o in HELD_POSES] + [("position", r) for r in REACHES]
 
 
 def below(positions: np.ndarray, hz: float = MOVEMENT_HZ) -> np.ndarray:
@@ -120,12 +94,6 @@ def latent_ranges(metrics: dict) -> str:
             f" ({int((abs(mean) > 0.25).sum())} and {int(((std < 0.6) | (std > 1.4)).sum())} of {len(mean)} dimensions outside)")
 
 
-def clips_for(model) -> list:
-    sources = model.card["train_config"]["sources"]
-    dances = [s for s in sources if "dance" in s] or sources[:2]
-    return [wb.load_motion(s) for s in dances]
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", action="append", help="a model directory (default: the shipped model); may be repeated")
@@ -139,7 +107,7 @@ def main() -> int:
         model = wb.load_model(path) if path else wb.load_model()
         print(f"model {model.path}, hop {args.hop}; each stream with the blend alone, then with the notch at pole {args.notch},"
               f" then with the notch and the glide at pole {args.glide}, then with these and the alignment at {args.align}")
-        for motion in clips_for(model):
+        for motion in judged_clips([wb.load_motion(s) for s in model.card["train_config"]["sources"]]):
             recorded = np.resize(motion.positions(), (args.frames,) + motion.positions().shape[1:])  # looped
             acc_rec, band_rec = acceleration(recorded), hop_band_share(recorded, args.hop)
             ratios = {}
@@ -147,7 +115,7 @@ def main() -> int:
                 line = f"  {motion.source:<22} {control:<12} {'' if pose is None else f'{pose[0]} {pose[1]}':<30}"
                 for label, notch, glide, align in (("blend", None, None, None), ("notch", args.notch, None, None),
                                                    ("glide", args.notch, args.glide, None), ("align", args.notch, args.glide, args.align)):
-                    generated = stream(model, motion, args.frames, control, pose, args.hop, notch, glide, align)
+                    generated = controlled_stream(model, motion, args.frames, control, pose, args.hop, notch, glide, align)
                     acc, band = acceleration(generated) / acc_rec, hop_band_share(generated, args.hop) / band_rec
                     if pose is not None:  # a control's poses, summed up below
                         ratios.setdefault((control, label), []).append((acc, band))

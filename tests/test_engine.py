@@ -111,22 +111,41 @@ def test_the_alignment_turns_back_a_share_of_the_disagreement_that_the_controls_
     assert np.allclose(wb.core.step.align(plain, plain, stream, plain_stream, share, engine.controls), plain)
 
 
-def test_with_no_control_the_alignment_leaves_the_papers_stream_and_lets_go_after_one(model, dance_b):
-    """No control: the stream is the paper's, bit for bit. A released control: within a few seconds the
-    stream is again the one the engine would play without the alignment."""
+def test_with_no_joint_held_or_reaching_the_alignment_leaves_the_stream_and_lets_go_after_one(model, dance_b):
+    """No control: the stream is the paper's, bit for bit; iterative autoencoding alone, or a joint chosen
+    at int = 0, as without the alignment. A released control: within a second the stream is again the
+    one the engine would play without the alignment."""
     aligned, unaligned = wb.Engine(model, dance_b, align=0.5), wb.Engine(model, dance_b, glide=None)
     assert np.array_equal(aligned.render(60).rotations, unaligned.render(60).rotations)
-    aligned, unaligned = wb.Engine(model, dance_b, align=0.5), wb.Engine(model, dance_b)
-    during = {}
+    aligned, unaligned, during = wb.Engine(model, dance_b, align=0.5), wb.Engine(model, dance_b, align=None), {}
+    for engine in (aligned, unaligned):
+        engine.set_iterations(enc=5)
+        first = engine.render(60).rotations
+        engine.set_orientation("right_shoulder", euler=(0, 0, -120), int=0)
+        assert not engine.controls.steering
+        during[engine] = np.concatenate([first, engine.render(60).rotations])
+    assert np.array_equal(during[aligned], during[unaligned])
+    aligned, unaligned = wb.Engine(model, dance_b, align=0.5), wb.Engine(model, dance_b, align=None)
     for engine in (aligned, unaligned):
         engine.set_reach("right_hand", (40.0, 70.0, 40.0))
         during[engine] = engine.render(200).rotations
         engine.clear_reach()
-        engine.render(400)
+        engine.render(50)
     assert np.abs(during[aligned] - during[unaligned]).max() > 0.01
     assert np.allclose(aligned.render(80).rotations, unaligned.render(80).rotations, atol=1e-5)
     with pytest.raises(ValueError, match="alignment's share"):
         wb.Engine(model, dance_b, align=1.0)
+
+
+def test_the_engine_aligns_as_the_models_card_says(model, dance_b):
+    """By default the engine takes the alignment's share from the model's card (`perform.alignment_for`):
+    none for the shipped model, whose body does not tremble under its controls."""
+    assert model.align is None and wb.Engine(model, dance_b).align is None
+    card = {**model.card, "engine": {**model.card.get("engine", {}), "align": 0.5}}
+    trembling = wb.core.model_file.Model(model.config, model.weights, model.skeleton, card)
+    assert wb.Engine(trembling, dance_b).align == 0.5 and wb.Engine(trembling, dance_b, align=None).align is None
+    with pytest.raises(ValueError, match="None or 'model'"):
+        wb.Engine(model, dance_b, align="card")
 
 
 def test_position_control_approaches_with_positive_sca_and_leaves_with_negative(model, dance_b):

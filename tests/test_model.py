@@ -11,6 +11,7 @@ from safetensors.numpy import save_file
 import workbench as wb
 from workbench.core.model import ModelConfig, WindowCodec, weight_shapes
 from workbench.core.network import AdversarialAutoencoder, autoencoder_losses, weights_of
+from workbench.core.perform import ALIGN, TREMBLES, alignment_for
 from workbench.core.training import split_by_time
 
 
@@ -84,8 +85,15 @@ def test_training_lowers_the_loss_and_writes_a_full_card(tiny):
     assert history[-1]["position"] < history[0]["position"]
     card = json.loads((out / "card.json").read_text())
     for key in ("skeleton", "model_config", "train_config", "data", "seed", "epochs", "max_epochs", "best_epoch",
-                "stopped_early", "estimated_time_s", "wall_time_s", "metrics", "date"):
+                "stopped_early", "estimated_time_s", "wall_time_s", "metrics", "date", "engine"):
         assert key in card, key
+    engine = card["engine"]  # six epochs: a body that trembles under its controls, aligned
+    assert engine["measured_on"] == ["deepmimic:dance_a"] and set(engine["acceleration_ratio"]["deepmimic:dance_a"]) == {"orientation", "position"}
+    worst = max(engine["acceleration_ratio"]["deepmimic:dance_a"].values())
+    assert (engine["align"] == ALIGN) == (worst > TREMBLES) and (engine["align"] is None) == (worst <= TREMBLES)
+    if engine["align"] is not None:
+        assert max(engine["aligned_acceleration_ratio"]["deepmimic:dance_a"].values()) < worst
+    assert model.align == engine["align"] and wb.Engine(model, wb.load_motion("deepmimic:dance_a")).align == engine["align"]
     assert card["data"][0]["validation_frames"] == [69, 81] and card["data"][0]["train_frames"] == [0, 69]
     metrics = card["metrics"]["validation"]
     assert len(metrics["latent_mean"]) == 32 and len(metrics["latent_std"]) == 32
@@ -167,6 +175,7 @@ class Exploit:
     (lambda f: (f / "model.safetensors").write_bytes((f / "model.safetensors").read_bytes()[:500]), "sha256 differs"),
     (lambda f: (f / "model.safetensors").unlink(), "no weights file"),
     (lambda f: edit_card(f, lambda c: c["weights"].update(file="../elsewhere.bin")), "'weights.file' must be"),
+    (lambda f: edit_card(f, lambda c: c.update(engine={"align": 1.5})), "'engine.align' must be a number in"),
 ])
 def test_bad_model_files_are_refused_clearly(model_copy, damage, message):
     damage(model_copy)
@@ -238,6 +247,9 @@ def test_the_shipped_model_meets_its_cards_numbers():
     assert metrics["rotation_error_deg"] == pytest.approx(expected["rotation_error_deg"], rel=0.02)
     assert np.allclose(metrics["latent_mean"], expected["latent_mean"], atol=0.02)
     assert np.allclose(metrics["latent_std"], expected["latent_std"], atol=0.02)  # the prior's figures are these windows'
+    engine = alignment_for(model, [wb.load_motion(s) for s in card["train_config"]["sources"]])
+    assert engine["measured_on"] == ["deepmimic:dance_a", "deepmimic:dance_b"] and engine["align"] is None
+    assert "engine" not in card and model.align is None  # trained before the measure, and needs no alignment: none
 
 
 def test_joint_swap_gives_one_joint_another_windows_rotations(dance_windows):

@@ -12,10 +12,9 @@ import numpy as np
 import pytest
 
 import workbench as wb
-from workbench.core.perform import smoothness
+from workbench.core.perform import ALIGN, controlled_stream, smoothness
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
-from motion_quality import ALIGN, stream  # noqa: E402
 
 #: the goals of #16 for the shipped model's plain stream, 400 frames at enc = 1 through the engine's notch:
 #: acceleration and hop-band energy as ratios to the looped recording's. Measured 1.04 and 1.22 (dance_a),
@@ -59,7 +58,7 @@ CONTROLLED = [("deepmimic:dance_b", "orientation", ("left_shoulder", (0, 0, -120
 
 def controlled_ratios(clip, control, pose, runs) -> dict:
     motion, model = wb.load_motion(clip), wb.load_model()
-    return {name: smoothness(stream(model, motion, 400, control, pose, notch=wb.Engine.NOTCH, glide=glide, align=align), motion)["acceleration_ratio"]
+    return {name: smoothness(controlled_stream(model, motion, 400, control, pose, notch=wb.Engine.NOTCH, glide=glide, align=align), motion)["acceleration_ratio"]
             for name, glide, align in runs}
 
 

@@ -172,6 +172,7 @@ def _train(args) -> int:
           + (" (stopped early: the validation error had stopped improving)" if card["stopped_early"] else "")
           + f"; kept epoch {card['best_epoch']}, which validated best")
     _print_metrics(card["metrics"]["validation"], "validation")
+    _print_tremor(card["engine"])
     print(f"wrote {model.path}")
     return 0
 
@@ -192,6 +193,21 @@ class _ProgressFile:
 
     def epoch(self, row: dict) -> None:
         self._write({"epoch": row})
+
+
+def _print_tremor(engine: dict) -> None:
+    """What `perform.alignment_for` measured of the body under its controls, and what the engine does about it."""
+    def worst(figures):
+        return max((v for clip in figures.values() for v in clip.values()), default=None)
+
+    measured = worst(engine["acceleration_ratio"])
+    if measured is None:
+        print("under a control: not measured (no shoulder or hand that the held poses and reaches name)")
+    elif engine["align"] is None:
+        print(f"under a control: at most {measured:.2f} times the recording's acceleration; the engine plays it as it is")
+    else:
+        print(f"under a control: up to {measured:.2f} times the recording's acceleration, beyond {engine['trembles_beyond']:g}: the engine"
+              f" aligns its controlled windows (share {engine['align']:g}), {worst(engine['aligned_acceleration_ratio']):.2f} times with it")
 
 
 def _print_metrics(metrics, title):

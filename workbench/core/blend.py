@@ -87,13 +87,6 @@ class StreamBlender:
         mean = ((self._weight[:n] * self.window[:n])[:, None, None] * turns).sum(0)
         return mean / np.linalg.norm(mean, axis=-1, keepdims=True)
 
-    def same_as(self, other: "StreamBlender", tolerance: float) -> bool:
-        """Whether ``other``'s pending frames are this one's within ``tolerance`` (every quaternion component)."""
-        if self._pending is None or other._pending is None:
-            return self._pending is other._pending
-        sign = np.copysign(1.0, (self._pending * other._pending).sum(-1, keepdims=True))
-        return bool(np.abs(self._pending - sign * other._pending).max() <= tolerance and np.array_equal(self._weight, other._weight))
-
     def flush(self) -> np.ndarray:
         """The frames still pending after the last push (``L - H`` of them); the stream starts anew."""
         rest = np.empty((0, 0, 4)) if self._pending is None else self._pending[: self.length - self.hop].copy()

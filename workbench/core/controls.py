@@ -119,6 +119,12 @@ class Controls:
         """Whether a joint is held at int = enc: written into every pass, and so set in every frame of the output."""
         return self.orientation is not None and self.int >= self.enc
 
+    @property
+    def steering(self) -> bool:
+        """Whether a joint is held (written into at least one pass) or reaching: what the engine's alignment
+        acts under (iterative autoencoding and latent navigation alone are the dance's own wandering)."""
+        return (self.orientation is not None and self.int > 0) or bool(self.reaches)
+
     def to_dict(self) -> dict:
         """Plain JSON-able values (OSC's /workbench/controls, session files); `Engine.apply` reads them back."""
         p, o = self.playhead, self.orientation

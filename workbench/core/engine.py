@@ -2,8 +2,8 @@
 
 Each step takes the window at the playhead, runs the step's maths on it (`core/step.py`: joint orientation
 control, joint position control), adds latent navigation, glides what these add to one plain encoding
-from step to step, optionally aligns the decoded sequence with the stream by a share of what the controls
-add to their disagreement, and blends it into the output stream, which yields ``hop`` new frames; a notch
+from step to step, while a joint is held or reaching aligns the decoded sequence with the stream by a
+share of what the controls add to their disagreement (for a model that trembles under them), and blends it into the output stream, which yields ``hop`` new frames; a notch
 at the hop frequency takes out the blend's wobble. Controls are checked by
 `core/controls.py`, replaced whole under a lock and read once per step, so a change made from another
 thread (a widget, the sensor, OSC, MIDI) takes effect at the next step and is never half-applied. The
@@ -86,15 +86,16 @@ class Engine:
     #: step to step (`step.glide`; about 0.16 s to settle; None: the paper's controls alone)
     GLIDE = 0.6
 
-    #: how near the aligned stream must come to the plain one (quaternion components), and the step's
-    #: encoding to the plain one, for the two to count as one (``align``, `step.align`)
-    SAME = 1e-6
-
     def __init__(self, model: Model, motion: Motion, hop: int = 4, seed: int = 0, cache: bool = True, notch: float | None = NOTCH,
-                 glide: float | None = GLIDE, align: float | None = None):
-        # align: a share in [0, 1) (docs/results.md measures 0.5 and 0.8) by which each controlled sequence is
-        # aligned with the stream (`step.align`); None, the default, blends as the paper does: the alignment
-        # smooths a model that trembles under a control, and damps the dance's own motion under it as well
+                 glide: float | None = GLIDE, align: float | None | str = "model"):
+        # align: a share in [0, 1) by which each sequence decoded while a joint is held or reaching is aligned
+        # with the stream (`step.align`); None blends as the paper does; "model", the default, takes the
+        # model card's (`puppeteer train` gives it to a model that trembles under its controls, and none to
+        # one that does not: the alignment damps the dance's own motion under a control as well; docs/results.md)
+        if isinstance(align, str):
+            if align != "model":
+                raise ValueError(f"the alignment's share must be a number in [0, 1), None or 'model', got {align!r}")
+            align = model.align
         for name, pole in (("glide's pole", glide), ("alignment's share", align)):
             if pole is not None and not 0 <= pole < 1:
                 raise ValueError(f"the {name} must be in [0, 1) or None, got {pole}")
@@ -107,7 +108,7 @@ class Engine:
         self._indices: dict[int, LatentIndex] = {}
         self._index_lock = threading.Lock()
         self._blender = StreamBlender(self.seq_len, hop)
-        self._plain_blender: StreamBlender | None = None  # the plain stream, while the controls' differs from it (step.align)
+        self._plain_blender: StreamBlender | None = None  # the plain stream, while a joint is held or reaching (step.align)
         self._notch = HopNotch(hop, notch)
         self._position = 0
         self._emitted = 0
@@ -321,7 +322,7 @@ class Engine:
             z, self._added = maths.glide(plain, z, shift, self._added, self.glide)
         sequence = maths.decode(self._codec, c, z)
         if self.align is not None:
-            sequence = self._aligned(c, sequence, z, plain)
+            sequence = self._aligned(c, sequence, plain)
         rotations = self._notch(self._blender.push(sequence))
         positions = forward_kinematics(rotations, motion.skeleton.offsets, motion.skeleton.parents)
         self.playhead_frame = start
@@ -334,20 +335,18 @@ class Engine:
         self.step_listeners(frames, motion)
         return frames
 
-    def _aligned(self, c: Controls, sequence: np.ndarray, z: np.ndarray, plain: np.ndarray) -> np.ndarray:
-        """``sequence`` aligned with the stream (`step.align`) while the controls make it differ from the
-        plain one, whose stream is then followed beside the output from the step they begin (the two were
-        one until then) to the step they are one again; with no control the stream is the paper's."""
+    def _aligned(self, c: Controls, sequence: np.ndarray, plain: np.ndarray) -> np.ndarray:
+        """``sequence`` aligned with the stream (`step.align`) while a joint is held or reaching; the plain
+        stream is followed beside the output from the step that begins (the output's stream until then) to
+        the step it ends, when the sequences pass as they are again."""
+        if not c.steering:
+            self._plain_blender = None
+            return sequence
         if self._plain_blender is None:
-            if np.abs(z - plain).max() <= self.SAME and not c.held_throughout:
-                return sequence
             self._plain_blender = copy.deepcopy(self._blender)
         plain_sequence = self._codec.decode(plain).astype(np.float64)
         sequence = maths.align(sequence, plain_sequence, self._blender, self._plain_blender, self.align, c)
-        if np.abs(sequence - plain_sequence).max() <= self.SAME and self._plain_blender.same_as(self._blender, self.SAME):
-            self._plain_blender = None  # after this step's push the output stream is the plain one again
-        else:
-            self._plain_blender.push(plain_sequence)
+        self._plain_blender.push(plain_sequence)
         return sequence
 
     def held(self, pose) -> Frames:

@@ -71,6 +71,13 @@ class Model:
         """FK of rotations ``(..., J, 4)`` on the model's skeleton: ``(..., P, 3)`` cm relative to the root."""
         return forward_kinematics(np.asarray(rotations, dtype=np.float64), self.skeleton.offsets, self.skeleton.parents)
 
+    @property
+    def align(self) -> float | None:
+        """The share by which the engine aligns this model's controlled sequences with its stream (`Engine`'s
+        ``align``), as its card's ``engine`` section gives it: `puppeteer train` measures whether the model
+        trembles under its controls (`perform.alignment_for`); None (a card without it too): not aligned."""
+        return self.card.get("engine", {}).get("align")
+
     def network(self):
         """The torch network with these weights (needs PyTorch: training on, or comparing with torch)."""
         require_torch("the model's torch network")
@@ -187,6 +194,9 @@ def load_model(path=None) -> Model:
     if skeleton.n_joints != config.n_joints:
         raise ModelFileError(card_path, f"card field 'skeleton' has {skeleton.n_joints} joints, 'model_config' says {config.n_joints}")
 
+    engine = card.get("engine", {})
+    if not isinstance(engine, dict) or not (engine.get("align") is None or type(engine["align"]) in (int, float) and 0 <= engine["align"] < 1):
+        raise ModelFileError(card_path, f"card field 'engine.align' must be a number in [0, 1) or null, found {engine!r}")
     weights_field = card.get("weights") if isinstance(card.get("weights"), dict) else {}
     weights_path = folder / str(weights_field.get("file") or OLD_WEIGHTS_NAME)
     if weights_path.name not in (WEIGHTS_NAME, OLD_WEIGHTS_NAME):

@@ -21,7 +21,23 @@ from .model_file import Model
 from .motion import FPS, Motion
 from .quat import quat_angle
 
-__all__ = ["Orient", "ReachTarget", "perform", "stream_motion", "nearest_pose_cm", "range_violations"]
+__all__ = ["Orient", "ReachTarget", "perform", "stream_motion", "nearest_pose_cm", "range_violations", "controlled_stream",
+           "alignment_for"]
+
+#: the held poses (a joint's common name, Euler degrees at enc = int = 10) and reaches (a hand's, and its
+#: target's offset from the hand's mean position in cm, at png 20, sca 1) by which a model's controls are
+#: judged (#16): one pose does not rank models (a model's figure for the paper's pose moved 0.75x .. 6.7x
+#: from seed to seed), so each control takes several, the paper's first (docs/results.md, Figure 2; the
+#: right hand 30 cm up and 20 cm out), then their mirrors and two more
+HELD_POSES = (("right_shoulder", (0, 0, -120)), ("left_shoulder", (0, 0, -120)), ("right_shoulder", (0, 0, -60)),
+              ("right_shoulder", (60, 0, -90)))
+REACHES = (("right_hand", (0, 30, 20)), ("left_hand", (0, 30, -20)), ("right_hand", (30, 0, 0)), ("left_hand", (30, -20, 0)))
+#: the acceleration under a control, against the recording's, beyond which a model trembles (#16's goal)
+TREMBLES = 1.5
+#: the alignment's share for a model that trembles under its controls (docs/results.md, *The controls' alignment*)
+ALIGN = 0.5
+#: frames of each stream `alignment_for` measures: a few seconds, so that training ends seconds later, not minutes
+ALIGNMENT_FRAMES = 400
 
 
 @dataclass(frozen=True)
@@ -174,3 +190,61 @@ def perform(model: Model, motion: Motion, seconds: float | None = None, frames_r
         if len(reaches) > 1:
             metrics.update(target_distance_cm_by_joint=distance, baseline_distance_cm_by_joint=baseline)
     return stream_motion(out, motion, hop, heads), metrics
+
+
+def controlled_stream(model: Model, motion: Motion, frames: int, control: str, pose=None, hop: int = 4, notch: float | None = None,
+                      glide: float | None = None, align: float | None = None) -> np.ndarray:
+    """``frames`` of the stream's positions under ``control`` ("plain", "orientation" or "position") with
+    ``pose`` (one of `HELD_POSES` or `REACHES`), blended ``hop`` frames apart, through the hop's notch at pole
+    ``notch``, with the controls' glide at pole ``glide`` and their alignment at share ``align`` (None: the
+    paper's blend and controls alone)."""
+    engine = Engine(model, motion, hop=hop, cache=False, notch=notch, glide=glide, align=align)
+    if control == "orientation":
+        engine.set_orientation(pose[0], euler=pose[1], enc=10, int=10)
+    else:
+        engine.set_iterations(enc=1, int=0)
+    if control == "position":
+        hand = motion.skeleton.index(pose[0])
+        engine.set_reach(pose[0], target=motion.positions()[:, hand].mean(0) + pose[1], png=min(20, len(engine.index_for(pose[0]))), sca=1.0)
+    return engine.render(frames).positions
+
+
+def judged_clips(motions: list[Motion]) -> list[Motion]:
+    """The clips a model's motion is judged on: its dance clips, or its first two."""
+    return [m for m in motions if "dance" in m.source] or motions[:2]
+
+
+def controls_tremor(model: Model, motions: list[Motion], align: float | None, frames: int = ALIGNMENT_FRAMES) -> dict:
+    """Per clip, the mean acceleration over `HELD_POSES` and over `REACHES` as the engine plays them (notch and
+    glide) with the alignment at ``align``, as ratios to the recording's; the poses that the skeleton has no
+    joint for are left out."""
+    figures = {}
+    for motion in motions:
+        for control, poses in (("orientation", HELD_POSES), ("position", REACHES)):
+            ratios = []
+            for pose in poses:
+                try:
+                    positions = controlled_stream(model, motion, frames, control, pose, notch=Engine.NOTCH, glide=Engine.GLIDE, align=align)
+                except ControlError:  # no such joint on this skeleton
+                    continue
+                ratios.append(smoothness(positions, motion)["acceleration_ratio"])
+            if ratios:
+                figures.setdefault(motion.source, {})[control] = round(float(np.mean(ratios)), 3)
+    return figures
+
+
+def alignment_for(model: Model, motions: list[Motion]) -> dict:
+    """The card's ``engine`` section for ``model``, trained on ``motions``: whether its body trembles under a
+    held joint or a reach on the clips it is judged on (`controls_tremor` beyond `TREMBLES`), and if so the
+    alignment's share `ALIGN` (`Engine`'s ``align``) and what it measures with it.
+
+    The alignment damps the dance's own motion under a control too, so a model that does not tremble plays
+    without it (docs/results.md, *The controls' alignment*)."""
+    clips = judged_clips(motions)
+    section = {"measured_on": [m.source for m in clips], "frames": ALIGNMENT_FRAMES, "trembles_beyond": TREMBLES,
+               "acceleration_ratio": controls_tremor(model, clips, None)}
+    worst = max((v for clip in section["acceleration_ratio"].values() for v in clip.values()), default=0.0)
+    section["align"] = ALIGN if worst > TREMBLES else None
+    if section["align"] is not None:
+        section["aligned_acceleration_ratio"] = controls_tremor(model, clips, ALIGN)
+    return section

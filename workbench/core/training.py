@@ -19,6 +19,7 @@ from .errors import MotionFileError, TrainingError, require_torch
 from .model import ModelConfig
 from .model_file import Model, check_motion_fits, save_model
 from .motion import Motion, load_motion, windows
+from .perform import alignment_for
 from .quat import quat_angle
 
 __all__ = ["TrainConfig", "split_by_time", "train", "evaluate"]
@@ -159,6 +160,7 @@ def train(
     card["metrics"]["validation_by_source"] = {
         source: {k: v for k, v in evaluate(model, part).items() if k in ("windows", "position_error_cm", "rotation_error_deg")}
         for source, part in val_by_source.items() if len(part)}
+    card["engine"] = alignment_for(model, motions)
     save_model(model, out_dir, card)
     return model
 
