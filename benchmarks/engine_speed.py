@@ -80,11 +80,12 @@ def main():
             setup(engine)
             p50, p99, worst = measure(engine, args.steps)
             print(f"{name:40s} p50 {p50:6.2f} ms  p99 {p99:6.2f} ms  max {worst:6.2f} ms  headroom {budget_ms / p99:5.1f}x")
-        big = wb.load_motion("deepmimic:dance_a")
-        clips = [wb.load_motion(f"deepmimic:{c}") for c in ("dance_a", "dance_b")]
+        clips = [wb.load_motion(f"deepmimic:{c}") for c in ("dance_a", "dance_b", "dance_a")]
+        if clips[0].skeleton.names != motion.skeleton.names:  # a model of another skeleton: its own recording
+            clips = [motion]
         n = 0
         start = time.perf_counter()
-        for clip in clips + [big]:
+        for clip in clips:
             index = wb.LatentIndex(model, clip, "right_hand", cache=False)
             n += len(index)
         rate = n / (time.perf_counter() - start)

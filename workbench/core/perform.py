@@ -36,8 +36,10 @@ REACHES = (("right_hand", (0, 30, 20)), ("left_hand", (0, 30, -20)), ("right_han
 TREMBLES = 1.5
 #: the alignment's share for a model that trembles under its controls (docs/results.md, *The controls' alignment*)
 ALIGN = 0.5
-#: frames of each stream `alignment_for` measures: a few seconds, so that training ends seconds later, not minutes
-ALIGNMENT_FRAMES = 400
+#: the fewest and the most frames of each stream that `alignment_for` measures: the clip's own length between them,
+#: so that a long clip is measured over the poses it holds later too (a CMU model held still for its first 400
+#: frames measured 0.97x there and 3.50x over 1000), and a short one over several loops
+ALIGNMENT_FRAMES = (400, 1000)
 
 
 @dataclass(frozen=True)
@@ -214,12 +216,18 @@ def judged_clips(motions: list[Motion]) -> list[Motion]:
     return [m for m in motions if "dance" in m.source] or motions[:2]
 
 
-def controls_tremor(model: Model, motions: list[Motion], align: float | None, frames: int = ALIGNMENT_FRAMES) -> dict:
+def alignment_frames(motion: Motion) -> int:
+    """How many frames of each stream `alignment_for` measures on ``motion``: its length within `ALIGNMENT_FRAMES`."""
+    return min(max(motion.n_frames, ALIGNMENT_FRAMES[0]), ALIGNMENT_FRAMES[1])
+
+
+def controls_tremor(model: Model, motions: list[Motion], align: float | None) -> dict:
     """Per clip, the mean acceleration over `HELD_POSES` and over `REACHES` as the engine plays them (notch and
-    glide) with the alignment at ``align``, as ratios to the recording's; the poses that the skeleton has no
-    joint for are left out."""
+    glide) with the alignment at ``align``, as ratios to the recording's, over `alignment_frames`; the poses
+    that the skeleton has no joint for are left out."""
     figures = {}
     for motion in motions:
+        frames = alignment_frames(motion)
         for control, poses in (("orientation", HELD_POSES), ("position", REACHES)):
             ratios = []
             for pose in poses:
@@ -241,7 +249,7 @@ def alignment_for(model: Model, motions: list[Motion]) -> dict:
     The alignment damps the dance's own motion under a control too, so a model that does not tremble plays
     without it (docs/results.md, *The controls' alignment*)."""
     clips = judged_clips(motions)
-    section = {"measured_on": [m.source for m in clips], "frames": ALIGNMENT_FRAMES, "trembles_beyond": TREMBLES,
+    section = {"measured_on": [m.source for m in clips], "frames": [alignment_frames(m) for m in clips], "trembles_beyond": TREMBLES,
                "acceleration_ratio": controls_tremor(model, clips, None)}
     worst = max((v for clip in section["acceleration_ratio"].values() for v in clip.values()), default=0.0)
     section["align"] = ALIGN if worst > TREMBLES else None

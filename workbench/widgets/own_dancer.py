@@ -104,7 +104,18 @@ def card_words(card: dict) -> str:
     return (f"Trained {card['epochs']} epochs in {duration_in_words(card['wall_time_s'])}{stopped}; kept epoch "
             f"{card['best_epoch']}, which validated best. On the end of the recording, which it never trained on, the "
             f"dancer's joints are on average {v.get('position_error_cm', math.nan):.1f} cm from where the recording has "
-            f"them, turned {v.get('rotation_error_deg', math.nan):.0f}° from the recording's.")
+            f"them, turned {v.get('rotation_error_deg', math.nan):.0f}° from the recording's.{_controls_words(card.get('engine'))}")
+
+
+def _controls_words(engine: dict | None) -> str:
+    """What training measured of the body under a held joint or a reach (`perform.alignment_for`), in words."""
+    figures = [v for clip in (engine or {}).get("acceleration_ratio", {}).values() for v in clip.values()]
+    if not figures:
+        return ""
+    if engine["align"] is None:
+        return f" Under a held joint or a reach its body moves at most {max(figures):.1f} times as sharply as the recording."
+    return (f" Under a held joint or a reach its body trembled, up to {max(figures):.1f} times as sharply as the recording:"
+            " the workbench steadies it, and the body answers a control a little later.")
 
 
 class OwnDancerPanel(widgets.VBox):
