@@ -5,6 +5,7 @@ model's plain stream and its stream under each control must stay within bounds t
 `benchmarks/motion_quality.py` with a margin.
 """
 
+import importlib
 import sys
 from pathlib import Path
 
@@ -88,3 +89,20 @@ def test_the_priors_yardstick_cuts_stretches_of_the_training_part_as_long_as_the
         assert stretch.shape == validation.shape
         assert all(w.tobytes() in trained for w in stretch)
     assert not any(w.tobytes() in trained for w in validation)
+
+
+def test_the_alignments_measure_leaves_out_the_poses_of_joints_the_skeleton_lacks(monkeypatch, dance_b):
+    """A skeleton without a shoulder or a hand that `HELD_POSES` and `REACHES` name is measured on the rest
+    (`perform.controls_tremor`), and a card of none says nothing of its controls."""
+    perform = importlib.import_module("workbench.core.perform")  # the module: workbench.core.perform is also its function
+    model = wb.load_model()
+    for control in ("orientation", "position"):
+        with pytest.raises(wb.ControlError, match="tail"):
+            controlled_stream(model, dance_b, 40, control, ("tail", (0, 0, 0)))
+    monkeypatch.setattr(perform, "HELD_POSES", (("tail", (0, 0, 0)), perform.HELD_POSES[1]))
+    monkeypatch.setattr(perform, "REACHES", (("tail", (0, 30, 20)),))
+    figures = perform.controls_tremor(model, [dance_b], None)
+    one = smoothness(controlled_stream(model, dance_b, 400, "orientation", perform.HELD_POSES[1], notch=wb.Engine.NOTCH, glide=wb.Engine.GLIDE), dance_b)
+    assert figures == {"deepmimic:dance_b": {"orientation": round(one["acceleration_ratio"], 3)}}
+    monkeypatch.setattr(perform, "HELD_POSES", ())
+    assert perform.alignment_for(model, [dance_b])["align"] is None

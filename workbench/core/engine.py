@@ -3,11 +3,11 @@
 Each step takes the window at the playhead, runs the step's maths on it (`core/step.py`: joint orientation
 control, joint position control), adds latent navigation, glides what these add to one plain encoding
 from step to step, while a joint is held or reaching aligns the decoded sequence with the stream by a
-share of what the controls add to their disagreement (for a model that trembles under them), and blends it into the output stream, which yields ``hop`` new frames; a notch
-at the hop frequency takes out the blend's wobble. Controls are checked by
-`core/controls.py`, replaced whole under a lock and read once per step, so a change made from another
-thread (a widget, the sensor, OSC, MIDI) takes effect at the next step and is never half-applied. The
-live clock is `core/live_clock.py`.
+share of what the controls add to their disagreement (for a model that trembles under them), and blends
+it into the output stream, which yields ``hop`` new frames; a notch at the hop frequency takes out the
+blend's wobble. Controls are checked by `core/controls.py`, replaced whole under a lock and read once per
+step, so a change made from another thread (a widget, the sensor, OSC, MIDI) takes effect at the next
+step and is never half-applied. The live clock is `core/live_clock.py`.
 """
 
 from __future__ import annotations

@@ -6,6 +6,7 @@ responsible for) and the *recording* itself at the frames the playhead read (the
 controlled joints' limbs are measured apart from the rest of the body, and realism is measured as the
 distance of each generated pose to its nearest recorded pose and as the share of joint orientations
 beyond the range the recording shows (docs/design.md §4–5; the paper's experiments in docs/results.md).
+`alignment_for` measures whether a trained body trembles under its controls, for its card.
 """
 
 from __future__ import annotations
@@ -37,8 +38,8 @@ TREMBLES = 1.5
 #: the alignment's share for a model that trembles under its controls (docs/results.md, *The controls' alignment*)
 ALIGN = 0.5
 #: the fewest and the most frames of each stream that `alignment_for` measures: the clip's own length between them,
-#: so that a long clip is measured over the poses it holds later too (a CMU model held still for its first 400
-#: frames measured 0.97x there and 3.50x over 1000), and a short one over several loops
+#: so that a long clip is measured over the poses it comes to later too (a CMU model steady over its first 400
+#: frames, 0.97x, trembled at 3.50x over 1000), and a short one over several loops
 ALIGNMENT_FRAMES = (400, 1000)
 
 
@@ -206,8 +207,9 @@ def controlled_stream(model: Model, motion: Motion, frames: int, control: str, p
     else:
         engine.set_iterations(enc=1, int=0)
     if control == "position":
+        windows = len(engine.index_for(pose[0]))  # a ControlError where the skeleton has no such joint, as set_orientation's
         hand = motion.skeleton.index(pose[0])
-        engine.set_reach(pose[0], target=motion.positions()[:, hand].mean(0) + pose[1], png=min(20, len(engine.index_for(pose[0]))), sca=1.0)
+        engine.set_reach(pose[0], target=motion.positions()[:, hand].mean(0) + pose[1], png=min(20, windows), sca=1.0)
     return engine.render(frames).positions
 
 
