@@ -21,7 +21,7 @@ Each stream is measured four times: with the paper's blend and controls alone, w
 frequency that the engine puts after the blend (`HopNotch`, pole ``Engine.NOTCH``; ``--notch`` sets
 another pole), with the notch and the engine's glide of what the controls add (`step.glide`, pole
 ``Engine.GLIDE``; ``--glide``), as the engine plays, and with these and the alignment of each controlled
-sequence with the stream (`step.align`, share `perform.ALIGN`; ``--align``), which the engine applies to a
+sequence with the stream (`step.align`, share the least of `perform.ALIGN_SHARES`; ``--align``), which the engine applies to a
 model whose card gives it (`perform.alignment_for`).
 
 ``--hop`` sets the blending hop: 4 frames is the paper's (every frame a blend of two windows); at 2 every
@@ -44,7 +44,7 @@ import numpy as np
 
 import workbench as wb
 from workbench.core.motion import FPS, windows
-from workbench.core.perform import ALIGN, HELD_POSES, REACHES, acceleration, controlled_stream, hop_band_share, judged_clips
+from workbench.core.perform import ALIGN_SHARES, HELD_POSES, REACHES, acceleration, controlled_stream, hop_band_share, judged_clips
 from workbench.core.training import evaluate, split_by_time
 
 #: where human movement ends and a recording's jitter begins (Hz): the plain stream's acceleration is measured
@@ -101,7 +101,7 @@ def main() -> int:
     parser.add_argument("--hop", type=int, default=4, help="frames between blended windows (default 4, the paper's)")
     parser.add_argument("--notch", type=float, default=wb.Engine.NOTCH, help=f"the notch's pole (default {wb.Engine.NOTCH}, the engine's)")
     parser.add_argument("--glide", type=float, default=wb.Engine.GLIDE, help=f"the glide's pole (default {wb.Engine.GLIDE}, the engine's)")
-    parser.add_argument("--align", type=float, default=ALIGN, help=f"the alignment's share (default {ALIGN})")
+    parser.add_argument("--align", type=float, default=ALIGN_SHARES[0], help=f"the alignment's share (default {ALIGN_SHARES[0]})")
     args = parser.parse_args()
     for path in args.model or [None]:
         model = wb.load_model(path) if path else wb.load_model()

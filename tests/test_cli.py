@@ -55,7 +55,8 @@ def test_train_then_eval_from_the_command_line(tmp_path):
 
     card = json.loads((out / "card.json").read_text())
     assert card["command"].startswith("puppeteer train deepmimic:dance_a") and card["seed"] == 5
-    said = "the engine aligns its controlled windows (share 0.5)" if card["engine"]["align"] else "the engine plays it as it is"
+    share = card["engine"]["align"]
+    said = f"the engine aligns its controlled windows (share {share:g})" if share else "the engine plays it as it is"
     assert "under a control:" in trained.stdout and said in trained.stdout, trained.stdout
     evaluated = puppeteer("eval", str(out), "deepmimic:dance_b", "--frames", "0:40")
     assert evaluated.returncode == 0, evaluated.stderr

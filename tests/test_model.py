@@ -11,7 +11,7 @@ from safetensors.numpy import save_file
 import workbench as wb
 from workbench.core.model import ModelConfig, WindowCodec, weight_shapes
 from workbench.core.network import AdversarialAutoencoder, autoencoder_losses, weights_of
-from workbench.core.perform import ALIGN, TREMBLES, alignment_for
+from workbench.core.perform import ALIGN_SHARES, TREMBLES, alignment_for
 from workbench.core.training import split_by_time
 
 
@@ -90,9 +90,12 @@ def test_training_lowers_the_loss_and_writes_a_full_card(tiny):
     engine = card["engine"]  # six epochs: a body that trembles under its controls, aligned
     assert engine["measured_on"] == ["deepmimic:dance_a"] and set(engine["acceleration_ratio"]["deepmimic:dance_a"]) == {"orientation", "position"}
     worst = max(engine["acceleration_ratio"]["deepmimic:dance_a"].values())
-    assert (engine["align"] == ALIGN) == (worst > TREMBLES) and (engine["align"] is None) == (worst <= TREMBLES)
-    if engine["align"] is not None:
-        assert max(engine["aligned_acceleration_ratio"]["deepmimic:dance_a"].values()) < worst
+    assert (engine["align"] is None) == (worst <= TREMBLES)
+    if engine["align"] is not None:  # the least share that steadies it, or the last: each one tried, in order
+        tried = {float(k): max(v["deepmimic:dance_a"].values()) for k, v in engine["aligned_acceleration_ratio"].items()}
+        assert list(tried) == list(ALIGN_SHARES[:len(tried)]) and engine["align"] == list(tried)[-1]
+        assert all(v > TREMBLES for v in list(tried.values())[:-1]) and (tried[engine["align"]] <= TREMBLES or len(tried) == len(ALIGN_SHARES))
+        assert min(tried.values()) < worst
     assert model.align == engine["align"] and wb.Engine(model, wb.load_motion("deepmimic:dance_a")).align == engine["align"]
     assert card["data"][0]["validation_frames"] == [69, 81] and card["data"][0]["train_frames"] == [0, 69]
     metrics = card["metrics"]["validation"]

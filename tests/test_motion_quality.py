@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import workbench as wb
-from workbench.core.perform import ALIGN, controlled_stream, smoothness
+from workbench.core.perform import ALIGN_SHARES, controlled_stream, smoothness
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
 
@@ -72,7 +72,7 @@ def test_under_a_control_the_glide_keeps_the_body_within_the_goal(clip, control,
 
 
 def test_the_alignment_takes_out_much_of_what_the_glide_leaves_under_a_held_joint():
-    ratio = controlled_ratios(*CONTROLLED[0], (("aligned", wb.Engine.GLIDE, ALIGN), ("glide", wb.Engine.GLIDE, None)))
+    ratio = controlled_ratios(*CONTROLLED[0], (("aligned", wb.Engine.GLIDE, ALIGN_SHARES[0]), ("glide", wb.Engine.GLIDE, None)))
     assert ratio["aligned"] <= 0.8 * ratio["glide"], ratio
 
 
@@ -106,3 +106,24 @@ def test_the_alignments_measure_leaves_out_the_poses_of_joints_the_skeleton_lack
     assert figures == {"deepmimic:dance_b": {"orientation": round(one["acceleration_ratio"], 3)}}
     monkeypatch.setattr(perform, "HELD_POSES", ())
     assert perform.alignment_for(model, [dance_b])["align"] is None
+
+
+def test_a_body_that_trembles_gets_the_least_share_that_steadies_it(monkeypatch):
+    """`perform.alignment_for` on the shipped body, judged by a stricter goal: where no share brings it
+    within, every share is tried and the last given; where the first does, only the first."""
+    perform = importlib.import_module("workbench.core.perform")
+    model, dance_a = wb.load_model(), wb.load_motion("deepmimic:dance_a")
+
+    def worst(figures):
+        return max(figures["deepmimic:dance_a"].values())
+
+    monkeypatch.setattr(perform, "TREMBLES", 0.1)
+    strict = perform.alignment_for(model, [dance_a])
+    tried = {float(share): worst(figures) for share, figures in strict["aligned_acceleration_ratio"].items()}
+    assert list(tried) == list(perform.ALIGN_SHARES) and strict["align"] == perform.ALIGN_SHARES[-1]
+    unaligned, first = worst(strict["acceleration_ratio"]), tried[perform.ALIGN_SHARES[0]]
+    assert first < unaligned  # the alignment steadies it
+    monkeypatch.setattr(perform, "TREMBLES", (first + unaligned) / 2)
+    steadied = perform.alignment_for(model, [dance_a])
+    assert steadied["align"] == perform.ALIGN_SHARES[0] and list(steadied["aligned_acceleration_ratio"]) == [str(perform.ALIGN_SHARES[0])]
+    assert steadied["acceleration_ratio"] == strict["acceleration_ratio"]

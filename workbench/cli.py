@@ -206,8 +206,9 @@ def _print_tremor(engine: dict) -> None:
     elif engine["align"] is None:
         print(f"under a control: at most {measured:.2f} times the recording's acceleration; the engine plays it as it is")
     else:
+        aligned = worst(engine["aligned_acceleration_ratio"][str(engine["align"])])
         print(f"under a control: up to {measured:.2f} times the recording's acceleration, beyond {engine['trembles_beyond']:g}: the engine"
-              f" aligns its controlled windows (share {engine['align']:g}), {worst(engine['aligned_acceleration_ratio']):.2f} times with it")
+              f" aligns its controlled windows (share {engine['align']:g}), {aligned:.2f} times with it")
 
 
 def _print_metrics(metrics, title):

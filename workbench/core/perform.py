@@ -35,8 +35,10 @@ HELD_POSES = (("right_shoulder", (0, 0, -120)), ("left_shoulder", (0, 0, -120)),
 REACHES = (("right_hand", (0, 30, 20)), ("left_hand", (0, 30, -20)), ("right_hand", (30, 0, 0)), ("left_hand", (30, -20, 0)))
 #: the acceleration under a control, against the recording's, beyond which a model trembles (#16's goal)
 TREMBLES = 1.5
-#: the alignment's share for a model that trembles under its controls (docs/results.md, *The controls' alignment*)
-ALIGN = 0.5
+#: the alignment's shares for a model that trembles under its controls, the least first: the first that brings its
+#: body within `TREMBLES`, or the last (docs/results.md, *The alignment, by the model*: a larger share steadies
+#: more and damps the dance under a control more, and lets a reach take the body further from the recording)
+ALIGN_SHARES = (0.5, 0.8)
 #: the fewest and the most frames of each stream that `alignment_for` measures: the clip's own length between them,
 #: so that a long clip is measured over the poses it comes to later too (a CMU model steady over its first 400
 #: frames, 0.97x, trembled at 3.50x over 1000), and a short one over several loops
@@ -246,15 +248,21 @@ def controls_tremor(model: Model, motions: list[Motion], align: float | None) ->
 def alignment_for(model: Model, motions: list[Motion]) -> dict:
     """The card's ``engine`` section for ``model``, trained on ``motions``: whether its body trembles under a
     held joint or a reach on the clips it is judged on (`controls_tremor` beyond `TREMBLES`), and if so the
-    alignment's share `ALIGN` (`Engine`'s ``align``) and what it measures with it.
+    least of `ALIGN_SHARES` that steadies it (`Engine`'s ``align``), with what each share tried measures.
 
     The alignment damps the dance's own motion under a control too, so a model that does not tremble plays
-    without it (docs/results.md, *The controls' alignment*)."""
+    without it (docs/results.md, *The alignment, by the model*)."""
+    def worst(figures: dict) -> float:
+        return max((v for clip in figures.values() for v in clip.values()), default=0.0)
+
     clips = judged_clips(motions)
     section = {"measured_on": [m.source for m in clips], "frames": [alignment_frames(m) for m in clips], "trembles_beyond": TREMBLES,
-               "acceleration_ratio": controls_tremor(model, clips, None)}
-    worst = max((v for clip in section["acceleration_ratio"].values() for v in clip.values()), default=0.0)
-    section["align"] = ALIGN if worst > TREMBLES else None
-    if section["align"] is not None:
-        section["aligned_acceleration_ratio"] = controls_tremor(model, clips, ALIGN)
+               "acceleration_ratio": controls_tremor(model, clips, None), "align": None}
+    if worst(section["acceleration_ratio"]) > TREMBLES:
+        section["aligned_acceleration_ratio"] = {}
+        for share in ALIGN_SHARES:
+            section["align"], figures = share, controls_tremor(model, clips, share)
+            section["aligned_acceleration_ratio"][str(share)] = figures
+            if worst(figures) <= TREMBLES:
+                break
     return section
