@@ -1,12 +1,13 @@
 """Engine step time on one CPU thread, as p50/p99 and headroom over the hop's time budget.
 
-    python benchmarks/engine_speed.py [--model DIR] [--steps N]
+    python benchmarks/engine_speed.py [--model DIR] [--motion FILE] [--steps N]
 
 Cases: plain autoencoding (enc = 1), joint orientation control at enc = int = 10 (right shoulder), joint
 position control at png = 20 (right hand), both at once, the plain case again with the blend alone (no
-notch after it: what the notch costs), orientation control again with the alignment (`Engine(align=0.5)`, which a
-model's card gives a model that trembles under its controls: what its plain decode and second blend cost) and with the paper's controls alone (no glide: what
-its plain pass costs), and the index build rate (windows/s).
+notch after it: what the notch costs), orientation control again with the alignment (`Engine(align=0.5)`,
+which a card gives a model that trembles under its controls: what its plain decode and second blend
+cost) and with the paper's controls alone (no glide: what its plain pass costs), and the index build rate
+(windows/s). ``--motion`` names the recording (a model of another skeleton needs one of its own).
 Headroom = the hop's duration (4 frames at 50 fps = 80 ms) / p99. Goal: p99 <= 8 ms (10x headroom) for
 each control alone; index build >= 2,000 windows/s.
 """

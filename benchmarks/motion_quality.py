@@ -21,8 +21,8 @@ Each stream is measured four times: with the paper's blend and controls alone, w
 frequency that the engine puts after the blend (`HopNotch`, pole ``Engine.NOTCH``; ``--notch`` sets
 another pole), with the notch and the engine's glide of what the controls add (`step.glide`, pole
 ``Engine.GLIDE``; ``--glide``), as the engine plays, and with these and the alignment of each controlled
-sequence with the stream (`step.align`, share the least of `perform.ALIGN_SHARES`; ``--align``), which the engine applies to a
-model whose card gives it (`perform.alignment_for`).
+sequence with the stream (`step.align`, at the least of `perform.ALIGN_SHARES`; ``--align``), which the
+engine applies to a model whose card gives it (`perform.alignment_for`).
 
 ``--hop`` sets the blending hop: 4 frames is the paper's (every frame a blend of two windows); at 2 every
 frame is a blend of four, for twice the steps a second (its band is then at 25 Hz).

@@ -25,7 +25,7 @@ from .core.instrument import play, save_wav
 from .core.model import ModelConfig
 from .core.model_file import check_motion_fits, convert_model, load_model
 from .core.motion import load_motion, save_bvh, windows
-from .core.perform import Orient, ReachTarget, perform, stream_motion
+from .core.perform import Orient, ReachTarget, perform, stream_motion, worst_tremor
 from .core.roles import body_height
 from .core.session import load_session, replay
 from .core.training import TrainConfig, evaluate, train
@@ -197,16 +197,13 @@ class _ProgressFile:
 
 def _print_tremor(engine: dict) -> None:
     """What `perform.alignment_for` measured of the body under its controls, and what the engine does about it."""
-    def worst(figures):
-        return max((v for clip in figures.values() for v in clip.values()), default=None)
-
-    measured = worst(engine["acceleration_ratio"])
-    if measured is None:
+    measured = worst_tremor(engine["acceleration_ratio"])
+    if not engine["acceleration_ratio"]:
         print("under a control: not measured (no shoulder or hand that the held poses and reaches name)")
     elif engine["align"] is None:
         print(f"under a control: at most {measured:.2f} times the recording's acceleration; the engine plays it as it is")
     else:
-        aligned = worst(engine["aligned_acceleration_ratio"][str(engine["align"])])
+        aligned = worst_tremor(engine["aligned_acceleration_ratio"][str(engine["align"])])
         print(f"under a control: up to {measured:.2f} times the recording's acceleration, beyond {engine['trembles_beyond']:g}: the engine"
               f" aligns its controlled windows (share {engine['align']:g}), {aligned:.2f} times with it")
 

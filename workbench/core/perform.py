@@ -245,6 +245,11 @@ def controls_tremor(model: Model, motions: list[Motion], align: float | None) ->
     return figures
 
 
+def worst_tremor(figures: dict) -> float:
+    """The largest of `controls_tremor`'s figures (0 where it measured none)."""
+    return max((v for clip in figures.values() for v in clip.values()), default=0.0)
+
+
 def alignment_for(model: Model, motions: list[Motion]) -> dict:
     """The card's ``engine`` section for ``model``, trained on ``motions``: whether its body trembles under a
     held joint or a reach on the clips it is judged on (`controls_tremor` beyond `TREMBLES`), and if so the
@@ -252,17 +257,14 @@ def alignment_for(model: Model, motions: list[Motion]) -> dict:
 
     The alignment damps the dance's own motion under a control too, so a model that does not tremble plays
     without it (docs/results.md, *The alignment, by the model*)."""
-    def worst(figures: dict) -> float:
-        return max((v for clip in figures.values() for v in clip.values()), default=0.0)
-
     clips = judged_clips(motions)
     section = {"measured_on": [m.source for m in clips], "frames": [alignment_frames(m) for m in clips], "trembles_beyond": TREMBLES,
                "acceleration_ratio": controls_tremor(model, clips, None), "align": None}
-    if worst(section["acceleration_ratio"]) > TREMBLES:
+    if worst_tremor(section["acceleration_ratio"]) > TREMBLES:
         section["aligned_acceleration_ratio"] = {}
         for share in ALIGN_SHARES:
             section["align"], figures = share, controls_tremor(model, clips, share)
             section["aligned_acceleration_ratio"][str(share)] = figures
-            if worst(figures) <= TREMBLES:
+            if worst_tremor(figures) <= TREMBLES:
                 break
     return section

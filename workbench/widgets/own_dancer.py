@@ -24,6 +24,7 @@ from ..core.bvh import UNITS, UP_AXES
 from ..core.errors import NotInstalledError, WorkbenchError
 from ..core.model_file import CHECKPOINT_NAME, load_model
 from ..core.motion import load_motion
+from ..core.perform import worst_tremor
 from ..core.roles import ROLES, body_height
 from ..core.training import duration_in_words
 from ..core.training_process import TrainingProcess
@@ -109,12 +110,12 @@ def card_words(card: dict) -> str:
 
 def _controls_words(engine: dict | None) -> str:
     """What training measured of the body under a held joint or a reach (`perform.alignment_for`), in words."""
-    figures = [v for clip in (engine or {}).get("acceleration_ratio", {}).values() for v in clip.values()]
+    figures = (engine or {}).get("acceleration_ratio")
     if not figures:
         return ""
     if engine["align"] is None:
-        return f" Under a held joint or a reach its body moves at most {max(figures):.1f} times as sharply as the recording."
-    return (f" Under a held joint or a reach its body trembled, up to {max(figures):.1f} times as sharply as the recording:"
+        return f" Under a held joint or a reach its body moves at most {worst_tremor(figures):.1f} times as sharply as the recording."
+    return (f" Under a held joint or a reach its body trembled, up to {worst_tremor(figures):.1f} times as sharply as the recording:"
             " the workbench steadies it, and the body answers a control a little later.")
 
 
