@@ -1,5 +1,6 @@
-# Binder (repo2docker): a Python with pybullet wheels (3.11), and Node.js for building the widgets'
-# front ends (three.js from the npm registry) when the package is installed in postBuild.
+# Binder (repo2docker): Python 3.11 (any of 3.10 to 3.13 would do: the default dance travels with the
+# project), and Node.js for building the widgets' front ends (three.js from the npm registry) when the
+# package is installed in postBuild (without it the build would take Node from a wheel).
 name: puppeteering-workbench
 channels:
   - conda-forge

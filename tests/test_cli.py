@@ -30,7 +30,7 @@ def test_info_on_a_cmu_file(cmu_dir):
     assert "frames:   2752 at 120 fps" in out.stdout and "31 joints" in out.stdout and "unit:     cmu" in out.stdout
 
 
-def test_list_names_every_bundled_clip():
+def test_list_names_every_bundled_clip(pybullet_clips):
     out = puppeteer("info", "--list")
     assert out.returncode == 0
     names = [line.split("\t")[0] for line in out.stdout.splitlines()]
@@ -39,7 +39,7 @@ def test_list_names_every_bundled_clip():
 
 @pytest.mark.parametrize("args, message", [
     (("info", "nowhere.bvh"), "nowhere.bvh: no such file"),
-    (("info", "deepmimic:tango"), "no bundled clip"),
+    (("info", "deepmimic:tango"), "deepmimic:tango"),  # no such clip, or pybullet's clips are not installed
 ])
 def test_errors_are_one_clear_line(args, message):
     out = puppeteer(*args)
@@ -106,6 +106,19 @@ def test_perform_writes_a_bvh_and_the_metrics(tmp_path):
     assert metrics["frames"] == 100 and metrics["target_distance_cm"] < metrics["baseline_distance_cm"]
     motion = wb.load_motion(out / "motion.bvh", fps=None)
     assert motion.n_frames == 100 and motion.fps == 50 and motion.skeleton.joint_names == wb.load_motion("deepmimic:dance_b").skeleton.joint_names
+
+
+def test_perform_reads_and_writes_paths_with_spaces_and_letters_beyond_ascii(tmp_path):
+    import workbench as wb
+
+    source = tmp_path / "Tänze – Probe 1" / "mein Tanz ü.bvh"
+    source.parent.mkdir()
+    wb.save_bvh(wb.load_motion("deepmimic:dance_b"), source)
+    out = tmp_path / "Aufnahme – Åsa 1"
+    run = puppeteer("perform", "--motion", str(source), "--seconds", "1", "--instrument", "--out", str(out))
+    assert run.returncode == 0, run.stderr
+    assert {"motion.bvh", "metrics.json", "audio.wav"} <= {p.name for p in out.iterdir()}
+    assert wb.load_motion(out / "motion.bvh").n_frames == 50
 
 
 def test_perform_refuses_bad_controls_in_one_line(tmp_path):

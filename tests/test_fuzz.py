@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 import workbench as wb
 from workbench.core.bvh import read_bvh
-from workbench.core.deepmimic import bundled_clip_path, read_deepmimic
+from workbench.core.deepmimic import read_deepmimic
 from workbench.core.errors import WorkbenchError
 from workbench.core.model_file import load_model
 
@@ -83,8 +83,8 @@ def test_bvh_reader(cmu_dir, scratch):
     check()
 
 
-def test_deepmimic_reader(scratch):
-    original = bundled_clip_path("dance_a").read_bytes()
+def test_deepmimic_reader(scratch, pybullet_clips):
+    original = pybullet_clips["dance_a"].read_bytes()
     path = scratch / "fuzz.txt"
 
     @FUZZ

@@ -32,7 +32,7 @@ def unity_file(tmp_path_factory, cmu_dir):
     cmu = wb.load_motion(cmu_dir / "01_01.bvh")
     cmu = replace(cmu, rotations=cmu.rotations[:600], root_positions=cmu.root_positions[:600])
     names = renamed(cmu, "unity")
-    path = tmp_path_factory.mktemp("unity") / "My Dance.bvh"
+    path = tmp_path_factory.mktemp("unity") / "Tänzerin – My Dance.bvh"  # spaces and letters beyond ASCII, as people name files
     wb.save_bvh(cmu, path, names=names, unit="inch", up="+Z")
     return path, cmu, names
 

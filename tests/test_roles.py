@@ -175,7 +175,7 @@ def test_the_reference_roles(cmu_dir):
     assert "clavicle" not in " ".join(dance.roles.joints) and "toes" not in " ".join(dance.roles.joints)
 
 
-def test_every_bundled_clip_has_the_same_roles(dance_a):
+def test_every_bundled_clip_has_the_same_roles(dance_a, pybullet_clips):
     """Crawling, rolling and getting up included: the sides come from the body's own frame, not the world's."""
     for clip in wb.core.deepmimic.bundled_clips():
         assert wb.load_motion(f"deepmimic:{clip}", fps=None).roles.joints == dance_a.roles.joints, clip

@@ -7,7 +7,7 @@ import workbench as wb
 from workbench.core.skeleton import Skeleton
 
 
-def test_deepmimic_fk_matches_pybullet(dance_a):
+def test_deepmimic_fk_matches_pybullet(dance_a, pybullet_clips):
     """Our FK against pybullet's own, on the URDF the clips were made for."""
     import pybullet as p
     import pybullet_data

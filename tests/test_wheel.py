@@ -1,8 +1,9 @@
-"""A wheel that works without PyTorch: built from this checkout and installed in a fresh virtual
-environment in which torch cannot be found, it finds the shipped model without the repository around
-it, plays (the engine, both controls, the instrument, `puppeteer perform`), serves the workbench page
-that a browser draws, and says in one line what training needs. The wheel asks for torch only in its
-``[train]`` extra."""
+"""A wheel that works without PyTorch and pybullet: built from a copy of this checkout on a PATH with no
+Node.js (the build takes Node from a wheel) and installed in a fresh virtual environment in which neither
+torch nor pybullet can be found, it finds the shipped model and the default dance without the repository
+around it, plays (the engine, both controls, the instrument, `puppeteer perform`), serves the workbench
+page that a browser draws, and says in one line what training and pybullet's other clips need. The
+wheel asks for torch only in its ``[train]`` extra and for pybullet only in ``[clips]`` (and ``[test]``)."""
 
 import json
 import os
@@ -18,8 +19,21 @@ import pytest
 from browser import CHROMIUM, app_server, chromium_page
 
 ROOT = Path(__file__).parents[1]
-#: what a fresh install of the wheel must do without: PyTorch (training's extra) and what only it brings
-LEFT_OUT = ("torch", "functorch", "torchgen", "nvidia", "triton")
+#: what a fresh install of the wheel must do without: PyTorch (training's extra) and what only it brings,
+#: and pybullet (the other clips' extra)
+LEFT_OUT = ("torch", "functorch", "torchgen", "nvidia", "triton", "pybullet")
+#: what must not be on the PATH of the build: the wheel is built without Node.js installed
+NODE = ("node", "nodejs", "npm", "npx", "corepack")
+
+
+def path_without_node(folder: Path) -> str:
+    """A PATH of this environment's scripts and a folder of links to every program of the system's but Node's."""
+    folder.mkdir()
+    for place in ("/usr/local/bin", "/usr/bin", "/bin"):
+        for program in Path(place).iterdir() if Path(place).is_dir() else ():
+            if program.name not in NODE and not (folder / program.name).exists():
+                (folder / program.name).symlink_to(program)
+    return f"{Path(sys.executable).parent}:{folder}"
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +42,16 @@ def fresh(tmp_path_factory):
     a folder of links to every one but `LEFT_OUT` (a .pth line) so that nothing is downloaded and no torch
     can be found; Jupyter's data (Voila's templates, the kernel) linked as pip would have installed it."""
     tmp = tmp_path_factory.mktemp("wheel")
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp / "dist"), str(ROOT)], check=True)
+    source = tmp / "source"  # the checkout's files without the built front ends, so that the build must make them
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=ROOT, check=True, capture_output=True).stdout
+    for name in filter(None, files.decode().split("\0")):
+        if (ROOT / name).is_file():
+            (source / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, source / name)
+    path = path_without_node(tmp / "bin")
+    assert shutil.which("npm", path=path) is None and shutil.which("node", path=path) is None
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp / "dist"), str(source)], check=True,
+                   env=dict(os.environ, PATH=path))
     (wheel,) = (tmp / "dist").glob("puppeteering_workbench-*.whl")
     ours, borrowed = Path(sysconfig.get_paths()["purelib"]), tmp / "borrowed"
     borrowed.mkdir()
@@ -71,11 +94,32 @@ def test_the_wheel_asks_for_torch_only_to_train(fresh):
     assert not any(line.startswith(LEFT_OUT) for line in playing), playing
 
 
+def test_the_wheel_asks_for_pybullet_only_for_the_other_clips(fresh):
+    *_, wheel = fresh
+    with zipfile.ZipFile(wheel) as z:
+        metadata = z.read(next(n for n in z.namelist() if n.endswith(".dist-info/METADATA"))).decode()
+        names = z.namelist()
+    pybullet = [line for line in metadata.splitlines() if line.startswith("Requires-Dist: pybullet")]
+    assert pybullet and all("extra == 'clips'" in line or "extra == 'test'" in line for line in pybullet), pybullet
+    assert {"workbench/data/deepmimic_dance.npz", "workbench/data/README.md", "workbench/widgets/static/view.js"} <= set(names)
+
+
 def test_the_wheel_runs_puppeteer_info(fresh):
     venv, tmp, _ = fresh
     done = run(venv, tmp, str(venv / "bin" / "puppeteer"), "info", "deepmimic:dance_a")
     assert done.returncode == 0, done.stderr
-    assert "dance_a" in done.stdout
+    assert "dance_a" in done.stdout and "frames:   81 at 50 fps" in done.stdout
+
+
+def test_the_other_clips_say_which_extra_they_need(fresh):
+    venv, tmp, _ = fresh
+    listed = run(venv, tmp, str(venv / "bin" / "puppeteer"), "info", "--list")
+    assert listed.returncode == 0, listed.stderr
+    assert [line.split("\t")[0] for line in listed.stdout.splitlines()[:2]] == ["deepmimic:dance_a", "deepmimic:dance_b"]
+    assert "[clips]" in listed.stdout.splitlines()[2]
+    done = run(venv, tmp, str(venv / "bin" / "puppeteer"), "info", "deepmimic:walk")
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert "deepmimic:walk" in done.stderr and "pip install 'puppeteering-workbench[clips]'" in done.stderr
 
 
 def test_the_wheel_carries_the_default_model(fresh):
@@ -93,6 +137,7 @@ import importlib.util, sys
 import numpy as np
 import workbench as wb
 assert importlib.util.find_spec("torch") is None, "torch is installed here"
+assert importlib.util.find_spec("pybullet_data") is None, "pybullet is installed here"
 motion = wb.load_motion("deepmimic:dance_b")
 engine = wb.Engine(wb.load_model(), motion)
 engine.set_orientation("right_shoulder", euler=(0, 0, 60), enc=10, int=10)

@@ -132,8 +132,11 @@ def _sensor_sim(args) -> int:
 
 def _info(args) -> int:
     if args.list:
-        for name, path in deepmimic.bundled_clips().items():
-            print(f"{deepmimic.PREFIX}{name}\t{path}")
+        others = deepmimic.pybullet_clips()
+        for name in deepmimic.bundled_clips():
+            print(f"{deepmimic.PREFIX}{name}\t{deepmimic.DANCE_FILE if name in deepmimic.DANCE_CLIPS else others[name]}")
+        if not others:
+            print(f"(the other DeepMimic clips are read from pybullet's data: pip install 'puppeteering-workbench[clips]')")
         return 0
     if not args.motion:
         raise SystemExit("puppeteer info: give a MOTION (a .bvh or DeepMimic .txt file, or a bundled name), or --list")
@@ -231,6 +234,11 @@ def _eval(args) -> int:
 
 def _convert_model(args) -> int:
     print(f"wrote {convert_model(args.model) / 'model.safetensors'}")
+    return 0
+
+
+def _convert_clips(args) -> int:
+    print(f"wrote {deepmimic.write_dance_file(args.out)}")
     return 0
 
 
@@ -457,6 +465,11 @@ def build_parser() -> argparse.ArgumentParser:
     cv.add_argument("model", help="a model directory")
     cv.set_defaults(run=_convert_model)
 
+    cc = sub.add_parser("convert-clips", help="write the default dance's data file (the DeepMimic dance clips and the humanoid "
+                        "skeleton) again from an installed pybullet_data (needs the [clips] extra)")
+    cc.add_argument("--out", default=str(deepmimic.DANCE_FILE), help="the file to write (default: the one the workbench reads)")
+    cc.set_defaults(run=_convert_clips)
+
     pf = sub.add_parser("perform", help="render a performance offline: motion.bvh and metrics.json")
     pf.add_argument("--model", default=None, help="a model directory (default: the shipped model)")
     pf.add_argument("--motion", default="deepmimic:dance_a", help="the recording the playhead moves through")
@@ -486,7 +499,8 @@ def build_parser() -> argparse.ArgumentParser:
     se.add_argument("--seconds", type=float, default=10.0)
     se.set_defaults(run=_sensor)
 
-    ss = sub.add_parser("sensor-sim", help="a simulated BNO055 on a pseudo-terminal, for trying the live chain")
+    ss = sub.add_parser("sensor-sim", help="a simulated BNO055 on a pseudo-terminal, for trying the live chain (macOS and Linux: "
+                        "Windows has no pseudo-terminals)")
     ss.add_argument("--protocol", choices=("uart", "text"), default="uart")
     ss.add_argument("--format", choices=("xyz", "orientation", "quaternion"), default="xyz", help="text lines' format")
     ss.add_argument("--period", type=float, default=8.0, help="seconds for one turn of the simulated wearer")

@@ -140,11 +140,10 @@ def load_motion(source, fps: float | None = FPS, unit: str = "auto", up: str = "
     """
     name = str(source)
     if name.startswith(deepmimic.PREFIX):
-        path = deepmimic.bundled_clip_path(name)
-    else:
-        path = Path(source)
-        if not path.is_file():
-            raise MotionFileError(path, "no such file")
+        return _humanoid_motion(deepmimic.read_clip(name), name, fps, roles)
+    path = Path(source)
+    if not path.is_file():
+        raise MotionFileError(path, "no such file")
     suffix = path.suffix.lower()
     if suffix == ".bvh":
         if unit != "auto" and unit not in bvh.UNITS:
@@ -162,16 +161,20 @@ def load_motion(source, fps: float | None = FPS, unit: str = "auto", up: str = "
         motion = Motion(skeleton, rotations, root * scale, data["fps"], name, unit, up=found.up, roles=found)
         return motion if fps is None else motion.resampled(fps)
     if suffix in (".txt", ".json"):
-        data = deepmimic.read_deepmimic(path)
-        times = data["times"]
-        source_fps = (len(times) - 1) / times[-1] if len(times) > 1 else FPS
-        rotations, root = data["rotations"], data["root_positions"]
-        found = find_roles(data["skeleton"], rotations, roles, up="+Y", source=name)
-        skeleton = replace(data["skeleton"], aliases=found.aliases())
-        if fps is not None:
-            rotations, root = resample_by_time(times, quat_make_continuous(rotations), root, fps)
-        return Motion(skeleton, rotations, root, fps or source_fps, name, "m", source_fps, roles=found)
+        return _humanoid_motion(deepmimic.read_deepmimic(path), name, fps, roles)
     raise MotionFileError(path, f"unknown motion format {suffix or '(no suffix)'!r}; expected .bvh or a DeepMimic .txt")
+
+
+def _humanoid_motion(data: dict, name: str, fps: float | None, roles) -> Motion:
+    """A DeepMimic clip as `deepmimic.read_deepmimic` gives it, resampled by its own frame times."""
+    times = data["times"]
+    source_fps = (len(times) - 1) / times[-1] if len(times) > 1 else FPS
+    rotations, root = data["rotations"], data["root_positions"]
+    found = find_roles(data["skeleton"], rotations, roles, up="+Y", source=name)
+    skeleton = replace(data["skeleton"], aliases=found.aliases())
+    if fps is not None:
+        rotations, root = resample_by_time(times, quat_make_continuous(rotations), root, fps)
+    return Motion(skeleton, rotations, root, fps or source_fps, name, "m", source_fps, roles=found)
 
 
 def save_bvh(motion: Motion, path, **options) -> None:

@@ -27,7 +27,8 @@ NICENESS = 19
 
 def _lower_priority() -> None:  # in the child, in a session of its own, before it runs python
     """The lowest priority there is: on Linux the idle class, which runs only on a core nothing else wants,
-    so that the live clock, the sound and the browser are never kept waiting by the training.
+    so that the live clock, the sound and the browser are never kept waiting by the training; on macOS
+    nice 19 and, from Python 3.12, the background band (its CPU and disk come last).
 
     Where the kernel groups each session's processes (autogroup, on by default in most distributions), the
     idle class ranks a process only within its group; a training in the kernel's group would spend that
@@ -36,10 +37,23 @@ def _lower_priority() -> None:  # in the child, in a session of its own, before 
     os.nice(NICENESS)
     if hasattr(os, "sched_setscheduler"):
         os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+    if hasattr(os, "PRIO_DARWIN_BG"):
+        os.setpriority(os.PRIO_DARWIN_PROCESS, 0, os.PRIO_DARWIN_BG)
     try:
         Path("/proc/self/autogroup").write_text(f"{NICENESS}\n")
     except OSError:  # no autogroups here (another system, or a kernel without them)
         pass
+
+
+def lowered_priority() -> tuple[dict, str]:
+    """How this system starts the training below the live dancer: `subprocess.Popen`'s options for it,
+    and the words for it (which the panel shows)."""
+    if os.name == "nt":  # Windows: the idle priority class, the nearest it has to Linux's idle class (subprocess's values)
+        flags = getattr(subprocess, "IDLE_PRIORITY_CLASS", 0x40) | getattr(subprocess, "CREATE_NEW_PROCESS_GROUP", 0x200)
+        return dict(creationflags=flags), "in Windows' idle priority class"
+    words = ("in the idle scheduling class" if hasattr(os, "sched_setscheduler")
+             else "at nice 19 in the background band" if hasattr(os, "PRIO_DARWIN_BG") else f"at nice {NICENESS}")
+    return dict(start_new_session=True, preexec_fn=_lower_priority), words
 
 
 class TrainingProcess:
@@ -80,7 +94,7 @@ class TrainingProcess:
         env = dict(os.environ, OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
         with open(self.log_path, "w") as log:
             self.process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env,
-                                            start_new_session=True, preexec_fn=_lower_priority if hasattr(os, "nice") else None)
+                                            **lowered_priority()[0])
 
     @property
     def epoch(self) -> int:

@@ -11,17 +11,23 @@ back (``port`` is a symlink that stays the same across its returns, like a udev 
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
 
 from ..core.background import Background
+from ..core.errors import SensorError
 from .pty_port import PtyPort
 from .bno055 import CHIP_ID, MODES, OFFSETS_LENGTH, QUAT_SCALE, REGISTERS, euler_to_quat, quat_to_heading_roll_pitch
 
 __all__ = ["Bno055Simulator", "replay", "sweep"]
 
 TEXT_FORMATS = ("xyz", "orientation", "quaternion")
+#: the simulator answers on a pseudo-terminal, which macOS and Linux have and Windows does not
+AVAILABLE = os.name == "posix"
+NOT_AVAILABLE = ("the simulated sensor answers on a pseudo-terminal, which Windows does not have (macOS and Linux do): "
+                 "plug in a sensor and choose its port (COM3, say)")
 
 
 def sweep(period: float = 8.0, elevation: float = 30.0):
@@ -55,6 +61,8 @@ class Bno055Simulator(Background):
 
     def __init__(self, orientation=None, protocol: str = "uart", text_format: str = "xyz", baud: int = 115200,
                  text_rate: float = 100.0, calibration_seconds: float = 2.0, seed: int = 0):
+        if not AVAILABLE:
+            raise SensorError(NOT_AVAILABLE)
         if protocol not in ("uart", "text"):
             raise ValueError(f"protocol must be 'uart' or 'text', got {protocol!r}")
         if text_format not in TEXT_FORMATS:

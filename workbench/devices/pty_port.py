@@ -13,7 +13,6 @@ import select
 import tempfile
 import threading
 import time
-import tty
 from pathlib import Path
 
 __all__ = ["PtyPort"]
@@ -34,6 +33,8 @@ class PtyPort:
 
     def plug(self) -> None:
         """Open a new pty behind ``path``."""
+        import tty  # POSIX only, as pseudo-terminals are (`bno055_sim.AVAILABLE`)
+
         master, slave = os.openpty()
         tty.setraw(slave)  # no echo, no line editing: bytes as they are (pyserial sets this too on open)
         with self._lock:

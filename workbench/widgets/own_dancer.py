@@ -27,7 +27,7 @@ from ..core.motion import load_motion
 from ..core.perform import worst_tremor
 from ..core.roles import ROLES, body_height
 from ..core.training import duration_in_words
-from ..core.training_process import TrainingProcess
+from ..core.training_process import TrainingProcess, lowered_priority
 from .common import Echo, KernelThread, Line, Status
 
 __all__ = ["OwnDancerPanel"]
@@ -159,7 +159,8 @@ class OwnDancerPanel(widgets.VBox):
                                                       "A few epochs, to see the whole path in a minute: the dancer will "
                                                       "move only roughly like the recording."])
         self.train_button = widgets.Button(description="Train", icon="play", disabled=True,
-                                           tooltip="Train a model on this recording, in the background: the dancer goes on.")
+                                           tooltip=f"Train a model on this recording, in a process of its own {lowered_priority()[1]}: "
+                                                   "the dancer goes on.")
         self.train_button.add_class("workbench-own-train")
         self.cancel_button = widgets.Button(description="Cancel", icon="stop", disabled=True,
                                             tooltip="Stop training; the last checkpoint is kept and Train resumes from it.")

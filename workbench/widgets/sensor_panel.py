@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import errno
 import html
+import sys
 
 import ipywidgets as widgets
 
@@ -26,8 +27,11 @@ MISSING_PYSERIAL = ("The live sensor needs pyserial, which is not installed here
                     "and restart the kernel.")
 #: why a port cannot be opened, in words a user can act on
 OPEN_ERRORS = {errno.ENOENT: "there is no such port: check its name, and that the sensor is plugged in",
-               errno.EACCES: "permission denied: on Linux, add yourself to the dialout group and log in again",
+               errno.EACCES: ("permission denied: add yourself to the dialout group and log in again" if sys.platform == "linux"
+                              else "permission denied: close any other program that has it open (a serial monitor, say)"),
                errno.EBUSY: "another program is using it"}
+#: what a port is called on this system, for the port box's hint
+PORT_EXAMPLE = {"win32": "e.g. COM3", "darwin": "e.g. /dev/cu.usbserial-0001"}.get(sys.platform, "e.g. /dev/ttyUSB0")
 
 
 class SensorPanel(widgets.VBox):
@@ -41,6 +45,7 @@ class SensorPanel(widgets.VBox):
     """
 
     def __init__(self, engine, joint: str = "right_hand", mapping: SensorMapping | None = None, **kwargs):
+        from ..devices import bno055_sim
         from ..devices.sensor import list_ports
 
         self.engine, self.joint, self.mapping = engine, joint, mapping or SensorMapping()
@@ -52,10 +57,12 @@ class SensorPanel(widgets.VBox):
         except SensorError:  # pyserial is missing: say so, and offer nothing that needs it
             ports, self.pyserial = [], False
         wide = {"description_width": "110px"}
-        port_tip = "The serial port the sensor is plugged into, or the simulator to try it all without hardware."
+        simulator = [SIMULATOR] if bno055_sim.AVAILABLE else []
+        port_tip = ("The serial port the sensor is plugged into" +
+                    (", or the simulator to try it all without hardware." if simulator else f" ({bno055_sim.NOT_AVAILABLE})."))
         # no description: the page shows a text box's tooltip only when it has none, so the label is its own
-        self.port = widgets.Combobox(options=[SIMULATOR, *ports], value=SIMULATOR, ensure_option=False, tooltip=port_tip,
-                                     placeholder="e.g. /dev/ttyUSB0 or COM3", layout=widgets.Layout(flex="1 1 auto"))
+        self.port = widgets.Combobox(options=[*simulator, *ports], value=(simulator or ports or [""])[0], ensure_option=False,
+                                     tooltip=port_tip, placeholder=PORT_EXAMPLE, layout=widgets.Layout(flex="1 1 auto"))
         self.protocol = widgets.ToggleButtons(
             options=[("find out", "auto"), ("registers (uart)", "uart"), ("text lines", "text")], value="auto",
             description="protocol", style=wide,
@@ -73,7 +80,8 @@ class SensorPanel(widgets.VBox):
                                    tooltip="Take the way the sensor points now as straight ahead and level.")
         self.discrete = widgets.Checkbox(value=self.mapping.discrete, description="snap to the nearest filter", indent=False,
                                          tooltip="Aim at the instrument's nearest filter rather than anywhere on its cylinder.")
-        self.state = widgets.HTML("not connected" if self.pyserial else MISSING_PYSERIAL, description="status", style=wide,
+        idle = "not connected" if simulator else f"not connected · {html.escape(bno055_sim.NOT_AVAILABLE)}"
+        self.state = widgets.HTML(idle if self.pyserial else MISSING_PYSERIAL, description="status", style=wide,
                                   tooltip="What the sensor is doing now.")
         self.calibration = [widgets.IntProgress(value=0, min=0, max=3, description=name, tooltip=tip, style=wide,
                                                 layout=widgets.Layout(width="300px")) for name, tip in LEVELS]
