@@ -32,7 +32,12 @@ def orientation(engine):
 
 
 def position(engine):
-    engine.set_reach("right_hand", (-60, 0, 0), png=20, sca=1.0)
+    """The grip (the engine's reach), at its default png."""
+    engine.set_reach("right_hand", (-60, 0, 0), sca=1.0)
+
+
+def papers_position(engine):
+    engine.set_reach("right_hand", (-60, 0, 0), png=20, sca=1.0, method="paper")
 
 
 def both(engine):
@@ -44,7 +49,8 @@ def both(engine):
 CASES = {
     "plain autoencoding (enc = 1)": (plain, {}),
     "orientation control, enc = int = 10": (orientation, {}),
-    "position control, png = 20": (position, {}),
+    "position control, the grip (png 1)": (position, {}),
+    "position control, the paper's (png 20)": (papers_position, {}),
     "both at once": (both, {}),
     "plain, the blend alone (notch=None)": (plain, {"notch": None}),
     "orientation, with the alignment (align=0.5)": (orientation, {"align": 0.5}),

@@ -125,7 +125,7 @@ def fig3(runs: Runs, grid: Grid) -> dict:
 
 def fig4(runs: Runs, grid: Grid, reading: str) -> dict:
     target = READINGS[reading](-60.0, 0.0, 0.0)
-    return {(png, sca): runs(reach=ReachTarget(HAND, target, png, sca)) for png in grid.pngs for sca in grid.scas}
+    return {(png, sca): runs(reach=ReachTarget(HAND, target, png, sca, "paper")) for png in grid.pngs for sca in grid.scas}
 
 
 def fig5(runs: Runs, grid: Grid, reading: str) -> dict:
@@ -135,7 +135,7 @@ def fig5(runs: Runs, grid: Grid, reading: str) -> dict:
     for x in grid.xs:
         for y in grid.ys:
             target = READINGS[reading](float(x), float(y), 0.0)
-            cells[(y, x)] = {**runs(reach=ReachTarget(HAND, target, 20, 1.0)),
+            cells[(y, x)] = {**runs(reach=ReachTarget(HAND, target, 20, 1.0, "paper")),
                              "recorded_cm": float(np.linalg.norm(hands - target, axis=-1).min())}
     return cells
 
@@ -155,7 +155,7 @@ def initial_sequences(runs: Runs, reading: str, clip: int = 1) -> dict:
         for label, start in (("near", a + int(mean.argmin())), ("far", a + int(mean.argmax()))):
             ranges = tuple((start, start + span) if i == clip else r for i, r in enumerate(runs.ranges))
             for sca in (0.0, 1.0):
-                reach = ReachTarget(HAND, tuple(float(v) for v in target), 20, sca)
+                reach = ReachTarget(HAND, tuple(float(v) for v in target), 20, sca, "paper")
                 out[(name, label, sca)] = {**runs(reach=reach, ranges=ranges, clips=(clip,)), "target": reach.target, "range": ranges[clip]}
     return out
 
@@ -163,8 +163,8 @@ def initial_sequences(runs: Runs, reading: str, clip: int = 1) -> dict:
 def future_work(runs: Runs) -> dict:
     """Both methods at once on two joints, and two joints reaching, each beside its parts alone."""
     shoulder = Orient(SHOULDER, PAPER_EULER, 5, 5)
-    left = ReachTarget("left_hand", (30.0, 40.0, -40.0), 20, 1.0)
-    right = ReachTarget(HAND, (30.0, 40.0, 40.0), 20, 1.0)
+    left = ReachTarget("left_hand", (30.0, 40.0, -40.0), 20, 1.0, "paper")
+    right = ReachTarget(HAND, (30.0, 40.0, 40.0), 20, 1.0, "paper")
     return {"orientation alone": runs(shoulder), "left hand reaching alone": runs(reach=left),
             "both methods at once": runs(shoulder, left),
             "right hand reaching alone": runs(reach=right), "both hands reaching": runs(reach=(right, left))}
@@ -200,7 +200,7 @@ def instrument_study(model, motion, seconds: float, excerpt_s: float, fps: float
         while len(positions) < frames:
             aim = aims[len(positions)]
             if label != "no control":
-                engine.set_reach(HAND, aim.target, png=20, sca=1.0)
+                engine.set_reach(HAND, aim.target, png=20, sca=1.0, method="paper")
             step = engine.step()
             audio.append(instrument.render(step.positions))
             positions.extend(step.positions)
@@ -487,7 +487,7 @@ def markdown(r: dict, grid: Grid, model_name: str, out: Path) -> str:
         md.append("")
     target = READINGS["x forward"](-60.0, 0.0, 0.0)
     settings = [(2, 1.0), (20, 1.0), (20, -1.0), (20, 3.0)]
-    stick_panel(figures / "png_sca.png", [original] + [pose(reach=ReachTarget(HAND, target, p, s)) for p, s in settings],
+    stick_panel(figures / "png_sca.png", [original] + [pose(reach=ReachTarget(HAND, target, p, s, "paper")) for p, s in settings],
                 ["original mocap"] + [f"png {p} sca {s:+g}" for p, s in settings], skel, box="right_elbow",
                 balls=[None] + [target] * len(settings), view="side")
     md.append("![Figure 4, x forward, seen from the side: the red ball is the target, the red box the reaching forearm](figures/png_sca.png)\n")
@@ -505,7 +505,7 @@ def markdown(r: dict, grid: Grid, model_name: str, out: Path) -> str:
     corners = [(-60, 120), (60, 120), (-60, -120), (60, -120)]
     for reading, view in (("x forward", "side"), ("x sideways", "front")):
         targets = [READINGS[reading](float(x), float(y), 0.0) for x, y in corners]
-        stick_panel(figures / f"targets_{reading.split()[1]}.png", [original] + [pose(reach=ReachTarget(HAND, t, 20, 1.0)) for t in targets],
+        stick_panel(figures / f"targets_{reading.split()[1]}.png", [original] + [pose(reach=ReachTarget(HAND, t, 20, 1.0, "paper")) for t in targets],
                     ["original mocap"] + [f"target x {x} y {y}" for x, y in corners], skel, box="right_elbow",
                     balls=[None] + targets, view=view)
         md.append(f"![Figure 5, {reading}, seen from the {view}](figures/targets_{reading.split()[1]}.png)\n")

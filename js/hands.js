@@ -7,6 +7,9 @@ import * as THREE from "three";
 
 const SEND_MS = 40; // at most this often while dragging: the kernel's thread serves the panels too
 const CLICK_PX = 6;
+// how near a ball or the ring a press takes hold of it (CSS pixels): a mouse, and a finger, which covers more
+const GRAB_PX = { mouse: 30, touch: 48 };
+const OUTSIDE_CM = 15; // a target this far from every recorded position of its joint is beyond its reach
 const v = new THREE.Vector3(), n = new THREE.Vector3();
 
 // view: { points (drawn, flat P×3), marks (Controls3D), labels, holds, held, reaching, moved, aim, stats }
@@ -24,7 +27,7 @@ export function attachHands({ canvas, camera, view, send, say }) {
 
   // what is under (x, y): the nearest grab (a target ball or the ring) within a finger's width of it,
   // else the nearest joint
-  const pick = (x, y) => {
+  const pick = (x, y, pointer = "mouse") => {
     const { marks, points, labels } = view;
     const grabs = marks.balls.filter((ball) => ball.visible)
       .map((ball) => ({ kind: "target", point: ball.userData.point, at: ball.position, size: marks.thickness }));
@@ -35,7 +38,8 @@ export function attachHands({ canvas, camera, view, send, say }) {
     for (const grab of grabs) {
       const [sx, sy] = onScreen(grab.at);
       const distance = Math.hypot(sx - x, sy - y);
-      if (distance < Math.max(22, pixels(grab.at, grab.size) + 8) && distance < bestDistance) { best = grab; bestDistance = distance; }
+      const reach = Math.max(GRAB_PX[pointer] || GRAB_PX.mouse, pixels(grab.at, grab.size) + 8);
+      if (distance < reach && distance < bestDistance) { best = grab; bestDistance = distance; }
     }
     if (best) return best;
     bestDistance = 20;
@@ -52,7 +56,7 @@ export function attachHands({ canvas, camera, view, send, say }) {
     if (!target) {
       return "drag the red ball or the ring to steer, click a joint to take hold of it; drag elsewhere to turn the camera, scroll to zoom";
     }
-    if (target.kind === "target") return `drag the red ball: the ${labels[target.point]} reaches for it`;
+    if (target.kind === "target") return `drag the red ball: the ${labels[target.point]} reaches for it (with shift: nearer or farther)`;
     if (target.kind === "ring") return `drag the ring: turn the ${labels[target.joint]}`;
     const p = target.point;
     if (held >= 0) {
@@ -86,16 +90,45 @@ export function attachHands({ canvas, camera, view, send, say }) {
     raycaster.setFromCamera({ x: x / canvas.clientWidth * 2 - 1, y: 1 - y / canvas.clientHeight * 2 }, camera);
     return raycaster.ray.intersectPlane(plane, hit);
   };
+  // a ball moves on the plane facing the camera through where it is, so that its depth is kept; with
+  // shift held it moves farther (pointer up) or nearer (down) along the line of sight through it instead.
+  // Either way starts again from where the ball is whenever shift is pressed or let go.
+  const anchor = (x, y, position, depth) => {
+    plane.setFromNormalAndCoplanarPoint(camera.getWorldDirection(n), position);
+    drag.depth = depth;
+    drag.from = { x, y, position: position.clone(), cm: position.distanceTo(camera.position) * 2 * Math.tan(THREE.MathUtils.degToRad(camera.fov / 2)) / canvas.clientHeight };
+    drag.grab = position.clone().sub(ray(x, y) || position);
+  };
+  const dragged = (x, y, depth) => {
+    if (drag.depth !== depth) anchor(x, y, view.moved ? view.moved.position : drag.at, depth);
+    if (depth) { // along the line from the camera through the ball: it stays where it is on the screen
+      const along = drag.from.position.clone().sub(camera.position).normalize();
+      return drag.from.position.clone().addScaledVector(along, (drag.from.y - y) * drag.from.cm);
+    }
+    return ray(x, y) ? hit.clone().add(drag.grab) : null;
+  };
+  // how far a target is from the nearest recorded position of its joint (cm; null: not known)
+  const outside = (position) => {
+    const region = view.region;
+    if (!region || region.point !== drag.point || !region.points.length) return null;
+    let best = Infinity;
+    for (let i = 0; i < region.points.length; i += 3) {
+      best = Math.min(best, v.fromArray(region.points, i).distanceTo(position));
+    }
+    return best;
+  };
   const onDown = (e) => {
     const [x, y] = at(e);
-    const target = pick(x, y);
+    const target = pick(x, y, e.pointerType);
     click = null;
     if (target && target.kind !== "joint") {
       e.stopImmediatePropagation(); // the camera stays still
       e.preventDefault();
       canvas.setPointerCapture(e.pointerId);
-      plane.setFromNormalAndCoplanarPoint(camera.getWorldDirection(n), target.at);
-      drag = { ...target, id: e.pointerId, grab: target.kind === "target" ? target.at.clone().sub(ray(x, y) || target.at) : null };
+      drag = { ...target, id: e.pointerId };
+      anchor(x, y, target.at, e.shiftKey && target.kind === "target");
+      canvas.style.cursor = "grabbing";
+      view.stats.grabbed = (view.stats.grabbed || 0) + 1;
       say(words(target));
       return;
     }
@@ -106,19 +139,28 @@ export function attachHands({ canvas, camera, view, send, say }) {
     const [x, y] = at(e);
     if (!drag) {
       if (e.buttons === 0) {
-        const target = pick(x, y);
+        const target = pick(x, y, e.pointerType);
         canvas.style.cursor = target ? (target.kind === "joint" ? "pointer" : "grab") : "";
+        view.marks.hover(target && target.kind === "target" ? target.point : null);
+        view.changed();
         say(words(target));
       }
       return;
     }
-    if (e.pointerId !== drag.id || !ray(x, y)) return;
+    if (e.pointerId !== drag.id) return;
     if (drag.kind === "target") {
-      const position = hit.clone().add(drag.grab);
+      const position = dragged(x, y, e.shiftKey);
+      if (!position) return;
       view.moved = { point: drag.point, position, until: Infinity };
       sendSoon({ kind: "reach", point: drag.point, target: position.toArray() });
-      say(`the ${view.labels[drag.point]} reaches for (${position.toArray().map((c) => c.toFixed(0)).join(", ")}) cm`);
+      const away = outside(position);
+      const where = `(${position.toArray().map((c) => c.toFixed(0)).join(", ")}) cm`;
+      say(away !== null && away > OUTSIDE_CM
+        ? `${where} is ${away.toFixed(0)} cm beyond where the ${view.labels[drag.point]} was ever recorded: it gets as near as it can`
+        : `the ${view.labels[drag.point]} reaches for ${where}`);
+      view.stats.outside = away;
     } else {
+      if (!ray(x, y)) return;
       const direction = hit.clone().sub(view.marks.start(v)).normalize();
       view.aim = { joint: drag.joint, direction, until: Infinity };
       sendSoon({ kind: "turn", joint: drag.joint, direction: direction.toArray() });
@@ -135,6 +177,7 @@ export function attachHands({ canvas, camera, view, send, say }) {
       if (view.moved) view.moved.until = later;
       if (view.aim) view.aim.until = later;
       drag = null;
+      canvas.style.cursor = "grab";
       return;
     }
     if (click && Math.hypot(x - click.x, y - click.y) < CLICK_PX) {

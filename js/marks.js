@@ -131,6 +131,26 @@ export class Trail {
   }
 }
 
+// Where the reaching joint was ever recorded (its window positions, as the reach's index holds them): a
+// faint cloud of small dots, the region within which the joint can get to a target.
+export class Region {
+  constructor(count = 600) {
+    this.dots = new Dots(count, 0.35);
+    this.colour = new THREE.Color(0xe07070);
+    this.point = -1;
+    this.points = new Float32Array(0);
+  }
+
+  // positions: flat N×3 of `point`'s recorded positions (at most the dots' count)
+  set(point, positions) {
+    this.point = point;
+    this.points = positions;
+    const n = Math.min(positions.length / 3, this.dots.size.count);
+    for (let i = 0; i < n; i++) this.dots.set(i, positions[i * 3], positions[i * 3 + 1], positions[i * 3 + 2], 1.6, this.colour);
+    this.dots.show(n);
+  }
+}
+
 // The red box along the held joint's bone, with a ring at its far end to drag (the bone swings toward
 // the pointer), and the red target balls, one per reaching point.
 export class Controls3D {
@@ -169,6 +189,11 @@ export class Controls3D {
   // the held joint's end of the box, and the far end where the ring is
   start(out) { return out.copy(X).applyQuaternion(this.box.quaternion).multiplyScalar(-this.box.scale.x / 2).add(this.box.position); }
   end(out) { return out.copy(X).applyQuaternion(this.box.quaternion).multiplyScalar(this.box.scale.x / 2).add(this.box.position); }
+
+  // the ball of `point` (null: none) shown larger, as one that a press takes hold of
+  hover(point) {
+    for (const ball of this.balls) ball.scale.setScalar(ball.visible && ball.userData.point === point ? 1.35 : 1);
+  }
 
   // targets: flat K×4 (point, x, y, z); moved: {point, position} shown instead while it is dragged
   setTargets(targets, moved) {

@@ -15,7 +15,7 @@ import { OrbitControls } from "three/addons/controls/OrbitControls.js";
 import { PRESETS, frame, inView } from "./camera.js";
 import { Body, LIGHT, Shadow, Stick } from "./figure.js";
 import { attachHands } from "./hands.js";
-import { Controls3D, Filters, Glows, Trail } from "./marks.js";
+import { Controls3D, Filters, Glows, Region, Trail } from "./marks.js";
 
 const HEADER = 8;
 const FRAME_MS = 20;
@@ -109,7 +109,9 @@ function render({ model, el }) {
   const stageButton = button("stage (full screen)", "The view full screen, for a projector, with a strip of the main controls; Esc leaves.", "workbench-stage-button");
   const [trailLabel, trailBox] = toggle("trail", "Show where the controlled joint went over the last second.", "workbench-trail", model.get("trail"));
   const [simpleLabel, simpleBox] = toggle("stick figure", "Draw the plain stick figure (lighter for a slow computer).", "workbench-simple", model.get("simple"));
-  bar.append(hint, ...presets, resetCamera, stageButton, trailLabel, simpleLabel);
+  const [regionLabel, regionBox] = toggle("where it can reach", "Show, as faint dots, everywhere the reaching joint was in the recording: a target among them it gets to.",
+    "workbench-region", model.get("show_region"));
+  bar.append(hint, ...presets, resetCamera, stageButton, trailLabel, simpleLabel, regionLabel);
   root.append(stage, bar);
   el.append(root);
 
@@ -136,7 +138,9 @@ function render({ model, el }) {
   const filters = new Filters(filterPositions);
   const glows = new Glows(radii);
   const trail = new Trail();
-  scene.add(body.group, shadow.mesh, ghostBody.group, ghostShadow.mesh, stick.group, ghostStick.group, filters.dots.points, glows.dots.points, trail.dots.points);
+  const region = new Region();
+  scene.add(body.group, shadow.mesh, ghostBody.group, ghostShadow.mesh, stick.group, ghostStick.group, filters.dots.points, glows.dots.points,
+            trail.dots.points, region.dots.points);
   const marks = new Controls3D(scene, model.get("box_thickness"));
   const showModes = () => {
     const simple = model.get("simple");
@@ -145,13 +149,16 @@ function render({ model, el }) {
     trail.dots.points.visible = model.get("trail");
     simpleBox.checked = simple;
     trailBox.checked = model.get("trail");
+    regionBox.checked = model.get("show_region");
+    region.dots.points.visible = model.get("show_region") && region.point >= 0 && region.point === view.reaching;
   };
 
-  const stats = { received: 0, drawn: 0, skipped: 0, last: -1, started: performance.now(), sent: 0, strikes: 0 };
+  const stats = { received: 0, drawn: 0, skipped: 0, last: -1, started: performance.now(), sent: 0, strikes: 0,
+                  project: (xyz) => toScreen(new THREE.Vector3(...xyz)) }; // where a point (cm) is on the canvas now
   (window.__workbench_views = window.__workbench_views || []).push(stats);
   let dirty = true;
   // what hands.js reads and sets: the drawn pose, the controls, the drags' overrides
-  const view = { points: null, marks, labels: model.get("labels"), holds: model.get("holds"), held: -1, reaching: -1,
+  const view = { points: null, marks, region, labels: model.get("labels"), holds: model.get("holds"), held: -1, reaching: -1,
                  moved: null, aim: null, stats, changed: () => { dirty = true; } };
   let noteUntil = 0;
   const say = (text) => { if (performance.now() > noteUntil) hint.textContent = text; };
@@ -198,7 +205,7 @@ function render({ model, el }) {
     // at most 640 x 480 drawn pixels, scaled up to the box: a computer without a GPU draws every pixel itself
     renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2, Math.sqrt((640 * 480) / (width * height))));
     renderer.setSize(width, height);
-    for (const sprites of [body, ghostBody, filters.dots, glows.dots, trail.dots]) sprites.fit(height * renderer.getPixelRatio(), camera.fov);
+    for (const sprites of [body, ghostBody, filters.dots, glows.dots, trail.dots, region.dots]) sprites.fit(height * renderer.getPixelRatio(), camera.fov);
     camera.aspect = width / height;
     camera.updateProjectionMatrix();
     if (mode !== "free") setCamera(mode);
@@ -214,12 +221,22 @@ function render({ model, el }) {
   });
   trailBox.addEventListener("change", () => { model.set("trail", trailBox.checked); model.save_changes(); });
   simpleBox.addEventListener("change", () => { model.set("simple", simpleBox.checked); model.save_changes(); });
+  regionBox.addEventListener("change", () => { model.set("show_region", regionBox.checked); model.save_changes(); });
   const onModes = () => { showModes(); dirty = true; };
+  const onRegion = () => { // the reaching joint's recorded positions, sent when another joint starts reaching
+    const data = model.get("region");
+    const floats = data && data.byteLength >= 4 ? new Float32Array(data.buffer.slice(data.byteOffset, data.byteOffset + data.byteLength)) : new Float32Array([-1]);
+    region.set(floats[0], floats.subarray(1));
+    stats.region = { point: region.point, count: (floats.length - 1) / 3 };
+    onModes();
+  };
   const onMessage = (message) => { if (message.kind === "note") note(message.text); };
   model.on("change:simple", onModes);
   model.on("change:trail", onModes);
+  model.on("change:show_region", onModes);
+  model.on("change:region", onRegion);
   model.on("msg:custom", onMessage);
-  showModes();
+  onRegion();
 
   const queue = [];
   const delay = model.get("delay_ms");
@@ -242,7 +259,8 @@ function render({ model, el }) {
       else { ghostBody.update(f.ghost); ghostShadow.update(f.ghost, ghostOffset); }
     }
     view.held = f.held;
-    view.reaching = f.targets.length ? f.targets[f.targets.length - 4] : -1;
+    const reaching = f.targets.length ? f.targets[f.targets.length - 4] : -1;
+    if (reaching !== view.reaching) { view.reaching = reaching; showModes(); }
     const dragging = hands.dragging();
     const { moved, aim } = view;
     if (moved && !dragging) { // dropped: until the engine's frames show the target there
@@ -314,6 +332,7 @@ function render({ model, el }) {
       dirty = false;
       stats.mode = mode;
       stats.inView = inView(camera, framed);
+      stats.camera = { position: camera.position.toArray(), direction: camera.getWorldDirection(new THREE.Vector3()).toArray() };
     }
     if (now - lastReport > 1000) {
       const rate = (stats.drawn - (stats.drawnAtReport || 0)) / ((now - lastReport) / 1000);
@@ -336,6 +355,8 @@ function render({ model, el }) {
     model.off("change:frames", onFrames);
     model.off("change:simple", onModes);
     model.off("change:trail", onModes);
+    model.off("change:show_region", onModes);
+    model.off("change:region", onRegion);
     model.off("msg:custom", onMessage);
     hands.dispose();
     controls.dispose();

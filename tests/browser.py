@@ -13,12 +13,16 @@ import subprocess
 import sys
 import time
 from contextlib import contextmanager
+from urllib.parse import urlsplit
 from pathlib import Path
 
 CHROMIUM = "/usr/bin/chromium"
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
          "--disable-component-update", "--disable-sync", "--no-first-run"]
 #: console errors that are not ours: Voila's page asks a CDN for FontAwesome, unreachable here
+#: the hosts a page of the workbench may ask anything of: this computer
+LOCAL = ("127.0.0.1", "localhost", "::1")
+#: console errors of pages that are not ours (JupyterLab's own, as it looks for news offline)
 FOREIGN = ("ERR_NAME_NOT_RESOLVED",)
 
 
@@ -74,11 +78,14 @@ def app_server(home: Path, timeout: float = 90.0, python=sys.executable, env: di
 
 @contextmanager
 def voila_server(home: Path, notebook: Path, timeout: float = 90.0):
-    """Serve one ``notebook`` with Voila on a free loopback port, as `puppeteer app` serves its own; yield its URL."""
+    """Serve one ``notebook`` with Voila on a free loopback port, as `puppeteer app` serves its own (its
+    template, nothing from a CDN); yield its URL."""
     port, token = free_port(), "workbench-test-token"
     command = [sys.executable, "-m", "voila", str(notebook), "--no-browser", "--Voila.ip=127.0.0.1", f"--port={port}",
-               "--Voila.port_retries=0", f"--token={token}", "--show_tracebacks=True"]
-    with _server(command, port, home, "voila", isolated_env(home), timeout):
+               "--Voila.port_retries=0", f"--token={token}", "--show_tracebacks=True", "--template=workbench"]
+    env = isolated_env(home)
+    env["JUPYTER_PATH"] = str(Path(__file__).parents[1] / "workbench")
+    with _server(command, port, home, "voila", env, timeout):
         yield f"http://127.0.0.1:{port}/?token={token}"
 
 
@@ -104,8 +111,10 @@ def chromium_page(home: Path, extra_flags=()):
         browser = p.chromium.launch(executable_path=CHROMIUM, args=[*FLAGS, *extra_flags])
         try:
             page = browser.new_page(viewport={"width": 1400, "height": 900})
-            page.problems = []
+            page.problems, page.away = [], []  # console and page errors; requests to any host but this computer's
             page.on("console", lambda m: m.type == "error" and not any(f in m.text for f in FOREIGN) and page.problems.append(m.text))
+            page.on("request", lambda r: urlsplit(r.url).scheme in ("http", "https", "ws", "wss")
+                    and urlsplit(r.url).hostname not in LOCAL and page.away.append(r.url))
             page.on("pageerror", lambda e: page.problems.append(str(e)))
             yield page
         finally:

@@ -127,6 +127,11 @@ def test_the_page_logged_no_errors_of_ours(page):
     assert page.problems == []
 
 
+def test_the_page_asks_nothing_of_another_host(page):
+    """Everything the page loads comes from this computer (Voila's lab template fetched FontAwesome from a CDN)."""
+    assert page.away == []
+
+
 
 @pytest.mark.parametrize("width", [700, 1000, 1400, 1920])
 def test_the_view_and_the_panels_never_overlap(page, width):

@@ -127,6 +127,29 @@ def test_bad_files_are_said_by_name_and_what_was_read_is_kept(tmp_path, unity_fi
         panel.close()
 
 
+def test_without_pytorch_train_says_so_before_the_upload_and_beside_itself(unity_file, monkeypatch):
+    import workbench.widgets.own_dancer as own_dancer
+
+    def missing(what, load=True):
+        raise wb.NotInstalledError(what, "PyTorch", "train")
+
+    monkeypatch.setattr(own_dancer, "require_torch", missing)
+    path, _, _ = unity_file
+    panel = OwnDancerPanel()
+    try:
+        assert panel.summary.value.startswith("Training needs PyTorch")
+        assert "pip install &#x27;puppeteering-workbench[train]&#x27;" in panel.needs.value
+        row = next(c for c in panel.children if panel.train_button in getattr(c, "children", ()))
+        assert panel.needs in row.children  # beside the button, where it is pressed
+        upload(panel, path.name, path.read_bytes())
+        assert panel.motion is not None and panel.train_button.disabled  # read and shown, but Train stays off
+        assert panel.upload.description == f"upload a BVH · {path.name}"  # the file it took
+        panel.train()
+        assert panel.run is None and "needs PyTorch" in panel.needs.value
+    finally:
+        panel.close()
+
+
 def test_quick_training_runs_in_its_own_process_and_play_swaps_the_workbenchs_skeleton(unity_file):
     path, cmu, names = unity_file
     bench = wb.Workbench()

@@ -209,6 +209,34 @@ def test_offline_the_sensor_path_moves_the_hand_toward_the_selected_filters(tmp_
     assert np.mean(closer) > 15.0 and min(closer) > 5.0, closer  # measured: 20 to 33 cm closer
 
 
+def test_the_sensor_takes_hold_by_the_grip_as_the_page_does(tmp_path, monkeypatch):
+    """The sensor's target is reached by the same reach as a drag's: the live dancer's hand, steered by a
+    simulated BNO055, gets as near a filter as its recorded reach allows (within 10 cm of where the
+    recording's hand came nearest), where the paper's method ends it far off."""
+    monkeypatch.setenv("PUPPETEER_CACHE", str(tmp_path / "cache"))
+    model, motion = wb.load_model(), wb.load_motion("deepmimic:dance_a")
+    hand = motion.skeleton.index("right_hand")
+    engine = wb.Engine(model, motion)
+    seen = []
+    engine.add_listener(lambda index, rotations, positions: seen.append(positions[hand].copy()))
+    with Bno055Simulator(lambda t: pointing(80, 10)) as sim, Sensor(sim.port, protocol="uart") as sensor:
+        driver = SensorDriver(sensor, engine, joint="right_hand").start()
+        assert wait_for(lambda: engine.controls.reaches != ())
+        engine.start()
+        time.sleep(3.0)
+        engine.stop()
+        (reach,) = engine.controls.reaches
+        driver.stop()
+    assert reach.method == "grip"
+    target = np.asarray(reach.target)
+    live = np.median(np.linalg.norm(np.array(seen[-100:]) - target, axis=1))
+    paper = wb.Engine(model, motion)
+    paper.set_reach("right_hand", target, method="paper")
+    papers = np.median(np.linalg.norm(paper.render(150).positions[50:, hand] - target, axis=1))
+    nearest = np.linalg.norm(motion.positions()[:, hand] - target, axis=1).min()
+    assert live <= nearest + 10 and live < papers - 10, (live, papers, nearest)
+
+
 def test_the_sensor_command_checks_the_wiring(capsys):
     with Bno055Simulator() as sim:
         assert main(["sensor", "--port", sim.port, "--seconds", "1.5"]) == 0

@@ -92,3 +92,37 @@ def test_a_bad_entry_names_its_step(tmp_path):
     session["timeline"][2]["controls"]["reaches"][0]["png"] = 10_000
     with pytest.raises(SessionError, match="step 8.*png"):
         replay(session)
+
+
+def test_the_session_names_its_model_by_name_and_weights_never_by_a_path(tmp_path):
+    """A session file sent to another computer: the shipped model is found as such, a trained one beside the
+    file by its folder's name, and a model of other weights is refused by name."""
+    import shutil
+
+    from workbench.core.model_file import DEFAULT_MODEL, model_fingerprint
+
+    model = wb.load_model()
+    _, recorder = perform_with_changes(model)
+    recorder.save(tmp_path / "session.json")
+    text = (tmp_path / "session.json").read_text()
+    assert str(DEFAULT_MODEL) not in text and str(DEFAULT_MODEL.parent) not in text
+    assert load_session(tmp_path / "session.json")["model"] == {"name": "default", "sha256": model_fingerprint(model)}
+    replay(load_session(tmp_path / "session.json"))  # found without being given
+
+    mine = tmp_path / "sent" / "my dancer"
+    shutil.copytree(DEFAULT_MODEL, mine)
+    engine = wb.Engine(wb.load_model(mine), wb.load_motion("deepmimic:dance_a"))
+    recorder = SessionRecorder(engine)
+    engine.render(8)
+    recorder.save(tmp_path / "sent" / "take.json")
+    session = load_session(tmp_path / "sent" / "take.json")
+    assert session["model"]["name"] == "my dancer"
+    assert replay(session)[1].model.path == mine  # beside the session file
+
+    other = wb.load_model()
+    other.weights[next(iter(other.weights))] = other.weights[next(iter(other.weights))] + 1e-3
+    with pytest.raises(SessionError, match="recorded with the model 'my dancer'.*other weights"):
+        replay(session, other)
+    shutil.rmtree(mine)
+    with pytest.raises(SessionError, match="'my dancer'.*neither beside the session file nor in models/.*--model DIR"):
+        replay(session)

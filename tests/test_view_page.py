@@ -132,6 +132,62 @@ def test_a_finger_drags_the_red_ball_as_the_mouse_does(page):
     assert np.linalg.norm(after - before) > 10, (before, after)
 
 
+def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_hand_gets_there(page, dance_a):
+    """A press 25 px from the ball takes hold of it (the camera does not turn), the ball moves on the plane
+    facing the camera through it (its depth kept within 5 cm), it stays where the right hand was recorded,
+    and the hand is drawn within 30 px of it within 2 s (the grip)."""
+    from workbench.core.index import window_positions
+
+    hand = dance_a.skeleton.index("right_hand")
+    page.wait_for_function("window.__workbench_views[0].region && window.__workbench_views[0].region.count > 0", timeout=20_000)
+    s = view_stats(page)
+    camera, (_, x, y) = s["camera"], s["screen"]["targets"][0]
+    (_, *before), = np.reshape(s["targetsReceived"], (-1, 4))
+    depth = lambda target: float(np.dot(np.subtract(target, camera["position"]), camera["direction"]))  # noqa: E731
+    # toward the recorded place of the hand (a window's, as the view's dots show them) nearest the ball, 8 cm off or more
+    recorded = window_positions(dance_a.positions()[:, hand], 8)
+    away = np.linalg.norm(recorded - before, axis=1)
+    goal = page.evaluate("(p) => window.__workbench_views[0].project(p)", recorded[np.where(away >= 8, away, np.inf).argmin()].tolist())
+    start = on_page(page, (x + 20, y + 15))  # 25 px off the ball's centre
+    drag(page, start, (start[0] + goal[0] - x, start[1] + goal[1] - y))
+    page.wait_for_timeout(300)
+    s = view_stats(page)
+    (point, *after), = np.reshape(s["targetsReceived"], (-1, 4))
+    assert s["camera"] == camera, "the drag turned the camera"
+    assert point == hand and np.linalg.norm(np.subtract(after, before)) > 5
+    assert abs(depth(after) - depth(before)) < 5, (depth(before), depth(after))
+    assert s["outside"] is not None and s["outside"] < 15, "the target left where the hand was recorded"
+    page.wait_for_function(f"""(() => {{ const s = window.__workbench_views[0], [px, py] = s.screen.points[{hand}];
+                                          const [, tx, ty] = s.screen.targets[0];
+                                          return Math.hypot(px - tx, py - ty) < 30; }})()""", timeout=2_000)
+
+
+def test_with_shift_a_drag_moves_the_ball_nearer_or_farther_where_it_is_on_the_screen(page):
+    s = view_stats(page)
+    camera, (_, x, y) = s["camera"], s["screen"]["targets"][0]
+    (_, *before), = np.reshape(s["targetsReceived"], (-1, 4))
+    start = on_page(page, (x, y))
+    page.keyboard.down("Shift")
+    drag(page, start, (start[0], start[1] - 40))  # up: farther
+    page.keyboard.up("Shift")
+    page.wait_for_timeout(500)
+    s = view_stats(page)
+    (_, *after), = np.reshape(s["targetsReceived"], (-1, 4))
+    farther = np.linalg.norm(np.subtract(after, camera["position"])) - np.linalg.norm(np.subtract(before, camera["position"]))
+    assert farther > 5, farther
+    _, x2, y2 = s["screen"]["targets"][0]
+    assert np.hypot(x2 - x, y2 - y) < 3  # the ball stayed under the pointer's start
+
+
+def test_the_ball_says_under_the_pointer_how_to_move_it_in_depth(page):
+    _, x, y = view_stats(page)["screen"]["targets"][0]
+    page.mouse.move(*on_page(page, (x + 10, y)))
+    page.wait_for_timeout(200)
+    hint = page.locator(".workbench-view-hint").inner_text()
+    assert "drag the red ball" in hint and "shift" in hint
+    assert page.evaluate("getComputedStyle(document.querySelector('.workbench-view canvas')).cursor") == "grab"
+
+
 def slider_angles(page):
     sliders = page.locator(".widget-hslider", has=page.locator(".widget-label", has_text="turn"))
     return [float(t.replace("\u2212", "-")) for t in sliders.locator(".widget-readout").all_inner_texts()]

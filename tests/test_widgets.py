@@ -240,6 +240,36 @@ def test_int_never_passes_enc(engine):
     assert (iterations.enc.value, iterations.int.value, iterations.int.max) == (10, 2, 10)
 
 
+def test_raising_enc_gives_back_the_int_that_lowering_it_cut(engine):
+    iterations = IterationControls(engine)
+    iterations.enc.value, iterations.int.value = 8, 6
+    iterations.enc.value = 3
+    assert (engine.controls.enc, engine.controls.int) == (3, 3)
+    iterations.enc.value = 8
+    assert iterations.int.value == 6 and (engine.controls.enc, engine.controls.int) == (8, 6)
+    engine.set_iterations(enc=10, int=2)  # chosen elsewhere (OSC, a session): that is the int to give back now
+    iterations.enc.value = 1
+    iterations.enc.value = 10
+    assert (iterations.int.value, engine.controls.int) == (2, 2)
+
+
+def test_the_reach_panel_says_how_the_joint_reaches_and_sets_it(engine):
+    from workbench.core.controls import DEFAULT_PNG
+
+    reach = ReachControls(engine, joint="left_hand")
+    assert reach.method.value == "grip" and reach.png.value == DEFAULT_PNG["grip"]
+    assert "take hold" in reach.method.tooltips[0] or "takes hold" in reach.method.tooltips[0]
+    assert "the paper" in reach.method.tooltips[1]
+    reach.active.value = True
+    assert engine.controls.reaches[0].method == "grip" and "paper" not in reach.reaching.value
+    target = tuple(engine.controls.reaches[0].target)
+    reach.method.value = "paper"
+    (r,) = engine.controls.reaches
+    assert r.method == "paper" and tuple(r.target) == target and "the paper's method" in reach.reaching.value
+    engine.set_reach("left_hand", method="grip")  # e.g. from OSC's /workbench/reach/method
+    assert reach.method.value == "grip"
+
+
 def test_reach_controls_set_the_target_and_show_the_reachable_range(engine, dance_a):
     reach = ReachControls(engine, joint="left_hand")
     hand = dance_a.positions()[:, dance_a.skeleton.index("left_hand")]
@@ -281,6 +311,19 @@ def test_instrument_controls_play_the_parameter_table(dance_a):
     assert instrument.exciter.config.kind == "noise"
     controls.joints.value = ("head",)
     assert instrument.points == [dance_a.skeleton.index("head")]
+
+
+def test_the_joints_that_play_are_tick_boxes_in_plain_words(dance_a, cmu_dir):
+    for motion in (dance_a, wb.load_motion(cmu_dir / "01_01.bvh")):
+        instrument = wb.Instrument(motion.skeleton)
+        controls = InstrumentControls(instrument)
+        labels = [box.description for box in controls.joints.children]
+        assert "right hand" in labels and "left foot" in labels and not any("_" in label for label in labels), labels
+        ticked = {box.description for box in controls.joints.children if box.value}
+        assert ticked == {"right hand", "left hand", "right foot", "left foot"}  # what plays, seen without scrolling
+        assert all(box.tooltip for box in controls.joints.children)
+        controls.joints.boxes["head"].value = True
+        assert "head" in controls.joints.value and motion.skeleton.index("head") in instrument.points
 
 
 def test_the_workbench_runs_one_clock_for_view_and_sound_and_stops_it():

@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 import html
 import inspect
+import os
 import json
 import re
 import secrets
@@ -20,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .core import deepmimic
+from .core.controls import REACH_METHODS
 from .core.errors import OptionError, WorkbenchError
 from .core.instrument import play, save_wav
 from .core.model import ModelConfig
@@ -73,8 +75,10 @@ def _app(args) -> int:
                            f'<a href="{html.escape(url)}">open the workbench</a>\n')
             threading.Thread(target=webbrowser.open, args=(Path(path).as_uri(),), daemon=True).start()
 
+    # the page's template (workbench/voila/templates/workbench: Voila's lab template, nothing from a CDN)
+    os.environ["JUPYTER_PATH"] = os.pathsep.join(filter(None, [str(Path(__file__).parent), os.environ.get("JUPYTER_PATH")]))
     argv = [str(APP_NOTEBOOK), f"--Voila.ip={args.ip}", f"--port={args.port}", "--Voila.port_retries=0",
-            f"--token={token}", "--show_tracebacks=True",
+            f"--token={token}", "--show_tracebacks=True", "--template=workbench",
             "--VoilaConfiguration.progressive_rendering=True"]  # the loading line shows while the workbench is built
     if args.no_browser:
         argv.append("--no-browser")
@@ -246,9 +250,8 @@ def _perform(args) -> int:
     orient = reach = None
     if args.session:
         session = load_session(args.session)
-        model = load_model(args.model or session["model"])
-        frames, engine = replay(session, model)
-        motion = load_motion(session["timeline"][0]["motion"])
+        frames, engine = replay(session, load_model(args.model) if args.model else None)
+        model, motion = engine.model, load_motion(session["timeline"][0]["motion"])
         generated = stream_motion(frames, motion, engine.hop)
         times = np.array(engine.step_times_ms)
         metrics = {"frames": len(frames), "step_ms_p50": float(np.percentile(times, 50)),
@@ -260,7 +263,7 @@ def _perform(args) -> int:
         if args.orient:
             orient = Orient(args.orient, tuple(args.euler), args.enc, args.enc if args.int is None else args.int, args.order)
         if args.reach:
-            reach = ReachTarget(args.reach, tuple(args.target), args.png, args.sca)
+            reach = ReachTarget(args.reach, tuple(args.target), args.png, args.sca, args.method)
         generated, metrics = perform(model, motion, args.seconds, _frame_range(args.frames, motion.n_frames), orient, reach)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -482,7 +485,9 @@ def build_parser() -> argparse.ArgumentParser:
     pf.add_argument("--int", type=int, default=None, help="passes before which the joint is overwritten (default: enc)")
     pf.add_argument("--reach", metavar="JOINT", help="joint position control on this joint")
     pf.add_argument("--target", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "Z"), help="cm, relative to the root")
-    pf.add_argument("--png", type=int, default=20, help="nearest windows averaged")
+    pf.add_argument("--png", type=int, help="nearest windows averaged (default: the method's, 1 for the grip, 20 for the paper's)")
+    pf.add_argument("--method", choices=tuple(REACH_METHODS), default="grip",
+                    help="; ".join(f"{name}: {words}" for name, words in REACH_METHODS.items()))
     pf.add_argument("--sca", type=float, default=1.0, help="scale of the latent difference, -1 to 1")
     pf.add_argument("--session", help="replay this session file (its model, recordings and control timeline)")
     pf.add_argument("--instrument", action="store_true", help="also write audio.wav: the instrument played by the dancer")

@@ -15,7 +15,7 @@ from .quat import quat_from_euler
 
 __all__ = ["ControlError", "Orientation", "Reach", "Playhead", "Controls", "orientation_quat", "check_whole", "check_number",
            "check_vector", "checked_playhead", "checked_iterations", "checked_reach", "checked_walk", "checked_offset",
-           "MAX_ITERATIONS", "MAX_SCA", "MAX_WALK"]
+           "MAX_ITERATIONS", "MAX_SCA", "MAX_WALK", "REACH_METHODS", "DEFAULT_PNG"]
 
 #: the most autoencoding passes per step the engine accepts (the paper goes to 10)
 MAX_ITERATIONS = 100
@@ -76,15 +76,28 @@ class Orientation:
     quat: np.ndarray
 
 
+#: how a joint reaches (`Reach.method`), in the words the panel shows: the workbench's grip, which puts the
+#: joint there, and the paper's latent difference alone, which the paper's experiments run
+REACH_METHODS = {
+    "grip": "the model turns the body toward the target and the arm or leg takes hold of it",
+    "paper": "the paper's method: the latent difference alone moves the body toward the target",
+}
+#: a new reach's png by method: the grip's limb gets the joint there, and the one nearest window lets the body
+#: follow it as the recording would (docs/results.md, *The reach*); the paper's experiments' 20
+DEFAULT_PNG = {"grip": 1, "paper": 20}
+
+
 @dataclass(frozen=True)
 class Reach:
-    """Joint position control: ``point`` pulled toward ``target`` (cm, relative to the root)."""
+    """Joint position control: ``point`` pulled toward ``target`` (cm, relative to the root), by ``method``
+    (one of `REACH_METHODS`: ``"grip"``, the default, or ``"paper"``)."""
 
     point: int
     name: str
     target: np.ndarray
     png: int
     sca: float
+    method: str = "grip"
 
 
 @dataclass(frozen=True)
@@ -132,7 +145,8 @@ class Controls:
             "playhead": {"start": p.start, "stop": p.stop, "increment": p.increment, "loop": p.loop},
             "enc": self.enc, "int": self.overwrite,
             "orientation": None if o is None else {"joint": o.name, "quat": [float(v) for v in o.quat]},
-            "reaches": [{"joint": r.name, "target": [float(v) for v in r.target], "png": r.png, "sca": r.sca} for r in self.reaches],
+            "reaches": [{"joint": r.name, "target": [float(v) for v in r.target], "png": r.png, "sca": r.sca, "method": r.method}
+                        for r in self.reaches],
             "latent_offset": None if self.latent_offset is None else [float(v) for v in self.latent_offset],
             "random_walk": self.random_walk,
         }
@@ -158,12 +172,14 @@ def checked_iterations(c: Controls, enc=None, overwrite=None) -> dict:
     return {"enc": enc, "overwrite": overwrite}
 
 
-def checked_reach(target, png, sca, windows: int) -> tuple:
-    """A reach's ``(target, png, sca)`` checked, each left None where it was not given; png at most the
-    recording's ``windows``."""
+def checked_reach(target, png, sca, windows: int, method=None) -> tuple:
+    """A reach's ``(target, png, sca, method)`` checked, each left None where it was not given; png at most
+    the recording's ``windows``."""
+    if method is not None and method not in REACH_METHODS:
+        raise ControlError(f"the reach's method must be one of {', '.join(map(repr, REACH_METHODS))}, got {method!r}")
     return (None if target is None else check_vector("target (x, y, z) cm", target, 3),
             None if png is None else check_whole("png (neighbours, at most the recording's windows)", png, 1, windows),
-            None if sca is None else check_number("sca", sca, -MAX_SCA, MAX_SCA))
+            None if sca is None else check_number("sca", sca, -MAX_SCA, MAX_SCA), method)
 
 
 def checked_walk(step) -> float:

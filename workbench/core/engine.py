@@ -23,11 +23,12 @@ import numpy as np
 from .blend import HopNotch, StreamBlender
 from .callbacks import Callbacks
 from . import step as maths
-from .controls import (Controls, Orientation, Playhead, Reach, checked_iterations, checked_offset, checked_playhead,
-                       checked_reach, checked_walk, orientation_quat)
+from .controls import (DEFAULT_PNG, Controls, Orientation, Playhead, Reach, checked_iterations, checked_offset,
+                       checked_playhead, checked_reach, checked_walk, orientation_quat)
 from .errors import ClockError, ControlError, SkeletonError
 from .fk import forward_kinematics
 from .index import LatentIndex
+from .limb import limb_chain, put_limb_end
 from .live_clock import LiveClock
 from .model_file import Model, check_motion_fits
 from .motion import Motion
@@ -86,6 +87,9 @@ class Engine:
     #: step to step (`step.glide`; about 0.16 s to settle; None: the paper's controls alone)
     GLIDE = 0.6
 
+    #: the pole by which a gripping reach takes hold of its target, step by step (`_gripped`): as the glide's
+    GRIP = 0.6
+
     def __init__(self, model: Model, motion: Motion, hop: int = 4, seed: int = 0, cache: bool = True, notch: float | None = NOTCH,
                  glide: float | None = GLIDE, align: float | None | str = "model"):
         # align: a share in [0, 1) by which each sequence decoded while a joint is held or reaching is aligned
@@ -114,6 +118,7 @@ class Engine:
         self._emitted = 0
         self._walk = np.zeros(model.config.latent_dim)
         self._added = np.zeros(model.config.latent_dim)  # what the controls add, glided (step.glide)
+        self._grips: dict[int, float] = {}  # how firmly each gripping reach holds its target (_gripped)
         self._rng = np.random.default_rng(seed)
         self._codec = model.codec
         self.step_times_ms: deque[float] = deque(maxlen=10_000)
@@ -208,26 +213,29 @@ class Engine:
         """Whether ``joint``'s index is built (if not, the first `set_reach` on it builds it: seconds)."""
         return self._joint(joint) in self._indices
 
-    def set_reach(self, joint: str, target=None, png: int | None = None, sca: float | None = None) -> None:
+    def set_reach(self, joint: str, target=None, png: int | None = None, sca: float | None = None, method: str | None = None) -> None:
         """Pull ``joint`` toward ``target`` (x, y, z) cm relative to the root; docs/design.md §5.
 
         ``png`` nearest windows are averaged around the current and the target position; their latent
-        difference, times ``sca`` (±`MAX_SCA`), is added to the step's encoding. Several joints may reach
-        at once. What is left out stays as the joint's reach has it (a new reach: png 20, sca 1; a target
-        is needed), merged under the lock, so that a sensor moving the target and a person changing sca
-        at the same moment both keep what they set.
+        difference, times ``sca`` (±`MAX_SCA`), is added to the step's encoding. With ``method="grip"``
+        (the default) a hand or a foot then takes hold of the target (`core/limb.py`); ``"paper"`` is the
+        paper's method alone (`REACH_METHODS`). Several joints may reach at once. What is left out stays as
+        the joint's reach has it (a new reach: the grip, sca 1, png `DEFAULT_PNG`'s for its method; a target
+        is needed), merged under the lock, so that a sensor moving the target and a person changing sca at
+        the same moment both keep what they set.
         """
         point = self._joint(joint)
         windows = len(self.index_for(joint))  # built (or loaded) before any step uses it
-        target, png, sca = checked_reach(target, png, sca, windows)
+        target, png, sca, method = checked_reach(target, png, sca, windows, method)
 
         def update(c: Controls) -> dict:
             old = next((r for r in c.reaches if r.point == point), None)
             if old is None and target is None:
                 raise ControlError(f"{joint} is not reaching yet: give it a target (x, y, z) cm")
+            how = method if method is not None else old.method if old is not None else "grip"
             reach = Reach(point, joint, old.target if target is None else target,
-                          png if png is not None else old.png if old is not None else min(20, windows),
-                          sca if sca is not None else old.sca if old is not None else 1.0)
+                          png if png is not None else old.png if old is not None else min(DEFAULT_PNG[how], windows),
+                          sca if sca is not None else old.sca if old is not None else 1.0, how)
             return {"reaches": tuple(r for r in c.reaches if r.point != point) + (reach,)}
 
         self._swap(update)
@@ -258,17 +266,19 @@ class Engine:
                        "playhead": checked_playhead(current.playhead, self.motion.n_frames, self.seq_len, p["start"], p["stop"], p["increment"], p["loop"]),
                        "orientation": None if o is None else Orientation(self._joint(o["joint"], joint_only=True), o["joint"],
                                                                           orientation_quat(None, "XYZ", o["quat"])),
-                       "reaches": tuple(self._checked_reach(r["joint"], r["target"], r["png"], r["sca"]) for r in state["reaches"]),
+                       # a record of before the grip has no method: it was the paper's, and replays as it was
+                       "reaches": tuple(self._checked_reach(r["joint"], r["target"], r["png"], r["sca"], r.get("method", "paper"))
+                                        for r in state["reaches"]),
                        "random_walk": checked_walk(state["random_walk"]),
                        "latent_offset": checked_offset(state["latent_offset"], self.model.config.latent_dim)}
         except (KeyError, TypeError) as exc:
             raise ControlError(f"not a controls record: {exc!r} missing or of the wrong type") from None
         self._swap(lambda c: changes)
 
-    def _checked_reach(self, joint: str, target, png, sca) -> Reach:
+    def _checked_reach(self, joint: str, target, png, sca, method) -> Reach:
         """A whole `Reach` from a record, every field given (its joint's index built or loaded on the way)."""
         point = self._joint(joint)
-        values = checked_reach(target, png, sca, len(self.index_for(joint)))
+        values = checked_reach(target, png, sca, len(self.index_for(joint)), method)
         if any(v is None for v in values):
             raise ControlError(f"a reach of {joint} needs its target, png and sca, got {target!r}, {png!r}, {sca!r}")
         return Reach(point, joint, *values)
@@ -323,7 +333,7 @@ class Engine:
         sequence = maths.decode(self._codec, c, z)
         if self.align is not None:
             sequence = self._aligned(c, sequence, plain)
-        rotations = self._notch(self._blender.push(sequence))
+        rotations = self._gripped(c, self._notch(self._blender.push(sequence)), motion.skeleton)
         positions = forward_kinematics(rotations, motion.skeleton.offsets, motion.skeleton.parents)
         self.playhead_frame = start
         ms = (time.perf_counter() - began) * 1e3
@@ -348,6 +358,22 @@ class Engine:
         sequence = maths.align(sequence, plain_sequence, self._blender, self._plain_blender, self.align, c)
         self._plain_blender.push(plain_sequence)
         return sequence
+
+    def _gripped(self, c: Controls, rotations: np.ndarray, skeleton) -> np.ndarray:
+        """The stream's frames with the limb of each gripping reach (a hand's or a foot's) turned onto its target
+        (`limb.put_limb_end`) by a weight that rises to ``sca`` (within [0, 1]) from the step the reach began,
+        so that the limb takes hold within a few steps; a negative sca leaves the moving away to the model."""
+        grips = {}
+        for r in c.reaches:
+            chain = limb_chain(skeleton, r.point) if r.method == "grip" else None
+            if chain is None:
+                continue
+            before = self._grips.get(r.point, 0.0)
+            grips[r.point] = weight = self.GRIP * before + (1 - self.GRIP) * min(max(r.sca, 0.0), 1.0)
+            ramp = np.linspace(before, weight, len(rotations) + 1)[1:]  # frame by frame: the hand never jumps at a step's edge
+            rotations = put_limb_end(rotations, skeleton, r.point, chain, r.target, ramp)
+        self._grips = grips
+        return rotations
 
     def held(self, pose) -> Frames:
         """One hop of ``pose`` (rotations, positions; None: the recording's first) again, numbered on: what

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .model_file import Model
+from .model_file import Model, model_fingerprint
 from .motion import Motion, windows
 
 __all__ = ["LatentIndex", "cache_dir", "window_positions"]
@@ -26,15 +26,6 @@ __all__ = ["LatentIndex", "cache_dir", "window_positions"]
 def cache_dir() -> Path:
     """Where indices are cached: ``$PUPPETEER_CACHE`` or ``~/.cache/puppeteering-workbench``."""
     return Path(os.environ.get("PUPPETEER_CACHE") or Path.home() / ".cache" / "puppeteering-workbench")
-
-
-def model_fingerprint(model: Model) -> str:
-    """Changes whenever any weight changes."""
-    h = hashlib.sha256()
-    for name, array in model.weights.items():
-        h.update(name.encode())
-        h.update(np.ascontiguousarray(array).tobytes())
-    return h.hexdigest()
 
 
 def motion_fingerprint(motion: Motion) -> str:

@@ -151,6 +151,16 @@ def _field(card, name, kind, card_path):
     return card[name]
 
 
+def model_fingerprint(model: Model) -> str:
+    """The SHA-256 of the model's weights: changes whenever any weight changes (the index's cache key, the
+    session file's name for its model)."""
+    h = hashlib.sha256()
+    for name, array in model.weights.items():
+        h.update(name.encode())
+        h.update(np.ascontiguousarray(array).tobytes())
+    return h.hexdigest()
+
+
 def load_model(path=None) -> Model:
     """Load a model directory written by `save_model` (``puppeteer train``); no argument: the shipped default."""
     folder = Path(path) if path is not None else DEFAULT_MODEL

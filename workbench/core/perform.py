@@ -58,12 +58,13 @@ class Orient:
 
 @dataclass(frozen=True)
 class ReachTarget:
-    """Joint position control for a performance (see `Engine.set_reach`)."""
+    """Joint position control for a performance (see `Engine.set_reach`); png None: the method's default."""
 
     joint: str
     target: tuple[float, float, float]
-    png: int = 20
+    png: int | None = None
     sca: float = 1.0
+    method: str = "grip"
 
 
 def _render(model, motion, n_frames, frames_range, hop, orient=None, reaches=(), enc=1) -> tuple[Frames, np.ndarray, Engine]:
@@ -74,7 +75,7 @@ def _render(model, motion, n_frames, frames_range, hop, orient=None, reaches=(),
     if orient is not None:
         engine.set_orientation(orient.joint, euler=orient.euler, order=orient.order, enc=orient.enc, int=orient.int)
     for r in reaches:
-        engine.set_reach(r.joint, r.target, png=r.png, sca=r.sca)
+        engine.set_reach(r.joint, r.target, png=r.png, sca=r.sca, method=r.method)
     steps = [engine.step() for _ in range(-(-n_frames // hop))]
     heads = np.concatenate([s.playhead + np.arange(len(s)) for s in steps])[:n_frames]
     return Frames.join(steps, n_frames), heads, engine
@@ -211,7 +212,8 @@ def controlled_stream(model: Model, motion: Motion, frames: int, control: str, p
     if control == "position":
         windows = len(engine.index_for(pose[0]))  # a ControlError where the skeleton has no such joint, as set_orientation's
         hand = motion.skeleton.index(pose[0])
-        engine.set_reach(pose[0], target=motion.positions()[:, hand].mean(0) + pose[1], png=min(20, windows), sca=1.0)
+        # the paper's reach: the measure (#16) judges the model's own answer to the latent difference
+        engine.set_reach(pose[0], target=motion.positions()[:, hand].mean(0) + pose[1], png=min(20, windows), sca=1.0, method="paper")
     return engine.render(frames).positions
 
 

@@ -3,7 +3,10 @@
 A `SessionRecorder` listens to an engine's steps and notes, at each step whose controls or recording
 differ from the previous step's, the step number, the controls (`Controls.to_dict`) and the recording's
 source. `replay` runs a fresh engine with the same model, recording, hop, notch, glide, alignment and seed, applying each
-entry before its step: the same frames come out, bit for bit.
+entry before its step: the same frames come out, bit for bit. The model is named by its folder's name and
+the SHA-256 of its weights, never by a path of the computer that recorded it, so that a session file can
+be sent along: `replay` finds the model by name beside the session file, in ``models/`` or as the shipped
+one, and takes it only if its weights are the ones recorded.
 """
 
 from __future__ import annotations
@@ -13,10 +16,10 @@ from pathlib import Path
 
 from .engine import Engine, Frames
 from .errors import SessionError, WorkbenchError
-from .model_file import Model, load_model
+from .model_file import DEFAULT_MODEL, Model, load_model, model_fingerprint
 from .motion import load_motion
 
-__all__ = ["SessionError", "SessionRecorder", "load_session", "replay"]
+__all__ = ["SessionError", "SessionRecorder", "load_session", "replay", "session_model"]
 
 FORMAT = "puppeteering-workbench session"
 
@@ -42,7 +45,9 @@ class SessionRecorder:
         self.engine.remove_step_listener(self.on_step)
 
     def to_dict(self) -> dict:
-        return {"format": FORMAT, "version": 1, "model": str(self.engine.model.path), "hop": self.engine.hop,
+        model = self.engine.model
+        name = "default" if model.path is not None and Path(model.path).resolve() == DEFAULT_MODEL.resolve() else Path(model.path or "model").name
+        return {"format": FORMAT, "version": 1, "model": {"name": name, "sha256": model_fingerprint(model)}, "hop": self.engine.hop,
                 "notch": self.engine.notch, "glide": self.engine.glide, "align": self.engine.align, "seed": self.engine.seed, "steps": self.steps, "timeline": self.timeline}
 
     def save(self, path) -> None:
@@ -57,9 +62,12 @@ def load_session(path) -> dict:
         raise SessionError(f"{path}: not a readable session file ({exc})") from None
     if not isinstance(session, dict) or session.get("format") != FORMAT:
         raise SessionError(f"{path}: not a {FORMAT} file (field 'format')")
-    for field, kind in (("model", str), ("hop", int), ("seed", int), ("steps", int), ("timeline", list)):
+    for field, kind in (("model", (str, dict)), ("hop", int), ("seed", int), ("steps", int), ("timeline", list)):
         if not isinstance(session.get(field), kind):
-            raise SessionError(f"{path}: field {field!r} missing or not a {kind.__name__}")
+            raise SessionError(f"{path}: field {field!r} missing or of the wrong kind")
+    named = session["model"]  # {"name", "sha256"}; a file of before names it by its path
+    if isinstance(named, dict) and not all(isinstance(named.get(k), str) and named.get(k) for k in ("name", "sha256")):
+        raise SessionError(f"{path}: field 'model' must name the model and its weights' sha256, got {named!r}")
     for field in ("notch", "glide", "align"):  # files from before any of them: the paper's blend and passes alone
         pole = session.setdefault(field, None)
         if pole is not None and not (type(pole) in (int, float) and 0 <= pole < 1):
@@ -70,10 +78,34 @@ def load_session(path) -> dict:
     return session
 
 
+def session_model(session: dict, model: Model | None = None) -> Model:
+    """The model the session was recorded with: ``model`` if its weights are the recorded ones, else the one of
+    that name beside the session file, in ``models/`` (here) or shipped; a `SessionError` says which it needs."""
+    where, named = session.get("path", "session"), session["model"]
+    if isinstance(named, str):  # a session file of before: the model's path
+        return model or load_model(named)
+    if model is not None:
+        if model_fingerprint(model) != named["sha256"]:
+            raise SessionError(f"{where}: recorded with the model {named['name']!r} (weights sha256 {named['sha256'][:12]}…); "
+                               f"the model given has other weights, and would not dance the same")
+        return model
+    beside = Path(where).parent
+    places = [DEFAULT_MODEL] if named["name"] == "default" else []
+    places += [beside / named["name"], Path("models") / named["name"], beside / "models" / named["name"]]
+    for place in places:
+        if (place / "card.json").is_file():
+            candidate = load_model(place)
+            if model_fingerprint(candidate) == named["sha256"]:
+                return candidate
+    raise SessionError(f"{where}: recorded with the model {named['name']!r} (weights sha256 {named['sha256'][:12]}…), which is "
+                       f"neither beside the session file nor in models/ with those weights: give its folder (--model DIR)")
+
+
 def replay(session: dict, model: Model | None = None) -> tuple[Frames, Engine]:
-    """Run the session's steps again; returns all the frames it made, together, and the engine."""
+    """Run the session's steps again with its model (`session_model`); returns all the frames it made,
+    together, and the engine."""
     where = session.get("path", "session")
-    model = model or load_model(session["model"])
+    model = session_model(session, model)
     entries = {e["step"]: e for e in session["timeline"]}
     first = session["timeline"][0]
     engine = Engine(model, load_motion(first["motion"]), hop=session["hop"], seed=session["seed"], notch=session.get("notch"),

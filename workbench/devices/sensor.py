@@ -187,13 +187,13 @@ class SensorDriver:
     """The sensor steers ``joint`` (position control) onto the instrument's grid.
 
     Every reading is mapped (`SensorMapping`: azimuth → angle, elevation → height, the nearest filter)
-    and becomes the joint's target; ``png`` and ``sca`` start its reach, and what is set later (a
-    panel, OSC) stays. ``on_loss``: when readings stop for
+    and becomes the joint's target; ``png`` and ``sca`` start its reach (the engine's reach, the grip; png
+    None: its default), and what is set later (a panel, OSC) stays. ``on_loss``: when readings stop for
     ``sensor.silence`` seconds, ``"hold"`` keeps the last target, ``"release"`` lets the joint go.
     """
 
     def __init__(self, sensor: Sensor, engine, joint: str = "right_hand", mapping: SensorMapping | None = None,
-                 png: int = 20, sca: float = 1.0, on_loss: str = "hold"):
+                 png: int | None = None, sca: float = 1.0, on_loss: str = "hold"):
         if on_loss not in ("hold", "release"):
             raise SensorError(f"on_loss must be 'hold' or 'release', got {on_loss!r}")
         self.sensor, self.engine, self.joint = sensor, engine, joint

@@ -29,10 +29,16 @@ NOTEBOOKS = "https://github.com/puppeteering-workbench/puppeteering-workbench/tr
 
 HEADER = f"""
 <style>
-.workbench-panels .widget-inline-hbox, .workbench-panels .widget-text, .workbench-panels .widget-dropdown,
-.workbench-panels .widget-select-multiple {{ width: auto; align-self: stretch; min-width: 0; }}
+.workbench-panels .widget-inline-hbox, .workbench-panels .widget-text, .workbench-panels .widget-dropdown
+{{ width: auto; align-self: stretch; min-width: 0; }}
 .workbench-panels .widget-toggle-buttons .widget-toggle-button {{ width: auto; }}
 .workbench-panels .widget-slider .widget-label {{ white-space: normal; height: auto; line-height: 1.2; }}
+/* the dancer stays in sight while the panels are used: the panel column, never taller than the window,
+   scrolls on its own, and where the panels stand beside the view (a window wide enough) the view sticks to
+   the top of the page as it scrolls (a JupyterLab cell does not let it stick: there the column's own scroll
+   does it) */
+.workbench-panels {{ max-height: 100vh; overflow-y: auto; overscroll-behavior: contain; }}
+@media (min-width: 900px) {{ .workbench-stage {{ position: sticky; top: 0; z-index: 1; }} }}
 </style>
 <h2 style="margin:0.2em 0">Puppeteering workbench</h2>
 <div>An artificial dancer that a model keeps moving: take hold of one joint and the model moves the rest

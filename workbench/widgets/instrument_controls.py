@@ -6,14 +6,49 @@ from __future__ import annotations
 import math
 
 import ipywidgets as widgets
+import traitlets
 
 from ..core.instrument import PARAMETERS
 from .common import Echo, KernelThread, Line, Status
-from .joint_selector import joint_options
 
 __all__ = ["InstrumentControls"]
 
 KIND_LABELS = (("single strike", "impulse"), ("chain of strikes", "chain"), ("breathing noise", "noise"))
+
+
+def playing_options(skeleton) -> list[tuple[str, str]]:
+    """(plain words, name) of each point that can play: the roles the skeleton maps (their common names),
+    or, for a skeleton without them, its own points but the end sites."""
+    if skeleton.aliases:
+        return [(name.replace("_", " "), name) for name in skeleton.aliases]
+    return [(name, name) for name in skeleton.names if not name.endswith("_end")]
+
+
+class JointChecks(widgets.GridBox):
+    """A tick box for each joint that can play, all in sight at once; ``value`` is the names ticked."""
+
+    value = traitlets.Tuple()
+
+    def __init__(self, skeleton, **kwargs):
+        self.options = playing_options(skeleton)
+        self.boxes = {name: widgets.Checkbox(value=False, description=label, indent=False, layout=widgets.Layout(width="auto"),
+                                             tooltip=f"Tick: the dancer's {label} strikes the filters it comes near.")
+                      for label, name in self.options}
+        super().__init__(list(self.boxes.values()), layout=widgets.Layout(grid_template_columns="repeat(auto-fill, minmax(120px, 1fr))",
+                                                                          grid_gap="0 8px"), **kwargs)
+        self._echo = Echo()
+        for box in self.boxes.values():
+            box.observe(self._ticked, "value")
+        self.observe(self._shown, "value")
+
+    def _ticked(self, change) -> None:
+        if not self._echo:
+            self.value = tuple(name for name, box in self.boxes.items() if box.value)
+
+    def _shown(self, change) -> None:
+        with self._echo:
+            for name, box in self.boxes.items():
+                box.value = name in change["new"]
 
 
 class InstrumentControls(widgets.VBox):
@@ -42,16 +77,15 @@ class InstrumentControls(widgets.VBox):
                                                     "Pink noise that swells while a joint stays near and fades after."],
                                           tooltip="How a joint that comes near a filter excites it.")
         self.kind.observe(lambda change: self._set(instrument.set_kind, change["new"]), "value")
-        self.joints = widgets.SelectMultiple(options=joint_options(instrument.skeleton), description="joints that play", rows=6,
-                                             style={"description_width": "130px"},
-                                             tooltip="Which joints strike the filters they come near (ctrl- or shift-click for several; none: the filters only ring out).")
+        self.joints = JointChecks(instrument.skeleton)
         self.joints.observe(lambda change: self._set(instrument.set_joints, change["new"]), "value")
         self.reset = widgets.Button(description="reset instrument", icon="undo", layout=widgets.Layout(width="160px"),
                                     tooltip="Every parameter, the excitation and the playing joints back to their start, the filters silenced.")
         self.reset.on_click(lambda button: self._set(instrument.reset))
         self.note = Line()
         self.echo = Echo()
-        super().__init__([*self.sliders.values(), self.kind, self.joints, self.note, self.reset, self.status], **kwargs)
+        super().__init__([*self.sliders.values(), self.kind, Line("joints that play (none: the filters only ring out):"), self.joints, self.note, self.reset, self.status],
+                         **kwargs)
         self._show(instrument)
         kernel = KernelThread()
         instrument.watch(lambda inst: kernel.call_latest(self._show, self._show, inst))

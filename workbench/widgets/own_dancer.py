@@ -21,7 +21,7 @@ import ipywidgets as widgets
 import numpy as np
 
 from ..core.bvh import UNITS, UP_AXES
-from ..core.errors import NotInstalledError, WorkbenchError
+from ..core.errors import NotInstalledError, WorkbenchError, require_torch
 from ..core.model_file import CHECKPOINT_NAME, load_model
 from ..core.motion import load_motion
 from ..core.perform import worst_tremor
@@ -137,6 +137,11 @@ class OwnDancerPanel(widgets.VBox):
         self.path = self.motion = self.run = self.trained = self._poller = None
         self.roles: dict[str, str] = {}  # the roles chosen in the table, over what the body says
         self._runs, self._key, self.echo = 0, None, Echo()
+        try:  # what training needs and this install lacks, said before the upload and beside Train
+            require_torch("Training", load=False)
+            self.missing = ""
+        except NotInstalledError as exc:
+            self.missing = str(exc)
         wide = {"description_width": "80px"}
         self.upload = widgets.FileUpload(accept=".bvh", multiple=False, description="upload a BVH",
                                          tooltip="A BVH file of a humanoid dancer, from any motion-capture system.")
@@ -148,7 +153,9 @@ class OwnDancerPanel(widgets.VBox):
                                      tooltip="The file's length unit: auto finds it from the body's size.")
         self.up = widgets.Dropdown(options=["auto", *UP_AXES], value="auto", description="up axis", style=wide,
                                    tooltip="The file's up axis: auto finds it from the poses (the head above the feet).")
-        self.summary = Line("Upload a BVH file of your dancer, or give its path: the workbench finds its joints' roles, "
+        self.summary = Line(("Training needs PyTorch, which is not installed here (see beside Train); you can still read your "
+                             "dancer's file and check what the workbench finds in it. ") * bool(self.missing) +
+                            "Upload a BVH file of your dancer, or give its path: the workbench finds its joints' roles, "
                             "its unit and its up axis, then trains a model on it.")
         self.still = Line()
         self.table = widgets.VBox()
@@ -164,6 +171,10 @@ class OwnDancerPanel(widgets.VBox):
         self.train_button.add_class("workbench-own-train")
         self.cancel_button = widgets.Button(description="Cancel", icon="stop", disabled=True,
                                             tooltip="Stop training; the last checkpoint is kept and Train resumes from it.")
+        command = self.missing.split(": ", 1)[-1]
+        self.needs = Line(f"<span style='color:#b00020'>Train needs PyTorch, not installed here:</span> <code>{html.escape(command)}</code>, "
+                          "then restart the workbench." if self.missing else "")
+        self.needs.add_class("workbench-own-needs")
         self.progress = Line()
         self.progress.add_class("workbench-own-progress")
         self.curves = Line()
@@ -175,7 +186,8 @@ class OwnDancerPanel(widgets.VBox):
         self.status.add_class("workbench-own-status")
         super().__init__([self.upload, widgets.HBox([self.file, self.read]), widgets.HBox([self.unit, self.up]), self.summary,
                           self.status, widgets.HBox([self.still, self.table], layout=widgets.Layout(flex_flow="row wrap")),
-                          self.length, widgets.HBox([self.train_button, self.cancel_button]), self.progress, self.curves,
+                          self.length, widgets.HBox([self.train_button, self.cancel_button, self.needs], layout=widgets.Layout(
+                              flex_flow="row wrap", align_items="center")), self.progress, self.curves,
                           self.result, self.play_button], **kwargs)
         self.upload.observe(self._on_upload, "value")
         self.read.on_click(lambda _: self.load(self.file.value.strip()))
@@ -199,7 +211,8 @@ class OwnDancerPanel(widgets.VBox):
         path = self.folder / "uploads" / name
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_bytes(content)
-        self.load(path)
+        if self.load(path):  # the button says which file it took (its count goes with the value emptied above)
+            self.upload.description = f"upload a BVH · {name if len(name) <= 28 else name[:25] + '…'}"
 
     def load(self, path, roles: dict | None = None) -> bool:
         """Read ``path`` with the unit, up axis and ``roles`` chosen (default: none over the body's); show
@@ -254,12 +267,15 @@ class OwnDancerPanel(widgets.VBox):
             rows.append(widgets.HBox([widgets.Label(role.replace("_", " "), layout=widgets.Layout(width="100px")), choice,
                                       widgets.Label(m.roles.how[role])]))
         self.table.children = rows
-        self.train_button.disabled = self.run is not None and self.run.state == "running"
+        self.train_button.disabled = bool(self.missing) or (self.run is not None and self.run.state == "running")
 
     # ---- training ----
     def train(self) -> None:
         """Start training on the file read (resuming a cancelled or failed run of the same settings)."""
         with self._lock:
+            if self.missing:  # said beside the button, which is off: from code too
+                self.needs.value = _error(self.missing)
+                return
             if self.motion is None or (self.run is not None and self.run.state == "running"):
                 return
             key = (str(self.path), self.unit.value, self.up.value, tuple(sorted(self.roles.items())), self.length.value)
@@ -271,8 +287,8 @@ class OwnDancerPanel(widgets.VBox):
             try:
                 run = TrainingProcess(self.path, self.folder / f"model{runs}", self.roles, self.unit.value, self.up.value,
                                       QUICK_EPOCHS if self.length.value == "quick" else None, resume)
-            except NotInstalledError as exc:
-                self.status.value = _error(str(exc))
+            except NotInstalledError as exc:  # said beside the button pressed
+                self.needs.value = _error(str(exc))
                 return
             self._runs, self._key = runs, key
             self._training, self.run = self.motion, run
@@ -322,7 +338,7 @@ class OwnDancerPanel(widgets.VBox):
         self._poller.cancel()
         self._poller = None
         run, name = self.run, html.escape(Path(self.run.motion).name)
-        self.train_button.disabled, self.cancel_button.disabled = self.motion is None, True
+        self.train_button.disabled, self.cancel_button.disabled = bool(self.missing) or self.motion is None, True
         kept = (run.out / CHECKPOINT_NAME).is_file()
         again = (f" The checkpoint of epoch {run.epoch} is kept: Train resumes from it." if kept
                  else " Press Train to start again.")

@@ -1,15 +1,18 @@
-"""Joint position control (docs/design.md §5): which joint, the target (pad + z slider), png and sca."""
+"""Joint position control (docs/design.md §5): which joint, the target (pad + z slider), how it reaches (the
+grip or the paper's method), png and sca."""
 
 from __future__ import annotations
 
 import ipywidgets as widgets
 
-from ..core.controls import MAX_SCA
+from ..core.controls import DEFAULT_PNG, MAX_SCA, REACH_METHODS
 from .common import Echo, KernelThread, Line, Status
 from .joint_selector import JointSelector
 from .target_pad import TargetPad
 
 __all__ = ["ReachControls"]
+
+PAPERS = " (the paper's method)"  # after a reach that the paper's method makes, in the list of reaches
 
 
 class ReachControls(widgets.VBox):
@@ -20,7 +23,7 @@ class ReachControls(widgets.VBox):
     while this panel's joint is free, the panel turns to that joint, so what the dancer does is on screen.
     """
 
-    def __init__(self, engine, joint: str = "right_hand", png: int = 20, sca: float = 1.0, **kwargs):
+    def __init__(self, engine, joint: str = "right_hand", png: int = DEFAULT_PNG["grip"], sca: float = 1.0, **kwargs):
         self.engine = engine
         skeleton = engine.motion.skeleton
         wide = {"description_width": "45%"}
@@ -30,6 +33,10 @@ class ReachControls(widgets.VBox):
         self.pad = TargetPad()
         self.z = widgets.FloatSlider(value=0.0, min=-120, max=120, step=1, description="sideways z (cm)", style=wide,
                                      tooltip="The target's sideways place, cm from the hips: + the dancer's right, − its left.")
+        self.method = widgets.ToggleButtons(
+            options=[("take hold", "grip"), ("the paper's method", "paper")], value="grip", description="how it reaches", style=wide,
+            tooltip="How the joint gets to the target.", tooltips=[f"The workbench's reach: {REACH_METHODS['grip']}.",
+                                                                    f"As the paper does it: {REACH_METHODS['paper'].split(': ', 1)[1]}; it often stops short."])
         self.png = widgets.IntSlider(value=png, min=1, max=50, description="neighbours averaged (png)", style=wide,
                                      tooltip="How many recorded moments near each position are averaged: few reach closer but change the whole body, many change only the limb.")
         self.sca = widgets.FloatSlider(value=sca, min=-MAX_SCA, max=MAX_SCA, step=0.05, description="strength (sca)", style=wide,
@@ -39,10 +46,10 @@ class ReachControls(widgets.VBox):
         self.echo = Echo()
         super().__init__([widgets.HBox([self.active, self.joint], layout=widgets.Layout(flex_flow="row wrap")),
                           Line("target in cm from the hips: drag in the pad (x forward, y up); z below"),
-                          self.pad, self.z, self.png, self.sca, self.reaching, self.status], **kwargs)
+                          self.pad, self.z, self.method, self.png, self.sca, self.reaching, self.status], **kwargs)
         self._show_recording()
         self.joint.observe(self._on_joint, "value")
-        for w in (self.active, self.z, self.png, self.sca):
+        for w in (self.active, self.z, self.method, self.png, self.sca):
             w.observe(self._apply, "value")
         self.pad.observe(self._apply, ["x", "y"])
         kernel = KernelThread()
@@ -79,9 +86,9 @@ class ReachControls(widgets.VBox):
                 if not self.engine.index_ready(self.joint.value):
                     self.status.value = f"<i>building the index of where the {self.joint.label} goes in the recording…</i>"
                 # png or sca alone leave the target as it is (a sensor may be moving it)
-                moved = change is None or change["owner"] not in (self.png, self.sca)
+                moved = change is None or change["owner"] not in (self.png, self.sca, self.method)
                 self.status.run(self.engine.set_reach, self.joint.value, self.target if moved else None,
-                                png=self.png.value, sca=self.sca.value)
+                                png=self.png.value, sca=self.sca.value, method=self.method.value)
             else:
                 self.engine.clear_reach(self.joint.value)
         self._show(self.engine.controls)
@@ -90,7 +97,7 @@ class ReachControls(widgets.VBox):
         """Engine watcher (on the kernel's thread): list every reach, and show this joint's."""
         self.reaching.value = "reaching now: " + (", ".join(
             f"<b>{r.name.replace('_', ' ')}</b> → ({r.target[0]:.0f}, {r.target[1]:.0f}, {r.target[2]:.0f}) cm"
-            for r in controls.reaches) or "none")
+            f"{'' if r.method == 'grip' else PAPERS}" for r in controls.reaches) or "none")
         if self.echo:
             return
         point = self.engine.motion.skeleton.index(self.joint.value)
@@ -103,4 +110,4 @@ class ReachControls(widgets.VBox):
             if mine:
                 r = mine[0]
                 self.pad.x, self.pad.y = float(r.target[0]), float(r.target[1])
-                self.z.value, self.png.value, self.sca.value = float(r.target[2]), r.png, r.sca
+                self.z.value, self.png.value, self.sca.value, self.method.value = float(r.target[2]), r.png, r.sca, r.method

@@ -25,6 +25,8 @@ from .common import STATIC
 __all__ = ["DancerView"]
 
 NO_BOX = np.full(8, np.nan, dtype=np.float32)
+#: the most recorded positions the reach's region shows (a long recording's are thinned evenly)
+REGION_POINTS = 600
 
 #: a body part's radius as a share of the dancer's height, by role (side left out); others take their parent's
 RADIUS = {"root": 0.062, "pelvis": 0.062, "spine": 0.062, "chest": 0.064, "neck": 0.028, "head": 0.068,
@@ -104,6 +106,10 @@ class DancerView(anywidget.AnyWidget):
     camera = traitlets.List(traitlets.Float(), [250.0, 60.0, 120.0]).tag(sync=True)  # where the camera starts, seen from the centre
     simple = traitlets.Bool(False).tag(sync=True)  # the plain stick figure: lines and dots, no lights
     trail = traitlets.Bool(True).tag(sync=True)  # the controlled joint's path over the last second
+    # where the reaching joint was recorded (float32: its point, then N×3 positions, cm; at most `REGION_POINTS`),
+    # shown as a faint cloud while ``show_region``: a target within it the joint gets to
+    region = traitlets.Bytes(b"").tag(sync=True)
+    show_region = traitlets.Bool(True).tag(sync=True)
     # the view fills the width it is given with this aspect (width : height), at most this share of the
     # window's height tall
     width = traitlets.Int(640).tag(sync=True)
@@ -132,6 +138,7 @@ class DancerView(anywidget.AnyWidget):
         self._fade = np.zeros(len(filters))  # the light each filter was struck with: it loses that much over one T60
         self._near = np.zeros(len(filters), dtype=bool)
         self._latest = None  # (rotations, positions) of the newest frame, for turns and clicks
+        self._region_of = None  # (point, recording) whose positions `region` holds
         self._recording = (engine.motion, recording)
         self.floor_y = float(recording[..., 1].min()) - 2.0
         seen = [recording.reshape(-1, 3), filters] + ([recording.reshape(-1, 3) + self.ghost_offset] if ghost else [])
@@ -196,7 +203,17 @@ class DancerView(anywidget.AnyWidget):
         if ghost is not None:
             parts.append(ghost.reshape(-1))
         parts += [self._box(o, rotations, positions), targets, self._levels, strikes.reshape(-1)]
+        if reaches and (reaches[-1].point, self.engine.motion) != self._region_of:
+            self._show_region(reaches[-1].point)
         return np.concatenate([np.asarray(p, np.float32) for p in parts]).tobytes()
+
+    def _show_region(self, point: int) -> None:
+        """Send where ``point`` was recorded: the window positions of its reach's index (the engine's own, so
+        that a target among them is one the grip gets to), thinned to `REGION_POINTS`."""
+        self._region_of = (point, self.engine.motion)
+        positions = self.engine.index_for(self._names[point]).positions
+        step = max(1, -(-len(positions) // REGION_POINTS))
+        self.region = np.concatenate([[point], positions[::step].reshape(-1)]).astype(np.float32).tobytes()
 
     def on_frame(self, index, rotations, positions) -> None:
         """Engine listener: pack the frame; send every ``chunk_frames`` to all open views of this widget."""
@@ -240,7 +257,7 @@ class DancerView(anywidget.AnyWidget):
         elif controls.reaches:
             last = controls.reaches[-1]
             if point != last.point:
-                self.engine.set_reach(self._names[point], last.target, png=last.png, sca=last.sca)
+                self.engine.set_reach(self._names[point], last.target, png=last.png, sca=last.sca, method=last.method)
                 self.engine.clear_reach(last.name)
         elif latest is not None:
             self.engine.set_reach(self._names[point], latest[1][point])
