@@ -28,11 +28,11 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from packaging.requirements import Requirement
+from uv import find_uv_bin
 
 ROOT = Path(__file__).parents[1]
-sys.path.insert(0, str(ROOT))
-from hatch_build import NODE_WHEEL  # noqa: E402
 
+UV = find_uv_bin()  # once: it is not safe to ask from several threads at once
 PYTHONS = ("3.10", "3.11", "3.12", "3.13")
 #: uv's target of each system: glibc 2.28 (older than any Linux laptop of today), macOS 14
 SYSTEMS = {
@@ -70,7 +70,7 @@ def requirements() -> dict[str, list[Requirement]]:
         return out
 
     groups = {"core": expand(project["project"]["dependencies"]),
-              "build": [Requirement(r) for r in project["build-system"]["requires"]] + [Requirement(NODE_WHEEL)]}
+              "build": [Requirement(r) for r in project["build-system"]["requires"]] + [Requirement(project["tool"]["hatch"]["build"]["hooks"]["custom"]["node-wheel"])]}
     groups.update({g: expand(extras[g]) for g in GROUPS if g in extras})
     return groups
 
@@ -86,7 +86,7 @@ def resolve(reqs: list[Requirement], system: str, python: str) -> tuple[bool, st
     with tempfile.TemporaryDirectory() as tmp:
         wanted = Path(tmp) / "requirements.in"
         wanted.write_text("".join(f"{r}\n" for r in reqs))
-        done = subprocess.run(["uv", "pip", "compile", "--quiet", "--no-header", "--no-annotate", "--only-binary", ":all:",
+        done = subprocess.run([UV, "pip", "compile", "--quiet", "--no-header", "--no-annotate", "--only-binary", ":all:",
                                "--prerelease", "disallow",  # as pip does: a laptop gets no beta
                                "--python", sys.executable, "--python-platform", SYSTEMS[system], "--python-version", python,
                                str(wanted)], capture_output=True, text=True, timeout=600,

@@ -2,6 +2,7 @@
 and what is POSIX- or Linux-only degrading on the other systems with a clear message and nothing lost
 (the training's priority, the simulated sensor, serial port names), as those systems would have it."""
 
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -18,7 +19,7 @@ from workbench.devices import bno055_sim
 ROOT = Path(__file__).parents[1]
 
 
-@pytest.mark.skipif(shutil.which("uv") is None and not os.environ.get("CI"), reason="uv is missing (the [test] extra has it)")
+@pytest.mark.skipif(importlib.util.find_spec("uv") is None and not os.environ.get("CI"), reason="uv is missing (the [test] extra has it)")
 def test_every_system_and_python_installs_the_workbench_from_wheels():
     done = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "platforms.py")], capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stdout + done.stderr

@@ -144,10 +144,13 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     camera, (_, x, y) = s["camera"], s["screen"]["targets"][0]
     (_, *before), = np.reshape(s["targetsReceived"], (-1, 4))
     depth = lambda target: float(np.dot(np.subtract(target, camera["position"]), camera["direction"]))  # noqa: E731
-    # toward the recorded place of the hand (a window's, as the view's dots show them) nearest the ball, 8 cm off or more
+    # toward a recorded place of the hand (a window's, as the view's dots show them) 8 to 40 cm from the ball, the
+    # one nearest the ball's depth (wherever earlier drags left the ball), so that a drag at that depth lands on it
     recorded = window_positions(dance_a.positions()[:, hand], 8)
     away = np.linalg.norm(recorded - before, axis=1)
-    goal = page.evaluate("(p) => window.__workbench_views[0].project(p)", recorded[np.where(away >= 8, away, np.inf).argmin()].tolist())
+    off_depth = np.abs([depth(p) - depth(before) for p in recorded])
+    aim = recorded[np.where((away >= 8) & (away <= 40), off_depth, np.inf).argmin()]
+    goal = page.evaluate("(p) => window.__workbench_views[0].project(p)", aim.tolist())
     start = on_page(page, (x + 20, y + 15))  # 25 px off the ball's centre
     drag(page, start, (start[0] + goal[0] - x, start[1] + goal[1] - y))
     page.wait_for_timeout(300)
