@@ -227,7 +227,7 @@ function render({ model, el }) {
     const data = model.get("region");
     const floats = data && data.byteLength >= 4 ? new Float32Array(data.buffer.slice(data.byteOffset, data.byteOffset + data.byteLength)) : new Float32Array([-1]);
     region.set(floats[0], floats.subarray(1));
-    stats.region = { point: region.point, count: (floats.length - 1) / 3 };
+    stats.region = { point: region.point, count: (floats.length - 1) / 3, points: Array.from(region.points) };
     onModes();
   };
   const onMessage = (message) => { if (message.kind === "note") note(message.text); };

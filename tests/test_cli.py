@@ -1,7 +1,9 @@
 """The console command, run as a user runs it: the installed `puppeteer` script in a subprocess."""
 
+import os
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -10,7 +12,7 @@ import workbench as wb
 
 
 def puppeteer(*args):
-    exe = shutil.which("puppeteer")
+    exe = shutil.which("puppeteer", path=os.path.dirname(sys.executable)) or shutil.which("puppeteer")  # the venv's, active or not
     assert exe, "the console script `puppeteer` is not installed (pip install -e .)"
     return subprocess.run([exe, *args], capture_output=True, text=True, timeout=120)
 
@@ -161,3 +163,31 @@ def test_every_config_field_is_an_option_of_train():
     words = " ".join(help_text.split())  # a field's comment, its lines under it included, is its help; a heading is not
     assert "consecutive windows share 7 of 8 frames, so a quarter of them shows every frame twice (default 4)" in words
     assert "loss weights" not in words
+
+
+@pytest.mark.parametrize("option, value, need", [
+    ("--seq-len", "0", "must be a whole number of at least 2"),
+    ("--batch-size", "0", "must be a whole number of at least 1"),
+    ("--lr", "0", "must be a number more than 0"),
+    ("--epochs", "-1", "must be None (sized by the data) or a whole number of at least 1"),
+    ("--hidden", "0", "must be a whole number of at least 1"),
+    ("--val-fraction", "1", "must be a number at least 0 and at most 0.9"),
+    ("--device", "gpu", "must be auto, cpu, cuda (or cuda:N) or mps"),
+])
+def test_train_refuses_an_unusable_setting_in_one_line_naming_the_option(tmp_path, capsys, option, value, need):
+    from workbench.cli import main
+
+    assert main(["train", "deepmimic:dance_a", "--out", str(tmp_path / "model"), option, value]) == 2
+    err = capsys.readouterr().err
+    assert err == f"puppeteer train: {option} {value}: {need}\n"
+    assert not (tmp_path / "model").exists()  # refused before anything was written
+
+
+def test_configs_are_checked_when_made():
+    """As the Python API makes them (a card that breaks them: test_model's bad model files)."""
+    with pytest.raises(wb.ConfigError, match=r"ModelConfig.latent_dim = 0: must be a whole number"):
+        wb.ModelConfig(latent_dim=0)
+    with pytest.raises(wb.ConfigError, match=r"TrainConfig.joint_swap = 1.5: must be a number at least 0 and at most 1"):
+        wb.TrainConfig(joint_swap=1.5)
+    with pytest.raises(wb.ConfigError, match=r"ModelConfig.joint_weights = \(1.0, 2.0\): must be None or 13 numbers"):
+        wb.ModelConfig(joint_weights=(1.0, 2.0))

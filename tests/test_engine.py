@@ -392,3 +392,62 @@ def test_sca_goes_beyond_one_within_its_range(model, dance_a):
         engine.set_reach("right_hand", (30, 40, 10), sca=-3.01)
     assert engine.controls.reaches[0].sca == 3.0  # what was set stays
 
+
+
+def test_a_step_longer_than_the_stop_never_runs_beside_the_next_start(model, dance_a, monkeypatch):
+    """A step that outlives stop()'s 2 s join: the next start waits for it, so one stepper feeds the dancer
+    (its frames follow on, none twice), and refuses while it would wait longer than STILL_RUNNING_S."""
+    from workbench.core.errors import StillRunningError
+    from workbench.core.live_clock import LiveClock
+
+    engine, slow, in_step = wb.Engine(model, dance_a), threading.Event(), threading.Event()
+    step = engine.step
+
+    def sometimes_slow():
+        if slow.is_set():
+            slow.clear()
+            in_step.set()
+            time.sleep(3.0)
+        return step()
+
+    monkeypatch.setattr(engine, "step", sometimes_slow)
+    frames = []
+    engine.add_listener(lambda index, rotations, positions: frames.append(index))
+    engine.start()
+    assert wait_for(lambda: len(frames) > 5)
+    slow.set()
+    assert in_step.wait(2.0)
+    began = time.monotonic()
+    engine.stop()
+    assert not engine.running and [t.name for t in threading.enumerate()].count("workbench-stepper") == 1  # still in its step
+    with pytest.raises(wb.ClockError):
+        engine.render(8)  # an offline step beside the one under way
+    monkeypatch.setattr(LiveClock, "STILL_RUNNING_S", 0.2)
+    with pytest.raises(StillRunningError, match="has not ended"):
+        engine.start()
+    monkeypatch.setattr(LiveClock, "STILL_RUNNING_S", 10.0)
+    engine.start()  # waits for the slow step to end
+    try:
+        assert time.monotonic() - began >= 2.9
+        assert [t.name for t in threading.enumerate()].count("workbench-stepper") == 1
+        stopped_at = len(frames)
+        assert wait_for(lambda: len(frames) > stopped_at + 20)
+    finally:
+        engine.stop()
+    assert all(a < b for a, b in zip(frames, frames[1:]))  # one stream: no frame twice (those queued at the stop are dropped)
+
+
+def test_an_engine_let_go_of_after_its_clock_ran_is_collected(model, dance_a):
+    """The clock hides what is loaded from the collector while it runs (gc.freeze); once it stops, an engine
+    replaced (Workbench.play does it) can be collected again."""
+    import gc
+    import weakref
+
+    engine = wb.Engine(model, dance_a)
+    gone = weakref.ref(engine)
+    engine.start()
+    assert wait_for(lambda: gone().steps > 2)
+    engine.stop()
+    del engine
+    gc.collect()
+    assert gone() is None

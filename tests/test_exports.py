@@ -7,6 +7,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import threading
 import time
 import wave
 
@@ -92,6 +93,31 @@ def test_perform_plays_the_performance_out_over_osc_in_real_time(tmp_path):
     np.testing.assert_allclose(positions[40], written[40], atol=0.05)  # BVH keeps 6 decimals of degrees
     assert json.loads((tmp_path / "o" / "metrics.json").read_text())["osc_frames_sent"] == 80
     assert time.monotonic() - began > 1.6  # paced at 50 frames a second
+
+
+def test_serve_stops_the_sensor_and_the_midi_input_it_started_when_the_osc_port_is_taken(capsys):
+    """OSC starts after the sensor and the MIDI input: its port in use is said in one line, and the two
+    started before it are stopped (their threads end, the serial ports are let go)."""
+    from workbench import cli
+    from workbench.devices.bno055_sim import Bno055Simulator
+
+    controller = PtyPort("ttyMIDI")
+    controller.plug()
+    taken = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    taken.bind(("127.0.0.1", 0))
+    port = taken.getsockname()[1]
+    try:
+        with Bno055Simulator() as sim:
+            code = cli.main(["serve", "--seconds", "5", "--no-sound", "--sensor", sim.port, "--midi", f"serial:{controller.path}",
+                             "--osc-listen", f"127.0.0.1:{port}"])
+            left = [t.name for t in threading.enumerate() if t.name in ("workbench-sensor", "workbench-midi", "workbench-engine")]
+    finally:
+        taken.close()
+        controller.remove()
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("puppeteer serve: ") and len(err.strip().splitlines()) == 1, err
+    assert f"cannot listen for OSC on 127.0.0.1:{port}" in err, err
+    assert left == [], left
 
 
 def test_serve_runs_live_with_osc_in_and_out_and_a_midi_controller():

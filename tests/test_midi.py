@@ -128,3 +128,25 @@ def test_the_default_faders_take_the_ccs_the_table_states_each_once():
     panel = InstrumentControls(wb.Instrument(wb.load_motion("deepmimic:dance_a").skeleton))
     assert {name: (s.description, s.tooltip) for name, s in panel.sliders.items()} == {
         p.name: (p.label, p.tooltip) for p in PARAMETERS.values()}  # the panel's words are the table's
+
+
+def test_a_message_the_instrument_refuses_and_a_failing_view_are_reported_and_the_input_goes_on(dance_a, monkeypatch):
+    """The instrument's watchers are the family's callbacks: a view that raises is reported to the instrument's
+    problems (the engine's, on the page) and the change made by the controller stands."""
+    problems = wb.Engine(wb.load_model(), dance_a).problems
+    instrument = Instrument(dance_a.skeleton, problems=problems)
+
+    def broken_view(inst):
+        raise RuntimeError("a view that broke")
+
+    instrument.watch(broken_view)
+    midi = MidiInput(MidiMapping.faders(), instrument)
+    midi._apply(cc(6, 0))  # the master fader, which the broken view is told of
+    assert instrument.parameter("master") == 0.0
+    monkeypatch.setattr(instrument, "set_parameter", lambda *a: (_ for _ in ()).throw(wb.ControlError("refused")))
+    midi._apply(cc(6, 127))
+    midi._apply(cc(6, 64))
+    assert midi.messages == 3
+    reported = {p.where.rpartition(".")[2]: p for p in problems.latest()}  # a listener's place is its name
+    assert "a view that broke" in reported["broken_view"].message
+    assert reported["the MIDI controller"].message == "ControlError: refused" and reported["the MIDI controller"].count == 2

@@ -172,7 +172,7 @@ class Exploit:
     (lambda f: (f / "card.json").write_text("{not json"), "not readable JSON"),
     (lambda f: edit_card(f, lambda c: c.pop("model_config")), "lacks the field 'model_config'"),
     (lambda f: edit_card(f, lambda c: c["model_config"].update(colour=1)), "unknown keys: colour"),
-    (lambda f: edit_card(f, lambda c: c["model_config"].update(hidden=-4)), "hidden must be a positive"),
+    (lambda f: edit_card(f, lambda c: c["model_config"].update(hidden=-4)), r"ModelConfig.hidden = -4: must be a whole number of at least 1"),
     (lambda f: edit_card(f, lambda c: c["skeleton"].pop("parents")), "'skeleton' lacks 'parents'"),
     (lambda f: edit_card(f, lambda c: c.update(format="something else")), "card field 'format'"),
     (lambda f: (f / "model.safetensors").write_bytes((f / "model.safetensors").read_bytes()[:500]), "sha256 differs"),

@@ -158,3 +158,19 @@ def test_the_take_sounds_as_the_instrument_is_played_meanwhile(engine, tmp_path)
         audio = np.frombuffer(w.readframes(w.getnframes()), np.int16).reshape(-1, 2)
     assert np.abs(audio[: 48_000]).max() > 0  # the dancer played in the first second
     assert np.abs(audio[-24_000:]).max() == 0  # and was silent after the volume went to 0
+
+
+def test_the_take_reads_the_live_instruments_settings_whole_under_its_lock(dance_a):
+    """`Instrument.play_as` (the take's instrument following the live one) reads the configs and the exciting
+    points under the live instrument's lock: while another thread holds it (a change half made), it waits."""
+    import threading
+
+    live, take = Instrument(dance_a.skeleton), Instrument(dance_a.skeleton)
+    live.set_joints(["left_hand"])
+    with live._lock:
+        follower = threading.Thread(target=take.play_as, args=(live,))
+        follower.start()
+        follower.join(0.3)
+        assert follower.is_alive()  # waiting for the change to be whole
+    follower.join(2.0)
+    assert take.exciter.config.joints == ("left_hand",) and take.points == live.points == [dance_a.skeleton.index("left_hand")]

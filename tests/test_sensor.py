@@ -251,3 +251,25 @@ def test_the_sensor_command_checks_the_wiring(capsys):
 def test_the_sensor_command_on_a_missing_port_exits_nonzero(tmp_path, capsys):
     assert main(["sensor", "--port", str(tmp_path / "nothing"), "--seconds", "0.5"]) == 1
     assert "disconnected" in capsys.readouterr().out
+
+
+def test_what_fails_on_the_sensors_thread_reaches_the_pages_problem_line(tmp_path, monkeypatch):
+    """A listener that raises and a reach the engine refuses are both in ``engine.problems`` (which the page's
+    problem line shows), not in a string the next reading overwrites; the readings go on."""
+    monkeypatch.setenv("PUPPETEER_CACHE", str(tmp_path / "cache"))
+    engine = wb.Engine(wb.load_model(), wb.load_motion("deepmimic:dance_a"))
+
+    def broken(reading):
+        raise RuntimeError("a view that broke")
+
+    with Bno055Simulator(lambda t: pointing(72, 0)) as sim, Sensor(sim.port, protocol="uart", problems=engine.problems) as sensor:
+        sensor.add_listener(broken)
+        monkeypatch.setattr(engine, "set_reach", lambda *a, **k: (_ for _ in ()).throw(wb.ControlError("the reach was refused")))
+        driver = SensorDriver(sensor, engine, joint="right_hand").start()
+        assert wait_for(lambda: len(engine.problems.latest()) == 2)
+        seen = sensor.readings
+        assert wait_for(lambda: sensor.readings > seen + 10)  # the sensor reads on
+        driver.stop()
+    problems = {p.where.rpartition(".")[2]: p.message for p in engine.problems.latest()}  # a listener's place is its name
+    assert "a view that broke" in problems["broken"], problems
+    assert problems["the sensor's steering"] == "ControlError: the reach was refused", problems

@@ -136,21 +136,26 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     """A press 25 px from the ball takes hold of it (the camera does not turn), the ball moves on the plane
     facing the camera through it (its depth kept within 5 cm), it stays where the right hand was recorded,
     and the hand is drawn within 30 px of it within 2 s (the grip)."""
-    from workbench.core.index import window_positions
-
     hand = dance_a.skeleton.index("right_hand")
     page.wait_for_function("window.__workbench_views[0].region && window.__workbench_views[0].region.count > 0", timeout=20_000)
     s = view_stats(page)
     camera, (_, x, y) = s["camera"], s["screen"]["targets"][0]
     (_, *before), = np.reshape(s["targetsReceived"], (-1, 4))
     depth = lambda target: float(np.dot(np.subtract(target, camera["position"]), camera["direction"]))  # noqa: E731
-    # toward a recorded place of the hand (a window's, as the view's dots show them) 8 to 40 cm from the ball, the
-    # one nearest the ball's depth (wherever earlier drags left the ball), so that a drag at that depth lands on it
-    recorded = window_positions(dance_a.positions()[:, hand], 8)
-    away = np.linalg.norm(recorded - before, axis=1)
-    off_depth = np.abs([depth(p) - depth(before) for p in recorded])
-    aim = recorded[np.where((away >= 8) & (away <= 40), off_depth, np.inf).argmin()]
-    goal = page.evaluate("(p) => window.__workbench_views[0].project(p)", aim.tolist())
+    # toward the spot at the ball's depth, 8 cm from it or more and on the canvas, nearest to a recorded place of
+    # the hand (the view's dots): each dot's line of sight met at the ball's depth, wherever earlier drags left it
+    assert s["region"]["point"] == hand
+    recorded = np.reshape(s["region"]["points"], (-1, 3))
+    eye = np.asarray(camera["position"])
+    spots = eye + (recorded - eye) * (depth(before) / np.array([depth(p) for p in recorded]))[:, None]
+    off = np.linalg.norm(spots[:, None] - recorded[None], axis=-1).min(axis=1)
+    screen = np.array(page.evaluate("(ps) => ps.map((p) => window.__workbench_views[0].project(p))", recorded.tolist()))
+    box = page.locator(".workbench-view canvas").bounding_box()
+    usable = (np.linalg.norm(spots - before, axis=1) >= 8) & (screen[:, 0] > 20) & (screen[:, 0] < box["width"] - 20) \
+        & (screen[:, 1] > 20) & (screen[:, 1] < box["height"] - 20)
+    k = np.where(usable, off, np.inf).argmin()
+    assert off[k] < 5, f"no recorded place of the hand at the ball's depth in sight ({off[k]:.1f} cm off)"
+    goal = screen[k]
     start = on_page(page, (x + 20, y + 15))  # 25 px off the ball's centre
     drag(page, start, (start[0] + goal[0] - x, start[1] + goal[1] - y))
     page.wait_for_timeout(300)
@@ -159,7 +164,7 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     assert s["camera"] == camera, "the drag turned the camera"
     assert point == hand and np.linalg.norm(np.subtract(after, before)) > 5
     assert abs(depth(after) - depth(before)) < 5, (depth(before), depth(after))
-    assert s["outside"] is not None and s["outside"] < 15, "the target left where the hand was recorded"
+    assert s["outside"] is not None and s["outside"] < 15, f"the target left where the hand was recorded: {s['outside']:.1f} cm"
     page.wait_for_function(f"""(() => {{ const s = window.__workbench_views[0], [px, py] = s.screen.points[{hand}];
                                           const [, tx, ty] = s.screen.targets[0];
                                           return Math.hypot(px - tx, py - ty) < 30; }})()""", timeout=2_000)

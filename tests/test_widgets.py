@@ -482,3 +482,69 @@ def test_a_widgets_echo_lasts_until_its_outermost_setting_ends():
             assert echo
         assert echo  # the outer setting is still under way: what the observers see is still an echo
     assert not echo
+
+
+#: the only synced state that changes on the engine's clock thread (docs/design.md, Threads: the exception)
+CLOCK_THREAD_STATE = {("DancerView", "frames"), ("DancerView", "region"), ("BrowserSound", "a sound chunk")}
+
+
+def test_only_the_views_frames_and_region_and_the_sounds_chunks_leave_on_the_clocks_thread(model, dance_a, monkeypatch):
+    """The whole page live for 1.5 s with a reach set and the sound playing: every other widget changes on
+    the kernel's thread, and these three never do there (so no trait is written by two threads)."""
+    import ipywidgets
+
+    changes = []
+    notify, send = ipywidgets.Widget.notify_change, ipywidgets.Widget.send
+
+    def recorded_notify(widget, change):
+        if change["name"] in widget.keys and not change["name"].startswith("_"):
+            changes.append((threading.current_thread() is threading.main_thread(), type(widget).__name__, change["name"]))
+        return notify(widget, change)
+
+    def recorded_send(widget, content, buffers=None):
+        changes.append((threading.current_thread() is threading.main_thread(), type(widget).__name__, "a sound chunk"))
+        return send(widget, content, buffers)
+
+    async def kernel():
+        bench = Workbench(dance_a, model, start=False)
+        monkeypatch.setattr(ipywidgets.Widget, "notify_change", recorded_notify)
+        monkeypatch.setattr(BrowserSound, "send", recorded_send)
+        bench.sound.listeners = 1  # a page plays the sound
+        bench.engine.set_reach("right_hand", (30.0, 40.0, 20.0))
+        bench.engine.start()
+        try:
+            await asyncio.sleep(1.5)
+        finally:
+            bench.engine.stop()
+        await asyncio.sleep(0.1)
+        bench.close()
+
+    asyncio.run(kernel())
+    elsewhere = {(kind, name) for on_kernel, kind, name in changes if not on_kernel}
+    on_kernel = {(kind, name) for on_kernel, kind, name in changes if on_kernel}
+    assert elsewhere == CLOCK_THREAD_STATE, elsewhere
+    assert not on_kernel & CLOCK_THREAD_STATE, on_kernel & CLOCK_THREAD_STATE
+    assert len(on_kernel) > 3, on_kernel  # the panels did show the reach, there
+
+
+def test_play_lets_the_old_engine_and_its_widgets_go(model, dance_a):
+    """`Workbench.play` ten times over, live: every engine it replaced is collected (the live clock gives back
+    what it froze, the views hold nothing through anywidget's file watch), and no widget is left open
+    behind (layouts and styles included). benchmarks/play_memory.py measures the memory."""
+    import gc
+    import weakref
+
+    from ipywidgets.widgets.widget import _instances
+
+    bench = Workbench(dance_a, model, start=True)
+    replaced = []
+    for k in range(10):
+        replaced.append(weakref.ref(bench.engine))
+        bench.play(model, dance_a, start=True)
+        if k == 0:
+            open_after_one = len(_instances)
+    bench.engine.stop()
+    gc.collect()
+    assert [ref() for ref in replaced] == [None] * 10
+    assert len(_instances) - open_after_one <= 9, len(_instances) - open_after_one  # at most one a play, of some 200 made
+    bench.close()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import html
 import inspect
@@ -22,7 +23,7 @@ import numpy as np
 
 from .core import deepmimic
 from .core.controls import REACH_METHODS
-from .core.errors import OptionError, WorkbenchError
+from .core.errors import ConfigError, OptionError, WorkbenchError
 from .core.instrument import play, save_wav
 from .core.model import ModelConfig
 from .core.model_file import check_motion_fits, convert_model, load_model
@@ -315,67 +316,61 @@ def _stream_osc(motion, send) -> int:
 
 
 def _serve(args) -> int:
-    """The engine live at 50 fps with OSC in and out, and the instrument on the sound card if it can."""
+    """The engine live at 50 fps with OSC in and out, and the instrument on the sound card if it can. Each
+    part is stopped at the end, or as soon as a later part fails to start (a port in use), in reverse order."""
     from .core.engine import Engine
     from .core.instrument import Instrument
+    from .devices.audio import AudioError, LiveSound
     from .devices.osc import OscBridge
 
     motion = load_motion(args.motion)
     engine = Engine(load_model(args.model), motion)
-    instrument = Instrument(motion.skeleton)
-    driver = None
-    if args.sensor:  # the sensor is read from the start; OSC /workbench/sensor/drive 1 lets it steer the hand
-        from .core.sensor_mapping import SensorMapping
-        from .devices.sensor import Sensor, SensorDriver
+    instrument = Instrument(motion.skeleton, problems=engine.problems)
+    with contextlib.ExitStack() as parts:
+        driver = None
+        if args.sensor:  # the sensor is read from the start; OSC /workbench/sensor/drive 1 lets it steer the hand
+            from .core.sensor_mapping import SensorMapping
+            from .devices.sensor import Sensor, SensorDriver
 
-        driver = SensorDriver(Sensor(args.sensor).start(), engine, mapping=SensorMapping(instrument.bank.config))
-    midi = None
-    if args.midi:
-        from .devices.midi import MidiInput, MidiMapping
+            sensor = parts.enter_context(Sensor(args.sensor, problems=engine.problems))
+            driver = SensorDriver(sensor, engine, mapping=SensorMapping(instrument.bank.config))
+            parts.callback(driver.stop)
+        midi = None
+        if args.midi:
+            from .devices.midi import MidiInput, MidiMapping
 
-        midi = MidiInput(MidiMapping.load(args.midi_map) if args.midi_map else MidiMapping.faders(), instrument, args.midi).start()
-    bridge = OscBridge(engine, instrument, sensor_driver=driver, send=_host_port(args.osc_send, "--osc-send"),
-                       listen=_host_port(args.osc_listen, "--osc-listen")).start()
-    from .devices.audio import AudioError, LiveSound
+            mapping = MidiMapping.load(args.midi_map) if args.midi_map else MidiMapping.faders()
+            midi = parts.enter_context(MidiInput(mapping, instrument, args.midi))
+        bridge = parts.enter_context(OscBridge(engine, instrument, sensor_driver=driver, send=_host_port(args.osc_send, "--osc-send"),
+                                               listen=_host_port(args.osc_listen, "--osc-listen")))
+        sound, on_card = LiveSound(engine, instrument), False
+        parts.callback(sound.stop)
+        if not args.no_sound:
+            try:
+                sound.start()
+                on_card = True
+            except AudioError as exc:
+                print(f"puppeteer serve: no sound ({exc}); the instrument still plays for OSC", file=sys.stderr)
+        if not on_card:  # the instrument still plays, so that its strikes go out over OSC and it can be recorded
+            engine.add_listener(sound.on_frame)
+        if args.record:
+            from .core.recording import LiveRecorder
 
-    sound, on_card = LiveSound(engine, instrument), False
-    if not args.no_sound:
+            parts.callback(LiveRecorder(engine, args.record, sound).stop)
+        engine.start()
+        parts.callback(engine.stop)
+        print(f"serving: OSC in on {bridge.listen_on[0]}:{bridge.listen_on[1]}, out to {args.osc_send}; "
+              f"sound {'on the sound card' if on_card else 'off'}; Ctrl-C stops", flush=True)
+        began = time.monotonic()
         try:
-            sound.start()
-            on_card = True
-        except AudioError as exc:
-            print(f"puppeteer serve: no sound ({exc}); the instrument still plays for OSC", file=sys.stderr)
-    if not on_card:  # the instrument still plays, so that its strikes go out over OSC and it can be recorded
-        engine.add_listener(sound.on_frame)
-    recorder = None
-    if args.record:
-        from .core.recording import LiveRecorder
-
-        recorder = LiveRecorder(engine, args.record, sound)
-    engine.start()
-    print(f"serving: OSC in on {bridge.listen_on[0]}:{bridge.listen_on[1]}, out to {args.osc_send}; "
-          f"sound {'on the sound card' if on_card else 'off'}; Ctrl-C stops", flush=True)
-    began = time.monotonic()
-    try:
-        while args.seconds is None or time.monotonic() - began < args.seconds:
-            time.sleep(min(5.0, args.seconds or 5.0))
-            midi_status = f"  MIDI {midi.status}, {midi.messages} messages" if midi is not None else ""
-            print(f"{time.monotonic() - began:7.1f} s  frames {engine.steps * engine.hop}  OSC sent {bridge.sent} "
-                  f"received {bridge.received} applied {bridge.applied} refused {bridge.rejected + bridge.unknown + bridge.malformed}"
-                  f"{midi_status}", flush=True)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        engine.stop()
-        if recorder is not None:
-            recorder.stop()
-        if driver is not None:
-            driver.stop()
-            driver.sensor.stop()
-        if midi is not None:
-            midi.stop()
-        sound.stop()
-        bridge.stop()
+            while args.seconds is None or time.monotonic() - began < args.seconds:
+                time.sleep(min(5.0, args.seconds or 5.0))
+                midi_status = f"  MIDI {midi.status}, {midi.messages} messages" if midi is not None else ""
+                print(f"{time.monotonic() - began:7.1f} s  frames {engine.steps * engine.hop}  OSC sent {bridge.sent} "
+                      f"received {bridge.received} applied {bridge.applied} refused {bridge.rejected + bridge.unknown + bridge.malformed}"
+                      f"{midi_status}", flush=True)
+        except KeyboardInterrupt:
+            pass
     return 0
 
 
@@ -429,50 +424,22 @@ def _config_from(args, config_class, prefix: str):
     """The config with every field given on the command line, the dataclass's defaults for the rest."""
     given = {f.name: getattr(args, prefix + f.name) for f in dataclasses.fields(config_class)
              if getattr(args, prefix + f.name, None) is not None}
-    return config_class(**given)
+    try:
+        return config_class(**given)
+    except ConfigError as exc:  # said as the option that set it
+        value = f"{exc.value:g}" if isinstance(exc.value, float) else exc.value
+        raise OptionError(f"--{exc.field.replace('_', '-')} {value}: {exc.need}") from None
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="puppeteer", description="Puppeteer an artificial dancer.")
-    sub = parser.add_subparsers(dest="command", required=True)
-    info = sub.add_parser("info", help="print a motion's skeleton and roles, frames, frame rate, duration, unit, up axis and height")
-    info.add_argument("motion", nargs="?", help="a .bvh or DeepMimic .txt file, or a bundled name such as deepmimic:dance_a")
-    info.add_argument("--list", action="store_true", help="list the bundled clips")
-    info.add_argument("--fps", type=float, default=50.0, help="resample to this frame rate first (default 50)")
-    info.add_argument("--unit", default="auto", help="length unit of a BVH file: m, cm, mm, inch, ft, cmu or auto (from the body)")
-    info.add_argument("--up", default="auto", help="up axis of a BVH file: +Y, +Z, -Z, +X, -X, -Y or auto (from the poses)")
-    info.add_argument("--roles", metavar="FILE", help="a role file: JSON of role -> joint name, overriding what the body says")
-    info.set_defaults(run=_info)
+def _reading_options(parser) -> None:
+    """How a foreign BVH file is read (`load_motion`'s unit, up and roles), for every command that reads one."""
+    parser.add_argument("--unit", default="auto", help="length unit of a BVH file: m, cm, mm, inch, ft, cmu or auto (from the body)")
+    parser.add_argument("--up", default="auto", help="up axis of a BVH file: +Y, +Z, -Z, +X, -X, -Y or auto (from the poses)")
+    parser.add_argument("--roles", metavar="FILE", help="a role file: JSON of role -> joint name, overriding what the body says")
 
-    tr = sub.add_parser("train", help="train the autoencoder on motions and write a model directory")
-    tr.add_argument("motion", nargs="+", help="motion files or bundled names; deepmimic:all for every bundled clip")
-    tr.add_argument("--out", required=True, help="the model directory to write (weights, card, checkpoint)")
-    tr.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
-    tr.add_argument("--roles", metavar="FILE", help="a role file: JSON of role -> joint name, overriding what the body says")
-    tr.add_argument("--unit", default="auto", help="length unit of a BVH file: m, cm, mm, inch, ft, cmu or auto (from the body)")
-    tr.add_argument("--up", default="auto", help="up axis of a BVH file: +Y, +Z, -Z, +X, -X, -Y or auto (from the poses)")
-    tr.add_argument("--progress", metavar="FILE", help="append one JSON line with the plan (max_epochs, estimated_s) "
-                    "and one per epoch (losses, val_position_cm, wall_s) to FILE, for a program following the training")
-    _config_options(tr, ModelConfig, "model_", skip=("n_joints", "joint_weights"))
-    _config_options(tr, TrainConfig, "train_", skip=("sources",))
-    tr.set_defaults(run=_train)
 
-    ev = sub.add_parser("eval", help="print a model's metrics on a motion of its skeleton")
-    ev.add_argument("model", help="a model directory")
-    ev.add_argument("motion", help="a motion file or bundled name")
-    ev.add_argument("--frames", help="A:B, a frame range at 50 fps (default: all)")
-    ev.set_defaults(run=_eval)
-
-    cv = sub.add_parser("convert-model", help="rewrite a model directory of before safetensors (model.pt) as model.safetensors "
-                        "(needs PyTorch once; the card is updated, model.pt removed)")
-    cv.add_argument("model", help="a model directory")
-    cv.set_defaults(run=_convert_model)
-
-    cc = sub.add_parser("convert-clips", help="write the default dance's data file (the DeepMimic dance clips and the humanoid "
-                        "skeleton) again from an installed pybullet_data (needs the [clips] extra)")
-    cc.add_argument("--out", default=str(deepmimic.DANCE_FILE), help="the file to write (default: the one the workbench reads)")
-    cc.set_defaults(run=_convert_clips)
-
+def _perform_parser(sub) -> None:
+    """`puppeteer perform`: the controls of an offline performance, as the page's panels have them."""
     pf = sub.add_parser("perform", help="render a performance offline: motion.bvh and metrics.json")
     pf.add_argument("--model", default=None, help="a model directory (default: the shipped model)")
     pf.add_argument("--motion", default="deepmimic:dance_a", help="the recording the playhead moves through")
@@ -496,6 +463,46 @@ def build_parser() -> argparse.ArgumentParser:
     pf.add_argument("--osc", metavar="HOST:PORT", help="then play the performance out over OSC at 50 fps")
     pf.add_argument("--out", required=True, help="directory to write motion.bvh and metrics.json")
     pf.set_defaults(run=_perform)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="puppeteer", description="Puppeteer an artificial dancer.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    info = sub.add_parser("info", help="print a motion's skeleton and roles, frames, frame rate, duration, unit, up axis and height")
+    info.add_argument("motion", nargs="?", help="a .bvh or DeepMimic .txt file, or a bundled name such as deepmimic:dance_a")
+    info.add_argument("--list", action="store_true", help="list the bundled clips")
+    info.add_argument("--fps", type=float, default=50.0, help="resample to this frame rate first (default 50)")
+    _reading_options(info)
+    info.set_defaults(run=_info)
+
+    tr = sub.add_parser("train", help="train the autoencoder on motions and write a model directory")
+    tr.add_argument("motion", nargs="+", help="motion files or bundled names; deepmimic:all for every bundled clip")
+    tr.add_argument("--out", required=True, help="the model directory to write (weights, card, checkpoint)")
+    tr.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+    _reading_options(tr)
+    tr.add_argument("--progress", metavar="FILE", help="append one JSON line with the plan (max_epochs, estimated_s) "
+                    "and one per epoch (losses, val_position_cm, wall_s) to FILE, for a program following the training")
+    _config_options(tr, ModelConfig, "model_", skip=("n_joints", "joint_weights"))
+    _config_options(tr, TrainConfig, "train_", skip=("sources",))
+    tr.set_defaults(run=_train)
+
+    ev = sub.add_parser("eval", help="print a model's metrics on a motion of its skeleton")
+    ev.add_argument("model", help="a model directory")
+    ev.add_argument("motion", help="a motion file or bundled name")
+    ev.add_argument("--frames", help="A:B, a frame range at 50 fps (default: all)")
+    ev.set_defaults(run=_eval)
+
+    cv = sub.add_parser("convert-model", help="rewrite a model directory of before safetensors (model.pt) as model.safetensors "
+                        "(needs PyTorch once; the card is updated, model.pt removed)")
+    cv.add_argument("model", help="a model directory")
+    cv.set_defaults(run=_convert_model)
+
+    cc = sub.add_parser("convert-clips", help="write the default dance's data file (the DeepMimic dance clips and the humanoid "
+                        "skeleton) again from an installed pybullet_data (needs the [clips] extra)")
+    cc.add_argument("--out", default=str(deepmimic.DANCE_FILE), help="the file to write (default: the one the workbench reads)")
+    cc.set_defaults(run=_convert_clips)
+
+    _perform_parser(sub)
 
     se = sub.add_parser("sensor", help="connect to a BNO055 and print its readings (check the wiring before a show)")
     se.add_argument("--port", required=True, help="the serial port (/dev/ttyUSB0, COM3, or the simulator's)")

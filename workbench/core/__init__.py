@@ -4,8 +4,8 @@ Nothing here imports torch: training imports it when it runs (`training.train`, 
 """
 
 from .blend import HopNotch, StreamBlender, blend_sequences, hann_window
-from .errors import (ClockError, ControlError, ExportError, ModelFileError, MotionFileError, NotInstalledError, SkeletonError,
-                     TrainingError, WorkbenchError)
+from .errors import (ClockError, ConfigError, ControlError, ExportError, ModelFileError, MotionFileError, NotInstalledError, SkeletonError,
+                     StillRunningError, TrainingError, WorkbenchError)
 from .fk import forward_kinematics, forward_kinematics_with_rotations
 from .motion import FPS, Motion, load_motion, resample_by_time, save_bvh, windows
 from .roles import COMMON_NAMES, ROLES, Roles, find_roles

@@ -7,6 +7,8 @@ from __future__ import annotations
 import threading
 from enum import Enum
 
+from .errors import StillRunningError
+
 __all__ = ["Background", "DeviceStatus"]
 
 
@@ -38,6 +40,8 @@ class Background:
     thread_name = "workbench-device"
     #: how long `stop` waits for the thread (a device's read may block that long); None: until it ends
     join_timeout: float | None = 2.0
+    #: how long a start waits for the thread of a stop whose join gave up
+    STILL_RUNNING_S = 10.0
 
     def __init__(self):
         self._stop = threading.Event()
@@ -53,18 +57,29 @@ class Background:
         pass
 
     def start(self):
+        """Start the thread (nothing if it runs). Each start has a stop event of its own; a thread told to stop
+        whose join gave up is waited on first (at most ``STILL_RUNNING_S``), so two never run at once."""
         self._starting()
-        if self._thread is None or not self._thread.is_alive():
-            self._stop.clear()
-            self._thread = threading.Thread(target=self._run, name=self.thread_name, daemon=True)
-            self._thread.start()
+        thread = self._thread
+        if thread is not None and thread.is_alive():
+            if not self._stop.is_set():
+                return self
+            thread.join(timeout=self.STILL_RUNNING_S)
+            if thread.is_alive():
+                raise StillRunningError(f"{thread.name}, told to stop, has not ended after {self.STILL_RUNNING_S:.0f} s; "
+                                        "start it again once it has")
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=self.thread_name, daemon=True)
+        self._thread.start()
         return self
 
     def stop(self) -> None:
+        """Stop and join the thread (``join_timeout``); one that outlives the join is kept for `start` to wait on."""
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=self.join_timeout)
-        self._thread = None
+            if not self._thread.is_alive():
+                self._thread = None
         self._stopped()
 
     def __enter__(self):

@@ -316,7 +316,7 @@ class Engine:
     def step(self) -> Frames:
         """Compute the next ``hop`` frames of the stream."""
         began = time.perf_counter()
-        if self._clock.running and threading.current_thread() is not self._clock.stepper:
+        if self._clock.stepping_elsewhere():
             raise ClockError("the live clock is stepping this engine: stop it (engine.stop()) before stepping or rendering offline")
         with self._lock:  # one consistent snapshot: controls, recording, indices and where the playhead is
             c, motion, indices = self._controls, self.motion, self._indices

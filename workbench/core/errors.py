@@ -6,6 +6,7 @@ one place; the modules that raise them re-export their own. `require_torch` is t
 optional training install, so that every part that trains says the same one line without it."""
 
 import importlib.util
+import math
 
 
 class WorkbenchError(Exception):
@@ -41,12 +42,48 @@ class ClockError(WorkbenchError, RuntimeError):
     """An offline step or render asked of an engine whose live clock is stepping it."""
 
 
+class StillRunningError(WorkbenchError, RuntimeError):
+    """A start while the thread of the last run, told to stop, has not ended (a step or read still under way)."""
+
+
 class ControlError(WorkbenchError, ValueError):
     """A control value that cannot be applied; the message names the parameter and the value."""
 
 
 class OptionError(WorkbenchError, ValueError):
     """A command-line option whose value cannot be used (a token, a port, a frame range, an address)."""
+
+
+class ConfigError(WorkbenchError, ValueError):
+    """A model or training setting (`ModelConfig`, `TrainConfig`) that cannot be used, found when the config
+    is made; ``field`` names it (the command line says it as ``--field-name``), ``need`` what it must be."""
+
+    def __init__(self, owner: str, field: str, value, need: str):
+        self.field, self.value, self.need = field, value, need
+        super().__init__(f"{owner}.{field} = {value!r}: {need}")
+
+    @classmethod
+    def check(cls, config, rules: dict) -> None:
+        """Raise for the first field of ``config`` whose value fails its rule: ``{field: (ok(value), need)}``."""
+        for field, (ok, need) in rules.items():
+            value = getattr(config, field)
+            if not ok(value):
+                raise cls(type(config).__name__, field, value, need)
+
+
+def whole(least: int):
+    """A rule of `ConfigError.check`: a whole number of at least ``least``."""
+    return (lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= least), f"must be a whole number of at least {least}"
+
+
+def number(least: float = 0.0, above: bool = False, most: float | None = None):
+    """A rule of `ConfigError.check`: a finite number of at least (or, with ``above``, more than) ``least``,
+    and at most ``most``."""
+    def ok(v):
+        return (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and (v > least if above else v >= least)
+                and (most is None or v <= most))
+    words = f"more than {least:g}" if above else f"at least {least:g}"
+    return ok, f"must be a number {words}" + (f" and at most {most:g}" if most is not None else "")
 
 
 class TrainingError(WorkbenchError, ValueError):

@@ -30,7 +30,9 @@ import numpy as np
 from scipy.io import wavfile
 
 from .errors import ControlError, SkeletonError
+from .callbacks import Callbacks
 from .excitation import Exciter, ExciterConfig
+from .problems import Problems
 from .roles import body_height
 
 __all__ = ["BankConfig", "Instrument", "ModalBank", "PARAMETERS", "Parameter", "default_tuning", "pcm16", "play", "reference_render",
@@ -305,16 +307,19 @@ class Instrument:
 
     Its playable state (`PARAMETERS`, the excitation kind, the exciting joints) can be changed from any
     thread (widgets, MIDI, OSC); ``watch(callback)`` is told of every change, so that each view of it
-    shows what the instrument really plays. Without a ``bank``, the cylinder fits the dancer's height
-    (`BankConfig.for_height`).
+    shows what the instrument really plays; a watcher that fails is reported to ``problems`` (the engine's,
+    where a page shows them) and the change stands. Without a ``bank``, the cylinder fits the dancer's
+    height (`BankConfig.for_height`).
     """
 
-    def __init__(self, skeleton, bank: BankConfig | None = None, excitation=None, fps: float = 50.0):
+    def __init__(self, skeleton, bank: BankConfig | None = None, excitation=None, fps: float = 50.0,
+                 problems: Problems | None = None):
         self.skeleton = skeleton
         height = body_height(skeleton)
         self.bank = ModalBank(bank if bank is not None or height is None else BankConfig.for_height(height))
         self.exciter = Exciter(self.bank.positions(), excitation or ExciterConfig(), self.bank.config.sample_rate, fps)
-        self._watchers: list = []
+        self.problems = problems or Problems()  # a failing watcher, a MIDI message it refused
+        self.watchers = Callbacks(self.problems)
         self._lock = threading.Lock()  # the configs and the joints are swapped whole under it, a block renders under it
         joints = self.exciter.config.joints
         if excitation is None:  # the default hands and feet, those this skeleton has; else its extremities
@@ -326,15 +331,21 @@ class Instrument:
 
     def watch(self, callback) -> None:
         """Call ``callback(instrument)`` after every change of a parameter, the kind or the joints."""
-        self._watchers.append(callback)
+        self.watchers.add(callback)
 
     def unwatch(self, callback) -> None:
-        if callback in self._watchers:
-            self._watchers.remove(callback)
+        self.watchers.remove(callback)
 
     def _changed(self) -> None:
-        for callback in list(self._watchers):
-            callback(self)
+        self.watchers(self)
+
+    def play_as(self, other: "Instrument") -> None:
+        """Take on ``other``'s settings now (its configs and exciting points, read whole under its lock):
+        a take's own instrument follows the live one frame by frame."""
+        with other._lock:
+            settings = other.bank.config, other.exciter.config, other.points
+        with self._lock:
+            self.bank.config, self.exciter.config, self.points = settings
 
     def set_joints(self, names) -> None:
         """Which joints (or sites) excite the filters, by name (common names work); none: the filters

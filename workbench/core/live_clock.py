@@ -14,63 +14,99 @@ import threading
 import time
 from collections import deque
 
+from .errors import StillRunningError
 from .motion import FPS
 
 __all__ = ["LiveClock"]
+
+
+class _Run:
+    """One start's own state: its stop event, its queue of frames and the condition over both. A thread
+    of an earlier start that outlived its stop (a step longer than the join) can only touch its own."""
+
+    def __init__(self):
+        self.stop = threading.Event()
+        self.ready: deque = deque()  # frames computed, not yet sent: (index, rotations, positions)
+        self.fed = threading.Condition()
+
+    def wake(self) -> None:
+        with self.fed:
+            self.fed.notify_all()
 
 
 class LiveClock:
     """Start / stop / running for one engine's two live threads; `stop` joins them."""
 
     CATCH_UP_S = 0.5
+    #: how long `start` waits for the threads of a stop whose join gave up (a step still under way)
+    STILL_RUNNING_S = 10.0
+    _frozen = 0  # clocks running with the loaded objects out of the collector's sight (gc.freeze)
+    _frozen_lock = threading.Lock()
 
     def __init__(self, engine):
         self.engine = engine
         self._threads: list[threading.Thread] = []
-        self._stop = threading.Event()
-        self._ready: deque = deque()  # frames computed, not yet sent: (index, rotations, positions)
-        self._fed = threading.Condition()
+        self._run: _Run | None = None
 
     @property
     def running(self) -> bool:
-        return bool(self._threads) and all(t.is_alive() for t in self._threads)
+        return self._run is not None and not self._run.stop.is_set() and all(t.is_alive() for t in self._threads)
 
-    @property
-    def stepper(self) -> threading.Thread | None:
-        return self._threads[0] if self._threads else None
+    def stepping_elsewhere(self) -> bool:
+        """A thread of the clock's steps the engine (it runs, or a stopped one is still in its step), and the
+        caller is not that thread: then an offline step would share the engine's state with it."""
+        alive = [t for t in self._threads if t.is_alive()]
+        return bool(alive) and threading.current_thread() not in alive
 
     def start(self) -> None:
         """Start both threads; returns at once. Everything loaded so far (the model, the libraries, the notebook's
-        objects) is moved out of the garbage collector's sight (`gc.freeze`): a full collection over it
-        takes about 0.2 s, long enough to make frames late and sound stutter, and none of it is garbage."""
+        objects) is moved out of the garbage collector's sight (`gc.freeze`, until the last clock stops): a
+        full collection over it takes about 0.2 s, long enough to make frames late and sound stutter.
+
+        A stop whose join gave up leaves its threads to end by themselves; a start waits for them (at most
+        ``STILL_RUNNING_S``), so that two steppers never feed one dancer, and refuses if they live on."""
         if self.running:
             return
         self.stop()
-        gc.collect()
-        gc.freeze()
-        self._stop.clear()
-        self._ready.clear()
-        self._threads = [threading.Thread(target=self._run_stepper, name="workbench-stepper", daemon=True),
-                         threading.Thread(target=self._run_clock, name="workbench-engine", daemon=True)]
+        for thread in self._threads:
+            thread.join(timeout=self.STILL_RUNNING_S)
+            if thread.is_alive():
+                raise StillRunningError(f"the dancer's last step ({thread.name}) has not ended after "
+                                        f"{self.STILL_RUNNING_S:.0f} s; start it again once it has")
+        with LiveClock._frozen_lock:
+            gc.collect()
+            gc.freeze()
+            LiveClock._frozen += 1
+        run = self._run = _Run()
+        self._threads = [threading.Thread(target=self._run_stepper, args=(run,), name="workbench-stepper", daemon=True),
+                         threading.Thread(target=self._run_clock, args=(run,), name="workbench-engine", daemon=True)]
         for thread in self._threads:
             thread.start()
 
     def stop(self) -> None:
-        self._stop.set()
-        with self._fed:
-            self._fed.notify_all()
+        """Stop this start's threads and join them (2 s each); threads that outlive the join are kept, for
+        `start` to wait on."""
+        run = self._run
+        if run is None or run.stop.is_set():
+            return
+        run.stop.set()
+        run.wake()
         for thread in self._threads:
             thread.join(timeout=2.0)
-        self._threads = []
+        self._threads = [t for t in self._threads if t.is_alive()]
+        with LiveClock._frozen_lock:
+            LiveClock._frozen -= 1
+            if LiveClock._frozen == 0:
+                gc.unfreeze()  # engines let go of since (Workbench.play) can be collected again
 
-    def _run_stepper(self) -> None:
+    def _run_stepper(self, run: _Run) -> None:
         """Keep the queue fed: the next step as soon as no more than one frame is left in it."""
         engine, pose = self.engine, None  # the last frame computed: held if a step fails
-        while not self._stop.is_set():
-            with self._fed:
-                while len(self._ready) > 1 and not self._stop.is_set():
-                    self._fed.wait()
-            if self._stop.is_set():
+        while not run.stop.is_set():
+            with run.fed:
+                while len(run.ready) > 1 and not run.stop.is_set():
+                    run.fed.wait()
+            if run.stop.is_set():
                 return
             try:
                 frames = engine.step()
@@ -78,22 +114,22 @@ class LiveClock:
             except Exception as exc:
                 engine.problems.report("the dancer's step", exc)
                 frames = engine.held(pose)
-                self._stop.wait(len(frames) / FPS / 2)  # a step that keeps failing must not spin
-            with self._fed:
-                self._ready.extend((frames.first + k, frames.rotations[k], frames.positions[k]) for k in range(len(frames)))
-                self._fed.notify_all()
+                run.stop.wait(len(frames) / FPS / 2)  # a step that keeps failing must not spin
+            with run.fed:
+                run.ready.extend((frames.first + k, frames.rotations[k], frames.positions[k]) for k in range(len(frames)))
+                run.fed.notify_all()
 
-    def _run_clock(self) -> None:
+    def _run_clock(self, run: _Run) -> None:
         engine, period = self.engine, 1.0 / FPS
         deadline = time.perf_counter()
-        while not self._stop.is_set():
-            with self._fed:
-                while not self._ready and not self._stop.is_set():
-                    self._fed.wait()
-                if self._stop.is_set():
+        while not run.stop.is_set():
+            with run.fed:
+                while not run.ready and not run.stop.is_set():
+                    run.fed.wait()
+                if run.stop.is_set():
                     return
-                index, rotations, positions = self._ready.popleft()
-                self._fed.notify_all()
+                index, rotations, positions = run.ready.popleft()
+                run.fed.notify_all()
             if time.perf_counter() - deadline > period:  # this frame missed its 20 ms slot
                 engine.late_frames += 1
             engine.listeners(index, rotations, positions)
@@ -102,4 +138,4 @@ class LiveClock:
             if late > self.CATCH_UP_S:  # fell far behind (a long stall): start again from now
                 deadline = time.perf_counter()
             else:
-                self._stop.wait(max(0.0, -late))
+                run.stop.wait(max(0.0, -late))

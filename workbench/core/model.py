@@ -10,6 +10,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from .errors import ConfigError, number, whole
+
 
 @dataclass
 class ModelConfig:
@@ -44,6 +46,19 @@ class ModelConfig:
     #                         and compared with the recording, so that iterating (enc > 1) stays near the motion
     joint_weights: tuple[float, ...] | None = None  # per joint, for the rotation loss; None: all 1
 
+    def __post_init__(self):
+        ConfigError.check(self, {
+            **{name: whole(1) for name in ("n_joints", "latent_dim", "hidden", "lstm_layers", "dense", "disc_hidden")},
+            "seq_len": whole(2),  # a window of one frame has no hop to blend over
+            **{name: number(0.0) for name in ("w_rotation", "w_position", "w_norm", "w_prior", "w_penalty", "w_moments",
+                                              "w_blend", "w_iterate")},
+            **{name: number(0.0, above=True) for name in ("position_scale_cm", "blend_scale_cm")},
+            "joint_weights": (lambda v: v is None or (len(v) == self.n_joints and all(number(0.0)[0](w) for w in v)),
+                              f"must be None or {self.n_joints} numbers (one a joint) of at least 0"),
+        })
+        if self.joint_weights is not None:
+            self.joint_weights = tuple(float(w) for w in self.joint_weights)
+
     @property
     def hop(self) -> int:
         """Frames between consecutive windows in the stream the blend loss trains for (the engine's default)."""
@@ -53,16 +68,6 @@ class ModelConfig:
     def training_frames(self) -> int:
         """Frames of a training sequence: one window, or with the blend loss three windows a hop apart."""
         return self.seq_len + 2 * self.hop if self.w_blend > 0 else self.seq_len
-
-    def __post_init__(self):
-        for name in ("n_joints", "seq_len", "latent_dim", "hidden", "lstm_layers", "dense", "disc_hidden"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-                raise ValueError(f"ModelConfig.{name} must be a positive whole number, got {value!r}")
-        if self.joint_weights is not None:
-            self.joint_weights = tuple(float(w) for w in self.joint_weights)
-            if len(self.joint_weights) != self.n_joints:
-                raise ValueError(f"ModelConfig.joint_weights needs {self.n_joints} values, got {len(self.joint_weights)}")
 
 
 def weight_shapes(config: ModelConfig) -> dict[str, tuple[int, ...]]:

@@ -8,6 +8,7 @@ validated best. Deterministic for a seed on one machine; resumable from the chec
 
 from __future__ import annotations
 
+import re
 import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -15,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from . import deepmimic
-from .errors import MotionFileError, TrainingError, require_torch
+from .errors import ConfigError, MotionFileError, TrainingError, number, require_torch, whole
 from .model import ModelConfig
 from .model_file import Model, check_motion_fits, save_model
 from .motion import Motion, load_motion, windows
@@ -59,6 +60,19 @@ class TrainConfig:
     #                   batch 32, and far slower when other work used the cores), and the other cores stay free
     device: str = "auto"  # "cpu", "cuda" or "auto" (CUDA when present)
     sources: list[str] = field(default_factory=list)
+
+    def __post_init__(self):
+        ConfigError.check(self, {
+            "epochs": (lambda v: v is None or whole(1)[0](v), "must be None (sized by the data) or a whole number of at least 1"),
+            **{name: whole(1) for name in ("passes", "windows_seen", "window_stride", "batch_size", "checkpoint_every", "threads")},
+            "discriminator_steps": whole(0),
+            "patience": number(0.0),
+            **{name: number(0.0, above=True) for name in ("lr", "lr_final", "lr_discriminator")},
+            "val_fraction": number(0.0, most=0.9),
+            "joint_swap": number(0.0, most=1.0),
+            "device": (lambda v: isinstance(v, str) and re.fullmatch(r"auto|cpu|mps|cuda(:\d+)?", v) is not None,
+                       "must be auto, cpu, cuda (or cuda:N) or mps"),
+        })
 
     def steps_per_epoch(self, n_windows: int) -> int:
         return max(1, n_windows // (self.window_stride * self.batch_size))

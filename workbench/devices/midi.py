@@ -176,8 +176,9 @@ class MidiInput(Background):
         self.messages += 1
         try:
             changed = self.mapping.handle(message, self.instrument)
-        except Exception as exc:  # a message the instrument refuses must not end the input
+        except Exception as exc:  # a message the instrument refuses must not end the input; the page says it
             self.detail = f"{message}: {exc}"
+            self.instrument.problems.report("the MIDI controller", exc)
             return
         if changed is not None:
             self.last_parameter = changed

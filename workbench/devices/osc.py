@@ -225,6 +225,7 @@ class OscBridge(Background):
                 self._in.bind(tuple(self.listen_on))
             except OSError as exc:
                 self._in.close()
+                self._in = None
                 raise OscError(f"cannot listen for OSC on {self.listen_on[0]}:{self.listen_on[1]} ({exc})") from None
             self._in.settimeout(0.1)
             self.listen_on = self._in.getsockname()

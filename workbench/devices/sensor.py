@@ -16,9 +16,11 @@ from __future__ import annotations
 import threading
 import time
 
-from ..core.sensor_mapping import Aim, SensorMapping
 from ..core.background import Background, DeviceStatus
+from ..core.callbacks import Callbacks
 from ..core.errors import NotABno055Error, SensorError
+from ..core.problems import Problems
+from ..core.sensor_mapping import Aim, SensorMapping
 from .bno055 import Bno055Uart, Reading, parse_text_line
 
 __all__ = ["Sensor", "SensorDriver", "list_ports"]
@@ -45,13 +47,14 @@ class Sensor(Background):
     """Reads a BNO055 (or a sketch printing its orientation) on ``port`` in the background.
 
     ``protocol``: ``"uart"``, ``"text"`` or ``"auto"`` (UART tried first, then text lines).
-    ``silence``: seconds without a reading before the status says ``no data``.
+    ``silence``: seconds without a reading before the status says ``no data``. A listener that fails is
+    reported to ``problems`` (the engine's, where a page shows them) and the readings go on.
     """
 
     thread_name = "workbench-sensor"
 
     def __init__(self, port: str, protocol: str = "auto", baud: int = 115200, rate: float = 100.0,
-                 silence: float = 0.5, offsets: str | None = None):
+                 silence: float = 0.5, offsets: str | None = None, problems: Problems | None = None):
         if protocol not in ("auto", "uart", "text"):
             raise SensorError(f"protocol must be uart, text or auto, got {protocol!r}")
         self.port, self.protocol, self.baud, self.rate, self.silence, self.offsets = port, protocol, baud, rate, silence, offsets
@@ -61,17 +64,16 @@ class Sensor(Background):
         self.chip_id: int | None = None
         self.active_protocol: str | None = None
         self.readings = self.retried = self.reconnects = self.bad = 0
-        self._listeners: list = []
+        self._listeners = Callbacks(problems or Problems())
         super().__init__()
         self._last_good = 0.0
 
     def add_listener(self, callback) -> None:
         """Call ``callback(reading)`` on the sensor's thread for every reading."""
-        self._listeners.append(callback)
+        self._listeners.add(callback)
 
     def remove_listener(self, callback) -> None:
-        if callback in self._listeners:
-            self._listeners.remove(callback)
+        self._listeners.remove(callback)
 
     def _starting(self) -> None:
         _serial()
@@ -92,11 +94,7 @@ class Sensor(Background):
         self.readings += 1
         self._last_good = reading.time
         self._set(DeviceStatus.CONNECTED)
-        for callback in list(self._listeners):
-            try:
-                callback(reading)
-            except Exception as exc:  # a broken listener must not stop the sensor
-                self.detail = f"listener failed: {exc}"
+        self._listeners(reading)  # a broken listener is reported, and the sensor goes on
 
     # ---- the thread ----
     def _run(self) -> None:
@@ -201,7 +199,6 @@ class SensorDriver:
         self.png, self.sca, self.on_loss = png, sca, on_loss
         self.aim: Aim | None = None
         self.active = False
-        self.error: Exception | None = None
         self._watchdog: threading.Thread | None = None
         self._lock = threading.Lock()  # a reading in flight on the sensor's thread finishes before `stop` lets go
 
@@ -236,8 +233,8 @@ class SensorDriver:
             self.aim = self.mapping.aim(reading.quat)
             new = all(r.name != self.joint for r in self.engine.controls.reaches)  # else keep what a person set
             self.engine.set_reach(self.joint, self.aim.target, png=self.png if new else None, sca=self.sca if new else None)
-        except Exception as exc:  # keep the sensor thread alive whatever the engine says
-            self.error = exc
+        except Exception as exc:  # keep the sensor thread alive whatever the engine says; the page says it
+            self.engine.problems.report("the sensor's steering", exc)
 
     def _watch(self) -> None:
         released = False

@@ -119,7 +119,7 @@ class Workbench(widgets.VBox):
             self._close_parts()
         self.engine = engine
         say("preparing the instrument…")
-        self.instrument = Instrument(motion.skeleton)
+        self.instrument = Instrument(motion.skeleton, problems=engine.problems)  # a failing view said on the page
         say("building the panels…")
         self.view = DancerView(self.engine, self.instrument, ghost=self.ghost, layout=widgets.Layout(width="100%"))
         self.sound = BrowserSound(self.engine, self.instrument)

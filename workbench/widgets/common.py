@@ -11,18 +11,33 @@ from pathlib import Path
 
 import ipywidgets as widgets
 
-from ..core.errors import WorkbenchError
+from ..core.errors import NotInstalledError, WorkbenchError
 
 #: the front ends bundled from js/ by the package's build hook (npm run build)
 STATIC = Path(__file__).parent / "static"
 
 
+def bundle(name: str) -> str:
+    """One widget's browser code (``static/NAME``, built by hatch_build.py), as text. Given a path instead,
+    anywidget watches the file for changes and its watch holds every widget ever made, so that none of
+    them (nor the engine each shows) could be collected."""
+    path = STATIC / name
+    if not path.is_file():
+        raise NotInstalledError(f"{path} is missing: the widgets' browser code is built when the package is "
+                                "installed (pip install -e .) or by `npm run build`")
+    return path.read_text(encoding="utf-8")
+
+
 def close_tree(widget: widgets.Widget, keep=()) -> None:
     """Close ``widget`` and every widget inside it but those in ``keep``: each part's own ``close`` stops
-    what it runs (a view's frames, a panel's thread), and none is left behind in the kernel."""
+    what it runs (a view's frames, a panel's thread), and none is left behind in the kernel (its layout
+    and style are widgets of their own, which ipywidgets keeps until they are closed too)."""
     for child in getattr(widget, "children", ()):
         if child not in keep:
             close_tree(child, keep)
+    for part in (getattr(widget, "layout", None), getattr(widget, "style", None)):
+        if isinstance(part, widgets.Widget):
+            part.close()
     widget.close()
 
 

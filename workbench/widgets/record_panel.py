@@ -27,7 +27,7 @@ from ..core.instrument import Instrument
 from ..core.motion import load_motion
 from ..core.recording import LiveRecorder
 from ..devices.audio import LiveSound
-from .common import STATIC, KernelThread, Line, Status
+from .common import KernelThread, Line, Status, bundle
 
 __all__ = ["Download", "RecordPanel"]
 
@@ -44,7 +44,7 @@ GIF_PICTURES = 300  # at most this many pictures in a GIF, so that making one ta
 class Download(anywidget.AnyWidget):
     """Saves files in the browser: `save` sends the bytes, the page clicks a download link for them."""
 
-    _esm = STATIC / "download.js"
+    _esm = bundle("download.js")
 
     def save(self, data: bytes, name: str, mime: str) -> None:
         self.send({"type": "download", "name": name, "mime": mime}, [data])
@@ -116,8 +116,7 @@ class RecordPanel(widgets.VBox):
 
     def on_frame(self, index, rotations, positions) -> None:
         """Engine listener (the clock's thread; touches no widget): one frame of the take, motion and sound."""
-        take, live = self._take_instrument, self.instrument  # the take plays as the live instrument is set now
-        take.bank.config, take.exciter.config, take.points = live.bank.config, live.exciter.config, live.points
+        self._take_instrument.play_as(self.instrument)  # the take plays as the live instrument is set now
         recorder = self._recorder
         if recorder is None:  # the take ended while this frame was on its way
             return

@@ -127,7 +127,7 @@ class SensorPanel(widgets.VBox):
             self.simulator = Bno055Simulator(protocol="text" if self.protocol.value == "text" else "uart").start()
             port = self.simulator.port
         _check_port(port)
-        self.sensor = Sensor(port, protocol=self.protocol.value).start()
+        self.sensor = Sensor(port, protocol=self.protocol.value, problems=self.engine.problems).start()
         self.driver = SensorDriver(self.sensor, self.engine, self.joint, self.mapping)
         if self.drives.value:
             self.driver.start()

@@ -16,7 +16,7 @@ import ipywidgets as widgets
 import numpy as np
 import traitlets
 from ..core.instrument import pcm16, save_wav
-from .common import STATIC
+from .common import bundle
 
 __all__ = ["BrowserSound", "rendered_audio"]
 
@@ -26,7 +26,7 @@ class BrowserSound(anywidget.AnyWidget):
 
     what = "the sound"
 
-    _esm = STATIC / "audio.js"
+    _esm = bundle("audio.js")
     sample_rate = traitlets.Int(48_000).tag(sync=True)
     prebuffer = traitlets.Float(0.2).tag(sync=True)  # s queued before playing starts (and after an underrun)
     max_buffer = traitlets.Float(0.5).tag(sync=True)  # s: more is dropped, oldest first

@@ -6,7 +6,7 @@ import anywidget
 import numpy as np
 import traitlets
 
-from .common import STATIC
+from .common import bundle
 
 __all__ = ["TargetPad"]
 
@@ -14,7 +14,7 @@ __all__ = ["TargetPad"]
 class TargetPad(anywidget.AnyWidget):
     """A square pad; ``cloud`` shows where the joint goes in the recording, i.e. what it can reach."""
 
-    _esm = STATIC / "pad.js"
+    _esm = bundle("pad.js")
     x = traitlets.Float(0.0).tag(sync=True)
     y = traitlets.Float(0.0).tag(sync=True)
     span = traitlets.Float(120.0).tag(sync=True)  # cm from the centre to each edge

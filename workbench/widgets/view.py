@@ -20,7 +20,7 @@ from ..core.errors import WorkbenchError
 from ..core.instrument import ModalBank
 from ..core.quat import quat_conj, quat_mul, quat_rotate
 from ..core.roles import body_height
-from .common import STATIC
+from .common import bundle
 
 __all__ = ["DancerView"]
 
@@ -89,7 +89,7 @@ class DancerView(anywidget.AnyWidget):
 
     what = "the 3D view"
 
-    _esm = STATIC / "view.js"
+    _esm = bundle("view.js")
     frames = traitlets.Bytes(b"").tag(sync=True)
     delay_ms = traitlets.Float(100.0).tag(sync=True)  # how far behind arrival the page plays the frames
     bones = traitlets.List(traitlets.Int()).tag(sync=True)
