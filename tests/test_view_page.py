@@ -142,8 +142,8 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     camera, (_, x, y) = s["camera"], s["screen"]["targets"][0]
     (_, *before), = np.reshape(s["targetsReceived"], (-1, 4))
     depth = lambda target: float(np.dot(np.subtract(target, camera["position"]), camera["direction"]))  # noqa: E731
-    # toward the spot at the ball's depth, 8 cm from it or more and on the canvas, nearest to a recorded place of
-    # the hand (the view's dots): each dot's line of sight met at the ball's depth, wherever earlier drags left it
+    # toward the spot nearest the ball, 8 cm from it or more and on the canvas, at the ball's depth and within 5 cm
+    # of a recorded place of the hand (the view's dots): each dot's line of sight met at the ball's depth
     assert s["region"]["point"] == hand
     recorded = np.reshape(s["region"]["points"], (-1, 3))
     eye = np.asarray(camera["position"])
@@ -151,10 +151,11 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     off = np.linalg.norm(spots[:, None] - recorded[None], axis=-1).min(axis=1)
     screen = np.array(page.evaluate("(ps) => ps.map((p) => window.__workbench_views[0].project(p))", recorded.tolist()))
     box = page.locator(".workbench-view canvas").bounding_box()
-    usable = (np.linalg.norm(spots - before, axis=1) >= 8) & (screen[:, 0] > 20) & (screen[:, 0] < box["width"] - 20) \
+    away = np.linalg.norm(spots - before, axis=1)
+    usable = (away >= 8) & (off < 5) & (screen[:, 0] > 20) & (screen[:, 0] < box["width"] - 20) \
         & (screen[:, 1] > 20) & (screen[:, 1] < box["height"] - 20)
-    k = np.where(usable, off, np.inf).argmin()
-    assert off[k] < 5, f"no recorded place of the hand at the ball's depth in sight ({off[k]:.1f} cm off)"
+    assert usable.any(), f"no recorded place of the hand at the ball's depth in sight ({off.min():.1f} cm off)"
+    k = np.where(usable, away, np.inf).argmin()
     goal = screen[k]
     start = on_page(page, (x + 20, y + 15))  # 25 px off the ball's centre
     drag(page, start, (start[0] + goal[0] - x, start[1] + goal[1] - y))
@@ -165,9 +166,12 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     assert point == hand and np.linalg.norm(np.subtract(after, before)) > 5
     assert abs(depth(after) - depth(before)) < 5, (depth(before), depth(after))
     assert s["outside"] is not None and s["outside"] < 15, f"the target left where the hand was recorded: {s['outside']:.1f} cm"
-    page.wait_for_function(f"""(() => {{ const s = window.__workbench_views[0], [px, py] = s.screen.points[{hand}];
-                                          const [, tx, ty] = s.screen.targets[0];
-                                          return Math.hypot(px - tx, py - ty) < 30; }})()""", timeout=2_000)
+    gap = f"""(() => {{ const s = window.__workbench_views[0], [px, py] = s.screen.points[{hand}], [, tx, ty] = s.screen.targets[0];
+                       return Math.hypot(px - tx, py - ty); }})()"""
+    try:
+        page.wait_for_function(f"{gap} < 30", timeout=2_000)
+    except Exception:
+        pytest.fail(f"the hand was drawn {page.evaluate(gap):.0f} px from the ball 2 s after the drag (target {after})")
 
 
 def test_with_shift_a_drag_moves_the_ball_nearer_or_farther_where_it_is_on_the_screen(page):
