@@ -38,8 +38,8 @@ def main() -> None:
         bench.play(model, motion, start=True)
         time.sleep(args.seconds)
         gc.collect()
-        alive = sum(ref() is not None for ref in engines)
-        print(f"play {n:2d}: {process.memory_info().rss / 2**20:6.0f} MB  ({process.memory_info().rss / 2**20 - first:+.0f}); "
+        alive, now = sum(ref() is not None for ref in engines), process.memory_info().rss / 2**20
+        print(f"play {n:2d}: {now:6.0f} MB  ({now - first:+.0f}); "
               f"engines replaced and still alive: {alive} of {len(engines)}")
     bench.engine.stop()
 

@@ -30,6 +30,9 @@ class SessionRecorder:
 
     def __init__(self, engine: Engine):
         self.engine = engine
+        model = engine.model  # named once: a live recording writes the session again every second
+        name = "default" if model.path is not None and Path(model.path).resolve() == DEFAULT_MODEL.resolve() else Path(model.path or "model").name
+        self.model = {"name": name, "sha256": model_fingerprint(model)}
         self.timeline: list[dict] = []
         self.steps = 0
         self._last = (None, None)
@@ -45,9 +48,7 @@ class SessionRecorder:
         self.engine.remove_step_listener(self.on_step)
 
     def to_dict(self) -> dict:
-        model = self.engine.model
-        name = "default" if model.path is not None and Path(model.path).resolve() == DEFAULT_MODEL.resolve() else Path(model.path or "model").name
-        return {"format": FORMAT, "version": 1, "model": {"name": name, "sha256": model_fingerprint(model)}, "hop": self.engine.hop,
+        return {"format": FORMAT, "version": 1, "model": self.model, "hop": self.engine.hop,
                 "notch": self.engine.notch, "glide": self.engine.glide, "align": self.engine.align, "seed": self.engine.seed, "steps": self.steps, "timeline": self.timeline}
 
     def save(self, path) -> None:

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import ipywidgets as widgets
 
-from ..core.errors import NotInstalledError, WorkbenchError
+from ..core.errors import WorkbenchError
 
 #: the front ends bundled from js/ by the package's build hook (npm run build)
 STATIC = Path(__file__).parent / "static"
@@ -23,7 +23,7 @@ def bundle(name: str) -> str:
     them (nor the engine each shows) could be collected."""
     path = STATIC / name
     if not path.is_file():
-        raise NotInstalledError(f"{path} is missing: the widgets' browser code is built when the package is "
+        raise FileNotFoundError(f"{path} is missing: the widgets' browser code is built when the package is "
                                 "installed (pip install -e .) or by `npm run build`")
     return path.read_text(encoding="utf-8")
 
