@@ -46,7 +46,9 @@ class FrontEndBuildHook(BuildHookInterface):
         for step in (["install", "--no-audit", "--no-fund"], ["run", "build"]):
             done = subprocess.run([*npm, *step], cwd=self.root, env=env)
             if done.returncode:
-                raise RuntimeError(f"`npm {' '.join(step)}` failed (exit {done.returncode}) while building the widgets' front ends")
+                raise RuntimeError(
+                    f"`npm {' '.join(step)}` failed (exit {done.returncode}) while building the widgets' front ends"
+                )
         missing = [name for name in BUNDLES if not (self.static / name).is_file()]
         if missing:
             raise RuntimeError(f"`npm run build` wrote no {', '.join(missing)} in {self.static}")

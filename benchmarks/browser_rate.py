@@ -57,22 +57,36 @@ def main() -> int:
             if name == "stick figure":
                 page.locator(".workbench-simple input").check()
             page.wait_for_timeout(2000)
-            before, kernel0, chrome0, t0 = page.evaluate(stats), cpu_seconds("ipykernel"), cpu_seconds("chromium"), time.monotonic()
+            before, kernel0, chrome0, t0 = (
+                page.evaluate(stats),
+                cpu_seconds("ipykernel"),
+                cpu_seconds("chromium"),
+                time.monotonic(),
+            )
             page.wait_for_timeout(args.seconds * 1000)
-            after, kernel1, chrome1, t1 = page.evaluate(stats), cpu_seconds("ipykernel"), cpu_seconds("chromium"), time.monotonic()
+            after, kernel1, chrome1, t1 = (
+                page.evaluate(stats),
+                cpu_seconds("ipykernel"),
+                cpu_seconds("chromium"),
+                time.monotonic(),
+            )
             runs[name] = (before, after, t1 - t0, kernel1 - kernel0, chrome1 - chrome0)
         problems = list(page.problems)
     print(f"{'':20}{'body (new)':>14}{'stick figure (old)':>20}")
-    rows = {"seconds": lambda b, a, wall, k, c: f"{wall:.1f}",
-            "frames drawn/s": lambda b, a, wall, k, c: f"{(a['drawn'] - b['drawn']) / wall:.1f}",
-            "frames skipped": lambda b, a, wall, k, c: f"{a['skipped'] - b['skipped']}",
-            "kernel CPU %": lambda b, a, wall, k, c: f"{100 * k / wall:.0f}",
-            "browser CPU %": lambda b, a, wall, k, c: f"{100 * c / wall:.0f}"}
+    rows = {
+        "seconds": lambda b, a, wall, k, c: f"{wall:.1f}",
+        "frames drawn/s": lambda b, a, wall, k, c: f"{(a['drawn'] - b['drawn']) / wall:.1f}",
+        "frames skipped": lambda b, a, wall, k, c: f"{a['skipped'] - b['skipped']}",
+        "kernel CPU %": lambda b, a, wall, k, c: f"{100 * k / wall:.0f}",
+        "browser CPU %": lambda b, a, wall, k, c: f"{100 * c / wall:.0f}",
+    }
     if args.sound:
         rows["sound underruns"] = lambda b, a, wall, k, c: f"{a['sound']['underruns'] - b['sound']['underruns']}"
     for row, value in rows.items():
         print(f"{row:20}{value(*runs['body']):>14}{value(*runs['stick figure']):>20}")
-    print("goal: >= 45 frames drawn/s of the engine's 50; browser CPU is all Chromium's processes (software WebGL), 100 % = one core")
+    print(
+        "goal: >= 45 frames drawn/s of the engine's 50; browser CPU is all Chromium's processes (software WebGL), 100 % = one core"
+    )
     print(f"page errors         {len(problems)}")
     return 0
 

@@ -67,7 +67,9 @@ def main():
         print("no BVH library from PyPI installed to compare with (pip install bvhio)")
     fk = best_of(motion.positions)
     joint_frames = motion.n_frames * len(motion.skeleton.names)
-    print(f"forward kinematics: {joint_frames} joint-frames in {fk * 1e3:.1f} ms = {joint_frames / fk / 1e6:.1f} million/s (goal >= 1)")
+    print(
+        f"forward kinematics: {joint_frames} joint-frames in {fk * 1e3:.1f} ms = {joint_frames / fk / 1e6:.1f} million/s (goal >= 1)"
+    )
 
 
 if __name__ == "__main__":

@@ -16,8 +16,8 @@ import time
 import numpy as np
 
 import workbench as wb
-from workbench.core.excitation import KINDS, ExciterConfig
 from workbench.core.instrument import BankConfig, ModalBank, play, reference_render
+from workbench.core.instrument.excitation import KINDS, ExciterConfig
 
 
 def main():
@@ -47,8 +47,10 @@ def main():
     positions = np.concatenate([motion.positions()] * 2)  # 5 s
     for kind in KINDS:
         _, stats = play(positions, motion.skeleton, excitation=ExciterConfig(kind=kind))
-        print(f"instrument played by dance_b, {kind:7s}: real-time factor {stats['audio_rtf']:6.1f}x "
-              f"({stats['excitations']} strikes on {stats['filters_excited']} filters, peak {stats['peak']:.2f})")
+        print(
+            f"instrument played by dance_b, {kind:7s}: real-time factor {stats['audio_rtf']:6.1f}x "
+            f"({stats['excitations']} strikes on {stats['filters_excited']} filters, peak {stats['peak']:.2f})"
+        )
 
 
 if __name__ == "__main__":

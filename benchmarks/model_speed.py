@@ -18,9 +18,9 @@ import numpy as np
 import torch
 
 import workbench as wb
-from workbench.core import deepmimic
 from workbench.core.model import ModelConfig, WindowCodec
-from workbench.core.network import AdversarialAutoencoder, weights_of
+from workbench.core.model.network import AdversarialAutoencoder, weights_of
+from workbench.core.motion import deepmimic
 
 
 def latency_ms(one_pass, repeats=500):
@@ -60,8 +60,10 @@ def main():
         net, label = AdversarialAutoencoder(ModelConfig()).eval(), "untrained default config"
     x = torch.from_numpy(motion.rotations[None, :8]).float()
     p50, p99 = torch_latency_ms(net, x)
-    print(f"{label}: one window encode+decode, 1 thread: torch p50 {p50:.3f} ms  p99 {p99:.3f} ms"
-          f"  (x10 iterations = {10 * p50:.1f} ms p50)")
+    print(
+        f"{label}: one window encode+decode, 1 thread: torch p50 {p50:.3f} ms  p99 {p99:.3f} ms"
+        f"  (x10 iterations = {10 * p50:.1f} ms p50)"
+    )
     c50, c99 = codec_latency_ms(net, x)
     print(f"  the engine's WindowCodec (NumPy and numba): p50 {c50:.3f} ms  p99 {c99:.3f} ms  ({p50 / c50:.1f}x faster at p50)")
     batch = torch.from_numpy(wb.windows(motion.rotations, 8)).float().repeat(8, 1, 1, 1)
@@ -84,7 +86,9 @@ def main():
             candidate = AdversarialAutoencoder(cfg).eval()
             p50, p99 = torch_latency_ms(candidate, x, repeats=200)
             c50, _ = codec_latency_ms(candidate, x, repeats=200)
-            print(f"  LSTM {layers} x {hidden:3d}, dense {hidden:3d}: torch p50 {p50:6.3f} ms  p99 {p99:6.3f} ms, codec p50 {c50:6.3f} ms")
+            print(
+                f"  LSTM {layers} x {hidden:3d}, dense {hidden:3d}: torch p50 {p50:6.3f} ms  p99 {p99:6.3f} ms, codec p50 {c50:6.3f} ms"
+            )
 
     clips = [deepmimic.PREFIX + c for c in deepmimic.bundled_clips()]
     import tempfile
@@ -92,9 +96,11 @@ def main():
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
         trained = wb.train(clips, out, ModelConfig(), wb.TrainConfig(epochs=1), progress=False)
-        print(f"training: one epoch on all {len(clips)} bundled clips (with mirroring, {trained.card['windows_per_epoch']} "
-              f"of {trained.card['training_windows']} windows): {trained.card['wall_time_s']:.1f} s"
-              f" ({time.perf_counter() - start:.1f} s with loading), {torch.get_num_threads()} thread")
+        print(
+            f"training: one epoch on all {len(clips)} bundled clips (with mirroring, {trained.card['windows_per_epoch']} "
+            f"of {trained.card['training_windows']} windows): {trained.card['wall_time_s']:.1f} s"
+            f" ({time.perf_counter() - start:.1f} s with loading), {torch.get_num_threads()} thread"
+        )
 
 
 if __name__ == "__main__":

@@ -44,7 +44,15 @@ import numpy as np
 
 import workbench as wb
 from workbench.core.motion import FPS, windows
-from workbench.core.perform import ALIGN_SHARES, HELD_POSES, REACHES, acceleration, controlled_stream, hop_band_share, judged_clips
+from workbench.core.performance.perform import (
+    ALIGN_SHARES,
+    HELD_POSES,
+    REACHES,
+    acceleration,
+    controlled_stream,
+    hop_band_share,
+    judged_clips,
+)
 from workbench.core.training import evaluate, split_by_time
 
 #: where human movement ends and a recording's jitter begins (Hz): the plain stream's acceleration is measured
@@ -79,7 +87,9 @@ def split_windows(model, part: int, rng=None) -> np.ndarray:
             n = split[1][1] - split[1][0]
             a = int(rng.integers(a, max(a, b - n) + 1))
             b = a + n
-        for version in [motion, motion.mirrored()] if tc["mirror"] else [motion]:  # as training held them out (training._training_data)
+        for version in (
+            [motion, motion.mirrored()] if tc["mirror"] else [motion]
+        ):  # as training held them out (training._training_data)
             parts.append(windows(version.rotations[a:b], seq))
     return np.concatenate(parts)
 
@@ -90,8 +100,10 @@ def means_outside(model, x: np.ndarray) -> int:
 
 def latent_ranges(metrics: dict) -> str:
     mean, std = np.asarray(metrics["latent_mean"]), np.asarray(metrics["latent_std"])
-    return (f"latent mean {mean.min():+.2f} .. {mean.max():+.2f}, std {std.min():.2f} .. {std.max():.2f}"
-            f" ({int((abs(mean) > 0.25).sum())} and {int(((std < 0.6) | (std > 1.4)).sum())} of {len(mean)} dimensions outside)")
+    return (
+        f"latent mean {mean.min():+.2f} .. {mean.max():+.2f}, std {std.min():.2f} .. {std.max():.2f}"
+        f" ({int((abs(mean) > 0.25).sum())} and {int(((std < 0.6) | (std > 1.4)).sum())} of {len(mean)} dimensions outside)"
+    )
 
 
 def main() -> int:
@@ -99,45 +111,67 @@ def main() -> int:
     parser.add_argument("--model", action="append", help="a model directory (default: the shipped model); may be repeated")
     parser.add_argument("--frames", type=int, default=1000)
     parser.add_argument("--hop", type=int, default=4, help="frames between blended windows (default 4, the paper's)")
-    parser.add_argument("--notch", type=float, default=wb.Engine.NOTCH, help=f"the notch's pole (default {wb.Engine.NOTCH}, the engine's)")
-    parser.add_argument("--glide", type=float, default=wb.Engine.GLIDE, help=f"the glide's pole (default {wb.Engine.GLIDE}, the engine's)")
+    parser.add_argument(
+        "--notch", type=float, default=wb.Engine.NOTCH, help=f"the notch's pole (default {wb.Engine.NOTCH}, the engine's)"
+    )
+    parser.add_argument(
+        "--glide", type=float, default=wb.Engine.GLIDE, help=f"the glide's pole (default {wb.Engine.GLIDE}, the engine's)"
+    )
     parser.add_argument("--align", type=float, default=ALIGN_SHARES[0], help=f"the alignment's share (default {ALIGN_SHARES[0]})")
     args = parser.parse_args()
     for path in args.model or [None]:
         model = wb.load_model(path) if path else wb.load_model()
-        print(f"model {model.path}, hop {args.hop}; each stream with the blend alone, then with the notch at pole {args.notch},"
-              f" then with the notch and the glide at pole {args.glide}, then with these and the alignment at {args.align}")
+        print(
+            f"model {model.path}, hop {args.hop}; each stream with the blend alone, then with the notch at pole {args.notch},"
+            f" then with the notch and the glide at pole {args.glide}, then with these and the alignment at {args.align}"
+        )
         for motion in judged_clips([wb.load_motion(s) for s in model.card["train_config"]["sources"]]):
             recorded = np.resize(motion.positions(), (args.frames,) + motion.positions().shape[1:])  # looped
             acc_rec, band_rec = acceleration(recorded), hop_band_share(recorded, args.hop)
             ratios = {}
             for control, pose in CONTROLS:
                 line = f"  {motion.source:<22} {control:<12} {'' if pose is None else f'{pose[0]} {pose[1]}':<30}"
-                for label, notch, glide, align in (("blend", None, None, None), ("notch", args.notch, None, None),
-                                                   ("glide", args.notch, args.glide, None), ("align", args.notch, args.glide, args.align)):
+                for label, notch, glide, align in (
+                    ("blend", None, None, None),
+                    ("notch", args.notch, None, None),
+                    ("glide", args.notch, args.glide, None),
+                    ("align", args.notch, args.glide, args.align),
+                ):
                     generated = controlled_stream(model, motion, args.frames, control, pose, args.hop, notch, glide, align)
                     acc, band = acceleration(generated) / acc_rec, hop_band_share(generated, args.hop) / band_rec
                     if pose is not None:  # a control's poses, summed up below
                         ratios.setdefault((control, label), []).append((acc, band))
                     line += f"  {label}: acceleration {acc:5.2f}x, hop band {band:5.1f}x"
                 if control == "plain":  # as the engine plays it
-                    line += (f"  below {MOVEMENT_HZ:.0f} Hz: acceleration {acceleration(below(generated)) / acceleration(below(recorded)):5.2f}x"
-                             f" (the recording keeps {acceleration(below(recorded)) / acc_rec:.2f} of its own there)")
+                    line += (
+                        f"  below {MOVEMENT_HZ:.0f} Hz: acceleration {acceleration(below(generated)) / acceleration(below(recorded)):5.2f}x"
+                        f" (the recording keeps {acceleration(below(recorded)) / acc_rec:.2f} of its own there)"
+                    )
                 print(line, flush=True)
             for (control, label), values in ratios.items():
                 acc, band = np.array(values).T
-                print(f"  {motion.source:<22} {control:<12} {label} over {len(acc)}: acceleration mean {acc.mean():.2f}x, max {acc.max():.2f}x;"
-                      f" hop band mean {band.mean():.1f}x, max {band.max():.1f}x")
+                print(
+                    f"  {motion.source:<22} {control:<12} {label} over {len(acc)}: acceleration mean {acc.mean():.2f}x, max {acc.max():.2f}x;"
+                    f" hop band mean {band.mean():.1f}x, max {band.max():.1f}x"
+                )
         v, t = evaluate(model, split_windows(model, 1)), evaluate(model, split_windows(model, 0))
-        print(f"  validation ({v['windows']} windows): {v['position_error_cm']:.2f} cm, {v['rotation_error_deg']:.1f} deg;"
-              f" {latent_ranges(v)} (card: {model.card['metrics']['validation']['position_error_cm']:.2f} cm)")
-        print(f"  training ({t['windows']} windows): {t['position_error_cm']:.2f} cm, {t['rotation_error_deg']:.1f} deg; {latent_ranges(t)}")
+        print(
+            f"  validation ({v['windows']} windows): {v['position_error_cm']:.2f} cm, {v['rotation_error_deg']:.1f} deg;"
+            f" {latent_ranges(v)} (card: {model.card['metrics']['validation']['position_error_cm']:.2f} cm)"
+        )
+        print(
+            f"  training ({t['windows']} windows): {t['position_error_cm']:.2f} cm, {t['rotation_error_deg']:.1f} deg; {latent_ranges(t)}"
+        )
         rng = np.random.default_rng(0)
         slices = [means_outside(model, split_windows(model, 0, rng)) for _ in range(SLICES)]
-        print(f"  latent means outside +-0.25 on {SLICES} stretches of the training part cut as the validation windows are"
-              f" (each clip's validation length, at random places): median {np.median(slices):g}, {min(slices)} .. {max(slices)}")
-    print("goals (#16): acceleration <= 1.15x plain, <= 1.5x with a control; hop band <= 2x; validation <= 3 cm, <= 5 deg;"
-          " latent mean within +-0.25, std 0.6 .. 1.4")
+        print(
+            f"  latent means outside +-0.25 on {SLICES} stretches of the training part cut as the validation windows are"
+            f" (each clip's validation length, at random places): median {np.median(slices):g}, {min(slices)} .. {max(slices)}"
+        )
+    print(
+        "goals (#16): acceleration <= 1.15x plain, <= 1.5x with a control; hop band <= 2x; validation <= 3 cm, <= 5 deg;"
+        " latent mean within +-0.25, std 0.6 .. 1.4"
+    )
     return 0
 
 

@@ -88,23 +88,36 @@ def main() -> int:
     jitter = np.abs(np.diff(times) * 1e3 - 20.0)
     print(f"seconds           {times[-1] - times[0]:.1f}")
     print(f"frames received   {len(indices)} ({len(indices) / (times[-1] - times[0]):.2f} per second)")
-    print(f"frames dropped    {expected - len(np.unique(indices))}   (goal 0; OSC messages sent {bridge.sent}, send errors {bridge.sender.send_errors})")
+    print(
+        f"frames dropped    {expected - len(np.unique(indices))}   (goal 0; OSC messages sent {bridge.sent}, send errors {bridge.sender.send_errors})"
+    )
     print(f"strikes sent      {instrument.exciter.strikes}")
-    print(f"jitter            p50 {np.percentile(jitter, 50):.2f} ms, p99 {np.percentile(jitter, 99):.2f} ms, max {jitter.max():.2f} ms   (goal p99 <= 5)")
+    print(
+        f"jitter            p50 {np.percentile(jitter, 50):.2f} ms, p99 {np.percentile(jitter, 99):.2f} ms, max {jitter.max():.2f} ms   (goal p99 <= 5)"
+    )
     rotations, positions, skeleton = motion.rotations, motion.positions(), motion.skeleton
     world = world_rotations(rotations, skeleton)
     sender = OscSender(receiver.getsockname())
     n = len(rotations)
     clock = microseconds(lambda k: sender.send_frame(k, rotations[k % n], positions[k % n], skeleton, world[k % n]))
-    step = microseconds(lambda k: world_rotations(rotations[4 * k % (n - 4):][:4], skeleton), 250) / 4
+    step = microseconds(lambda k: world_rotations(rotations[4 * k % (n - 4) :][:4], skeleton), 250) / 4
     alone = microseconds(lambda k: sender.send_frame(k, rotations[k % n], positions[k % n], skeleton))
     sender.close()
-    messages = [("/mocap/0/joint/pos_world", positions[0].astype(np.float32).reshape(-1)),
-                ("/mocap/0/joint/rot_world", world[0].astype(np.float32).reshape(-1)), ("/workbench/frame", [12345])]
-    ours, theirs = (microseconds(lambda k, encode=encode: [encode(a, v) for a, v in messages]) for encode in (_message, built_by_python_osc))
-    print(f"one frame out     {clock:.0f} us of the clock's thread, and {step:.0f} us of the stepping thread for its share of its"
-          f" step's world rotations (worked out frame by frame on the clock's thread: {alone:.0f} us)")
-    print(f"                  its three messages encoded in {ours:.1f} us (python-osc's builder: {theirs:.0f} us, {theirs / ours:.0f}x)")
+    messages = [
+        ("/mocap/0/joint/pos_world", positions[0].astype(np.float32).reshape(-1)),
+        ("/mocap/0/joint/rot_world", world[0].astype(np.float32).reshape(-1)),
+        ("/workbench/frame", [12345]),
+    ]
+    ours, theirs = (
+        microseconds(lambda k, encode=encode: [encode(a, v) for a, v in messages]) for encode in (_message, built_by_python_osc)
+    )
+    print(
+        f"one frame out     {clock:.0f} us of the clock's thread, and {step:.0f} us of the stepping thread for its share of its"
+        f" step's world rotations (worked out frame by frame on the clock's thread: {alone:.0f} us)"
+    )
+    print(
+        f"                  its three messages encoded in {ours:.1f} us (python-osc's builder: {theirs:.0f} us, {theirs / ours:.0f}x)"
+    )
     return 0
 
 

@@ -4,7 +4,7 @@
 
 Every run plays each bundled dance clip's trained part (the first 85 %, never its held-out end) from
 its start for S seconds, and is measured against the original mocap at the frames the playhead read
-and against the stream without control at the same number of passes (`workbench.core.perform`):
+and against the stream without control at the same number of passes (`workbench.core.performance.perform`):
 
 - Fig. 2: right shoulder at Euler (0, 0, -120), enc 1..10, int 0..enc.
 - Fig. 3: the third Euler angle from 180 to -120 degrees at enc = int = 5; an unrealistic orientation
@@ -32,9 +32,9 @@ from scipy.signal import resample_poly
 
 import workbench as wb
 from workbench.core.instrument import BankConfig, Instrument, save_wav
-from workbench.core.perform import Orient, ReachTarget, perform
+from workbench.core.instrument.sensor_mapping import SensorMapping
+from workbench.core.performance.perform import Orient, ReachTarget, perform
 from workbench.core.quat import quat_angle, quat_from_euler, quat_mul, quat_to_euler
-from workbench.core.sensor_mapping import SensorMapping
 from workbench.core.training import TrainConfig, split_by_time
 
 CLIPS = ("deepmimic:dance_a", "deepmimic:dance_b")
@@ -60,8 +60,17 @@ class Grid:
     short_excerpt_s: float = 0.4
 
 
-TINY = Grid(seconds=1.0, enc=(1, 2, 5), fig2_panels=((5, 0),), angles=(180, -120), pngs=(2, 20), scas=(-1.0, 0.0, 1.0),
-            xs=(-60, 60), ys=(0, 120), study_seconds=1.0)
+TINY = Grid(
+    seconds=1.0,
+    enc=(1, 2, 5),
+    fig2_panels=((5, 0),),
+    angles=(180, -120),
+    pngs=(2, 20),
+    scas=(-1.0, 0.0, 1.0),
+    xs=(-60, 60),
+    ys=(0, 120),
+    study_seconds=1.0,
+)
 
 #: the two readings of the paper's target axes: (x, y, z) of the paper → our (x, y, z); +Y is up in both
 READINGS = {
@@ -83,8 +92,10 @@ class Runs:
         key = (orient, reach, enc, ranges, clips)
         if key not in self._done:
             picked = range(len(self.motions)) if clips is None else clips
-            results = [perform(self.model, self.motions[i], self.seconds, (ranges or self.ranges)[i], orient, reach, enc=enc)[1]
-                       for i in picked]
+            results = [
+                perform(self.model, self.motions[i], self.seconds, (ranges or self.ranges)[i], orient, reach, enc=enc)[1]
+                for i in picked
+            ]
             self._done[key] = {k: float(np.mean([r[k] for r in results])) for k, v in results[0].items() if isinstance(v, float)}
         return self._done[key]
 
@@ -117,9 +128,16 @@ def fig3(runs: Runs, grid: Grid) -> dict:
     for label, q in orientations.items():
         distance = float(np.degrees(quat_angle(recorded, q).min()))
         rows = {k: runs(Orient(SHOULDER, tuple(quat_to_euler(q, "XYZ")), 10, k)) for k in (0, 5, 9, 10)}
-        pull[label] = {"nearest_recorded_deg": distance,
-                       **{k: {"error": r["orientation_error_deg"], "kept": 1 - r["orientation_error_deg"] / max(r["baseline_orientation_error_deg"], 1e-9)}
-                          for k, r in rows.items()}}
+        pull[label] = {
+            "nearest_recorded_deg": distance,
+            **{
+                k: {
+                    "error": r["orientation_error_deg"],
+                    "kept": 1 - r["orientation_error_deg"] / max(r["baseline_orientation_error_deg"], 1e-9),
+                }
+                for k, r in rows.items()
+            },
+        }
     return {"sweep": sweep, "pull": pull}
 
 
@@ -135,8 +153,10 @@ def fig5(runs: Runs, grid: Grid, reading: str) -> dict:
     for x in grid.xs:
         for y in grid.ys:
             target = READINGS[reading](float(x), float(y), 0.0)
-            cells[(y, x)] = {**runs(reach=ReachTarget(HAND, target, 20, 1.0, "paper")),
-                             "recorded_cm": float(np.linalg.norm(hands - target, axis=-1).min())}
+            cells[(y, x)] = {
+                **runs(reach=ReachTarget(HAND, target, 20, 1.0, "paper")),
+                "recorded_cm": float(np.linalg.norm(hands - target, axis=-1).min()),
+            }
     return cells
 
 
@@ -156,7 +176,11 @@ def initial_sequences(runs: Runs, reading: str, clip: int = 1) -> dict:
             ranges = tuple((start, start + span) if i == clip else r for i, r in enumerate(runs.ranges))
             for sca in (0.0, 1.0):
                 reach = ReachTarget(HAND, tuple(float(v) for v in target), 20, sca, "paper")
-                out[(name, label, sca)] = {**runs(reach=reach, ranges=ranges, clips=(clip,)), "target": reach.target, "range": ranges[clip]}
+                out[(name, label, sca)] = {
+                    **runs(reach=reach, ranges=ranges, clips=(clip,)),
+                    "target": reach.target,
+                    "range": ranges[clip],
+                }
     return out
 
 
@@ -165,9 +189,13 @@ def future_work(runs: Runs) -> dict:
     shoulder = Orient(SHOULDER, PAPER_EULER, 5, 5)
     left = ReachTarget("left_hand", (30.0, 40.0, -40.0), 20, 1.0, "paper")
     right = ReachTarget(HAND, (30.0, 40.0, 40.0), 20, 1.0, "paper")
-    return {"orientation alone": runs(shoulder), "left hand reaching alone": runs(reach=left),
-            "both methods at once": runs(shoulder, left),
-            "right hand reaching alone": runs(reach=right), "both hands reaching": runs(reach=(right, left))}
+    return {
+        "orientation alone": runs(shoulder),
+        "left hand reaching alone": runs(reach=left),
+        "both methods at once": runs(shoulder, left),
+        "right hand reaching alone": runs(reach=right),
+        "both hands reaching": runs(reach=(right, left)),
+    }
 
 
 def sensor_path(frames: int, fps: float = 50.0) -> np.ndarray:
@@ -206,8 +234,13 @@ def instrument_study(model, motion, seconds: float, excerpt_s: float, fps: float
             positions.extend(step.positions)
             targets.extend([aim.filter] * len(step))
         events = list(instrument.exciter.events)
-        out[label] = {"events": events, "targets": np.array(targets[:frames]), "audio": np.concatenate(audio),
-                      "range": (start, stop), **_strike_measures(events, np.array(targets), bank, fps)}
+        out[label] = {
+            "events": events,
+            "targets": np.array(targets[:frames]),
+            "audio": np.concatenate(audio),
+            "range": (start, stop),
+            **_strike_measures(events, np.array(targets), bank, fps),
+        }
     return out
 
 
@@ -226,12 +259,15 @@ def _strike_measures(events, targets, bank: BankConfig, fps: float) -> dict:
     steps = _grid_distance(filters, targets[np.clip(frames, 0, len(targets) - 1)], bank.per_ring) if len(events) else np.zeros(0)
     struck = np.zeros((len(targets), bank.rings * bank.per_ring))
     struck[np.clip(frames, 0, len(targets) - 1), filters] = 1.0
-    return {"strikes": len(events), "distinct": int(len(set(filters.tolist()))),
-            "hand_at_target": float((steps[by_hand] <= 1).mean()) if by_hand.any() else 0.0,
-            "others_far": float((steps[~by_hand] >= 3).mean()) if (~by_hand).any() else 0.0,
-            "others_share": float((~by_hand).mean()) if len(events) else 0.0,
-            "distant_by_others": float((~by_hand & (steps >= 3)).mean()) if len(events) else 0.0,
-            **_periodicity(struck, fps)}
+    return {
+        "strikes": len(events),
+        "distinct": int(len(set(filters.tolist()))),
+        "hand_at_target": float((steps[by_hand] <= 1).mean()) if by_hand.any() else 0.0,
+        "others_far": float((steps[~by_hand] >= 3).mean()) if (~by_hand).any() else 0.0,
+        "others_share": float((~by_hand).mean()) if len(events) else 0.0,
+        "distant_by_others": float((~by_hand & (steps >= 3)).mean()) if len(events) else 0.0,
+        **_periodicity(struck, fps),
+    }
 
 
 def _periodicity(struck: np.ndarray, fps: float, shortest_s: float = 0.2, longest_s: float = 3.0) -> dict:
@@ -260,20 +296,30 @@ def findings(r: dict) -> list[tuple[str, str, str]]:
 
     one, five = alone[lo]["plain_mocap_deviation_cm"], alone[mid]["plain_mocap_deviation_cm"]
     grows = {e: alone[e]["plain_mocap_deviation_cm"] for e in encs}
-    out.append(("Iterative autoencoding alone, without interaction, alters the original pose sequence only marginally (enc ≤ 5).",
-                verdict(five <= 1.25 * one, five <= 2 * one),
-                "deviation from the original mocap, no joint held: " + ", ".join(f"enc {e}: {v:.1f} cm" for e, v in grows.items())
-                + f". Rule: confirmed if enc {mid} adds at most a quarter to what one pass changes ({one:.1f} cm), partly if at most doubles it."))
+    out.append(
+        (
+            "Iterative autoencoding alone, without interaction, alters the original pose sequence only marginally (enc ≤ 5).",
+            verdict(five <= 1.25 * one, five <= 2 * one),
+            "deviation from the original mocap, no joint held: "
+            + ", ".join(f"enc {e}: {v:.1f} cm" for e, v in grows.items())
+            + f". Rule: confirmed if enc {mid} adds at most a quarter to what one pass changes ({one:.1f} cm), partly if at most doubles it.",
+        )
+    )
 
     body = {e: cells[(e, e)]["body_deviation_cm"] for e in encs}
     body_mocap = {e: cells[(e, e)]["mocap_body_deviation_cm"] for e in encs}
     rising = all(body[a] < body[b] for a, b in zip(encs, encs[1:]))
-    out.append(("The more iterations (enc = int), the more the rest of the body responds to the controlled joint.",
-                verdict(rising, body[hi] > body[lo]),
-                "the body without the controlled arm, against the same passes with no joint held: "
-                + ", ".join(f"enc = int = {e}: {v:.1f} cm" for e, v in body.items())
-                + "; against the original mocap: " + ", ".join(f"{e}: {v:.1f} cm" for e, v in body_mocap.items())
-                + " (iteration drift included)."))
+    out.append(
+        (
+            "The more iterations (enc = int), the more the rest of the body responds to the controlled joint.",
+            verdict(rising, body[hi] > body[lo]),
+            "the body without the controlled arm, against the same passes with no joint held: "
+            + ", ".join(f"enc = int = {e}: {v:.1f} cm" for e, v in body.items())
+            + "; against the original mocap: "
+            + ", ".join(f"{e}: {v:.1f} cm" for e, v in body_mocap.items())
+            + " (iteration drift included).",
+        )
+    )
 
     errors = {k: cells[(hi, k)]["orientation_error_deg"] for k in range(hi + 1)}
     kept = {k: 1 - errors[k] / cells[(hi, k)]["baseline_orientation_error_deg"] for k in range(hi)}
@@ -281,24 +327,36 @@ def findings(r: dict) -> list[tuple[str, str, str]]:
     pull = r["fig3"]["pull"]
     labels = list(pull)
     stronger = all(pull[labels[1]][k]["kept"] < pull[labels[0]][k]["kept"] for k in (5, 9))
-    out.append(("With int < enc the free passes pull the joint back toward an orientation that fits the motion, "
-                "particularly pronounced if the joint exhibits an unrealistic orientation.",
-                verdict(pulled and stronger, pulled or stronger),
-                f"orientation error at enc {hi}: " + ", ".join(f"int {k}: {errors[k]:.1f}°" for k in sorted({0, hi // 2, hi - 1, hi}))
-                + f" (the output keeps at most {max(kept.values()):.0%} of the set change while a pass is free); share kept at enc 10, int 5 / 9: "
-                + ", ".join(f"{lab} ({pull[lab]['nearest_recorded_deg']:.0f}° from any recorded orientation) {pull[lab][5]['kept']:.0%} / {pull[lab][9]['kept']:.0%}" for lab in labels)
-                + ". Rule: pulled back if every int < enc keeps less than 90 %; more pronounced if the unrealistic orientation keeps less at int 5 and 9."))
+    out.append(
+        (
+            "With int < enc the free passes pull the joint back toward an orientation that fits the motion, "
+            "particularly pronounced if the joint exhibits an unrealistic orientation.",
+            verdict(pulled and stronger, pulled or stronger),
+            f"orientation error at enc {hi}: "
+            + ", ".join(f"int {k}: {errors[k]:.1f}°" for k in sorted({0, hi // 2, hi - 1, hi}))
+            + f" (the output keeps at most {max(kept.values()):.0%} of the set change while a pass is free); share kept at enc 10, int 5 / 9: "
+            + ", ".join(
+                f"{lab} ({pull[lab]['nearest_recorded_deg']:.0f}° from any recorded orientation) {pull[lab][5]['kept']:.0%} / {pull[lab][9]['kept']:.0%}"
+                for lab in labels
+            )
+            + ". Rule: pulled back if every int < enc keeps less than 90 %; more pronounced if the unrealistic orientation keeps less at int 5 and 9.",
+        )
+    )
 
     fig4 = r["fig4"]["x forward"]
     pngs = sorted({p for p, _ in fig4})
     plain = fig4[(pngs[-1], 0.0)]["baseline_distance_cm"]
     approach = all(fig4[(p, 1.0)]["target_distance_cm"] < fig4[(p, 1.0)]["baseline_distance_cm"] for p in pngs)
     retreat = all(fig4[(p, -1.0)]["target_distance_cm"] > fig4[(p, -1.0)]["baseline_distance_cm"] for p in pngs)
-    out.append(("Positive sca moves the joint toward the target, negative sca away from it.",
-                verdict(approach and retreat, approach or retreat),
-                f"right hand to (−60, 0, 0), x forward, png {pngs[-1]}: {fig4[(pngs[-1], 1.0)]['target_distance_cm']:.1f} cm at sca 1, "
-                f"{plain:.1f} cm without control, {fig4[(pngs[-1], -1.0)]['target_distance_cm']:.1f} cm at sca −1; approach at every png: "
-                f"{'yes' if approach else 'no'}, retreat at every png: {'yes' if retreat else 'no'}."))
+    out.append(
+        (
+            "Positive sca moves the joint toward the target, negative sca away from it.",
+            verdict(approach and retreat, approach or retreat),
+            f"right hand to (−60, 0, 0), x forward, png {pngs[-1]}: {fig4[(pngs[-1], 1.0)]['target_distance_cm']:.1f} cm at sca 1, "
+            f"{plain:.1f} cm without control, {fig4[(pngs[-1], -1.0)]['target_distance_cm']:.1f} cm at sca −1; approach at every png: "
+            f"{'yes' if approach else 'no'}, retreat at every png: {'yes' if retreat else 'no'}.",
+        )
+    )
 
     scas = sorted({s for _, s in fig4})
     realism = {s: fig4[(pngs[-1], s)]["nearest_pose_cm"] for s in scas}
@@ -306,40 +364,60 @@ def findings(r: dict) -> list[tuple[str, str, str]]:
     inside = all(realism[s] <= 1.5 * reference for s in scas if abs(s) <= 1)
     beyond = [s for s in scas if abs(s) > 1]
     outside = bool(beyond) and all(realism[s] > 1.5 * reference for s in beyond)
-    out.append(("Within sca ∈ [−1, 1] the motion remains realistic (and beyond it, it need not).",
-                verdict(inside and outside, inside or outside),
-                f"distance to the nearest recorded pose at png {pngs[-1]} (without control {reference:.1f} cm): "
-                + ", ".join(f"sca {s:+g}: {v:.1f}" for s, v in realism.items())
-                + "; joint orientations beyond the recorded range: " + ", ".join(f"{s:+g}: {fig4[(pngs[-1], s)]['range_violations']:.1%}" for s in scas)
-                + ". Rule: realistic within 1.5× the stream without control."))
+    out.append(
+        (
+            "Within sca ∈ [−1, 1] the motion remains realistic (and beyond it, it need not).",
+            verdict(inside and outside, inside or outside),
+            f"distance to the nearest recorded pose at png {pngs[-1]} (without control {reference:.1f} cm): "
+            + ", ".join(f"sca {s:+g}: {v:.1f}" for s, v in realism.items())
+            + "; joint orientations beyond the recorded range: "
+            + ", ".join(f"{s:+g}: {fig4[(pngs[-1], s)]['range_violations']:.1%}" for s in scas)
+            + ". Rule: realistic within 1.5× the stream without control.",
+        )
+    )
 
     small, large = fig4[(pngs[0], 1.0)], fig4[(pngs[-1], 1.0)]
     closer = small["target_distance_cm"] < large["target_distance_cm"]
     confined = small["body_deviation_cm"] > large["body_deviation_cm"]
-    out.append((f"A small png ({pngs[0]}) reaches closer but changes the whole body more; a large png ({pngs[-1]}) confines the change to the limb.",
-                verdict(closer and confined, closer or confined),
-                f"sca 1, png {pngs[0]}: hand {small['target_distance_cm']:.1f} cm from the target, arm moved {small['limb_deviation_cm']:.1f} cm, "
-                f"rest of the body {small['body_deviation_cm']:.1f} cm; png {pngs[-1]}: {large['target_distance_cm']:.1f} cm, arm "
-                f"{large['limb_deviation_cm']:.1f} cm, body {large['body_deviation_cm']:.1f} cm (each against the stream without control). "
-                f"Closer at png {pngs[0]}: {'yes' if closer else 'no'}; the rest of the body moved less at png {pngs[-1]}: {'yes' if confined else 'no'}."))
+    out.append(
+        (
+            f"A small png ({pngs[0]}) reaches closer but changes the whole body more; a large png ({pngs[-1]}) confines the change to the limb.",
+            verdict(closer and confined, closer or confined),
+            f"sca 1, png {pngs[0]}: hand {small['target_distance_cm']:.1f} cm from the target, arm moved {small['limb_deviation_cm']:.1f} cm, "
+            f"rest of the body {small['body_deviation_cm']:.1f} cm; png {pngs[-1]}: {large['target_distance_cm']:.1f} cm, arm "
+            f"{large['limb_deviation_cm']:.1f} cm, body {large['body_deviation_cm']:.1f} cm (each against the stream without control). "
+            f"Closer at png {pngs[0]}: {'yes' if closer else 'no'}; the rest of the body moved less at png {pngs[-1]}: {'yes' if confined else 'no'}.",
+        )
+    )
 
     cells5 = r["fig5"]["x forward"]
     order = sorted(cells5, key=lambda k: cells5[k]["recorded_cm"])
-    near, far = order[: len(order) // 2], order[len(order) - len(order) // 2:]
-    ratio = lambda keys: float(np.mean([cells5[k]["body_deviation_cm"] / max(cells5[k]["limb_deviation_cm"], 1e-9) for k in keys]))  # noqa: E731
+    near, far = order[: len(order) // 2], order[len(order) - len(order) // 2 :]
+
+    def ratio(keys):
+        return float(np.mean([cells5[k]["body_deviation_cm"] / max(cells5[k]["limb_deviation_cm"], 1e-9) for k in keys]))
+
     body_near, body_far = ratio(near), ratio(far)
     whole_body_far = body_far > 1.1 * body_near
     starts = r["initial"]
-    reached = {t: (starts[(t, "near", 1.0)]["target_distance_cm"], starts[(t, "far", 1.0)]["target_distance_cm"]) for t in {t for t, _, _ in starts}}
+    reached = {
+        t: (starts[(t, "near", 1.0)]["target_distance_cm"], starts[(t, "far", 1.0)]["target_distance_cm"])
+        for t in {t for t, _, _ in starts}
+    }
     depends = any(f > 1.25 * n for n, f in reached.values())
-    out.append(("Near targets are reached by moving the limb, far ones by moving the whole body; whether a target is reached "
-                "depends on the initial pose sequence.",
-                verdict(whole_body_far and depends, whole_body_far or depends),
-                f"rest of the body's change per cm of the arm's, x forward grid: the half of the targets nearest the recorded hand positions "
-                f"{body_near:.2f}, the farther half {body_far:.2f}; hand to target with control from the initial sequence nearest it / "
-                "farthest from it: " + ", ".join(f"{t}: {n:.1f} / {f:.1f} cm" for t, (n, f) in reached.items())
-                + ". Rule: the whole body if the far half's ratio is over 1.1× the near half's; depends if from the far sequence "
-                "the hand stays over 1.25× as far as from the near one, for either target."))
+    out.append(
+        (
+            "Near targets are reached by moving the limb, far ones by moving the whole body; whether a target is reached "
+            "depends on the initial pose sequence.",
+            verdict(whole_body_far and depends, whole_body_far or depends),
+            f"rest of the body's change per cm of the arm's, x forward grid: the half of the targets nearest the recorded hand positions "
+            f"{body_near:.2f}, the farther half {body_far:.2f}; hand to target with control from the initial sequence nearest it / "
+            "farthest from it: "
+            + ", ".join(f"{t}: {n:.1f} / {f:.1f} cm" for t, (n, f) in reached.items())
+            + ". Rule: the whole body if the far half's ratio is over 1.1× the near half's; depends if from the far sequence "
+            "the hand stays over 1.25× as far as from the near one, for either target.",
+        )
+    )
     return out
 
 
@@ -351,7 +429,9 @@ def table(header, rows) -> str:
 
 def grid_table(values: dict, row_label, rows, col_label, cols, fmt="{:.1f}") -> str:
     header = [f"{row_label} \\ {col_label}"] + [str(c) for c in cols]
-    return table(header, [[str(r)] + ["" if values.get((r, c)) is None else fmt.format(values[(r, c)]) for c in cols] for r in rows])
+    return table(
+        header, [[str(r)] + ["" if values.get((r, c)) is None else fmt.format(values[(r, c)]) for c in cols] for r in rows]
+    )
 
 
 def pick(cells: dict, key: str) -> dict:
@@ -361,7 +441,7 @@ def pick(cells: dict, key: str) -> dict:
 def stick_panel(path, poses, titles, skeleton, box=None, balls=None, view="front"):
     """One pose of each motion side by side, as the paper draws its panels: the original mocap first, then
     each controlled one with the red box along the controlled joint and the red ball at its target."""
-    from workbench.core.animation import draw_stick, pyplot
+    from workbench.core.motion.animation import draw_stick, pyplot
 
     plt = pyplot()
     balls = balls or [None] * len(poses)
@@ -375,7 +455,7 @@ def stick_panel(path, poses, titles, skeleton, box=None, balls=None, view="front
 
 
 def strikes_figure(path, study: dict, bank: BankConfig, fps: float = 50.0):
-    from workbench.core.animation import pyplot
+    from workbench.core.motion.animation import pyplot
 
     plt = pyplot()
     labels = ["short", "long", "no control"]
@@ -390,7 +470,10 @@ def strikes_figure(path, study: dict, bank: BankConfig, fps: float = 50.0):
             ax.plot([ev.sample / bank.sample_rate for ev in e], [ev.filter for ev in e], "o", ms=3.5, color=colour, label=joint)
         ax.set_ylabel("filter (ring·10 + k)")
         ax.set_ylim(-2, bank.rings * bank.per_ring + 1)
-        ax.set_title(f"{label}: frames {s['range'][0]}–{s['range'][1]}, {s['strikes']} strikes, periodicity {s['periodicity']:.2f}", fontsize=9)
+        ax.set_title(
+            f"{label}: frames {s['range'][0]}–{s['range'][1]}, {s['strikes']} strikes, periodicity {s['periodicity']:.2f}",
+            fontsize=9,
+        )
     axes[0].legend(fontsize=7, ncol=5, loc="upper right")
     axes[-1].set_xlabel("seconds")
     fig.tight_layout()
@@ -400,10 +483,14 @@ def strikes_figure(path, study: dict, bank: BankConfig, fps: float = 50.0):
 
 def run_all(model, motions, grid: Grid) -> dict:
     runs = Runs(model, motions, grid.seconds)
-    r = {"fig2": fig2(runs, grid), "fig3": fig3(runs, grid),
-         "fig4": {reading: fig4(runs, grid, reading) for reading in READINGS},
-         "fig5": {reading: fig5(runs, grid, reading) for reading in READINGS},
-         "initial": initial_sequences(runs, "x forward"), "future": future_work(runs)}
+    r = {
+        "fig2": fig2(runs, grid),
+        "fig3": fig3(runs, grid),
+        "fig4": {reading: fig4(runs, grid, reading) for reading in READINGS},
+        "fig5": {reading: fig5(runs, grid, reading) for reading in READINGS},
+        "initial": initial_sequences(runs, "x forward"),
+        "future": future_work(runs),
+    }
     r["study"] = instrument_study(model, motions[1], grid.study_seconds, grid.short_excerpt_s)
     r["runs"] = runs
     return r
@@ -416,21 +503,25 @@ def markdown(r: dict, grid: Grid, model_name: str, out: Path) -> str:
     frame = 40
     original = runs.motions[0].positions()[frame % runs.ranges[0][1]]
     pose = lambda **kw: runs.motion(**kw).positions()[frame]  # noqa: E731
-    md = [f"# The paper's experiments, measured\n\nModel `{model_name}`; clips {', '.join(CLIPS)}, each played from its start "
-          f"for {grid.seconds:g} s over its trained part only (frames {', '.join(f'[{a}, {b})' for a, b in runs.ranges)}: the held-out "
-          "ends, the material the model seldom saw, are left out, as the paper leaves out what seldom appears), figures the mean "
-          "over both clips. Generated by `python benchmarks/paper_experiments.py`. Distances in cm relative to the root; angles in "
-          "degrees. Each run is measured against the **original mocap** at the frames the playhead read and against the stream "
-          "**without control** at the same number of passes (`workbench/core/perform.py`); the controlled joint's **limb** (its "
-          "arm) is measured apart from the rest of the **body**. Realism: the distance of each generated pose to its nearest recorded "
-          "pose (root mean square over the points), and the share of joint orientations beyond the range the recording shows "
-          "(bone lengths cannot break: forward kinematics keeps them).\n"]
+    md = [
+        f"# The paper's experiments, measured\n\nModel `{model_name}`; clips {', '.join(CLIPS)}, each played from its start "
+        f"for {grid.seconds:g} s over its trained part only (frames {', '.join(f'[{a}, {b})' for a, b in runs.ranges)}: the held-out "
+        "ends, the material the model seldom saw, are left out, as the paper leaves out what seldom appears), figures the mean "
+        "over both clips. Generated by `python benchmarks/paper_experiments.py`. Distances in cm relative to the root; angles in "
+        "degrees. Each run is measured against the **original mocap** at the frames the playhead read and against the stream "
+        "**without control** at the same number of passes (`workbench/core/performance/perform.py`); the controlled joint's **limb** (its "
+        "arm) is measured apart from the rest of the **body**. Realism: the distance of each generated pose to its nearest recorded "
+        "pose (root mean square over the points), and the share of joint orientations beyond the range the recording shows "
+        "(bone lengths cannot break: forward kinematics keeps them).\n"
+    ]
 
     cells, alone = r["fig2"]["cells"], r["fig2"]["alone"]
     encs, ints = list(grid.enc), list(range(max(grid.enc) + 1))
     md.append("## Figure 2 · Orientation control: enc / int (right shoulder at Euler (0, 0, −120))\n")
-    md.append("*int* is the number of passes in which the joint is overwritten (docs/design.md §4): int = 0 is iterative "
-              "autoencoding alone, so its column equals the stream without control.\n")
+    md.append(
+        "*int* is the number of passes in which the joint is overwritten (docs/design.md §4): int = 0 is iterative "
+        "autoencoding alone, so its column equals the stream without control.\n"
+    )
     md.append("Orientation error of the right shoulder (degrees, output against the set orientation):\n")
     md.append(grid_table(pick(cells, "orientation_error_deg"), "enc", encs, "int", ints))
     md.append("\nThe body without the right arm, moved from the stream without control at the same enc (cm):\n")
@@ -438,40 +529,104 @@ def markdown(r: dict, grid: Grid, model_name: str, out: Path) -> str:
     md.append("\nThe right arm, moved from the same (cm):\n")
     md.append(grid_table(pick(cells, "limb_deviation_cm"), "enc", encs, "int", ints))
     md.append("\nAgainst the original mocap instead, the right arm / the rest of the body (cm; iteration drift included):\n")
-    md.append(grid_table({k: f"{v['mocap_limb_deviation_cm']:.1f} / {v['mocap_body_deviation_cm']:.1f}" for k, v in cells.items()},
-                         "enc", encs, "int", ints, fmt="{}"))
+    md.append(
+        grid_table(
+            {k: f"{v['mocap_limb_deviation_cm']:.1f} / {v['mocap_body_deviation_cm']:.1f}" for k, v in cells.items()},
+            "enc",
+            encs,
+            "int",
+            ints,
+            fmt="{}",
+        )
+    )
     md.append("\nNo joint held (iterative autoencoding alone), against the original mocap (cm):\n")
-    md.append(table(["enc"] + [str(e) for e in encs], [["all points"] + [f"{alone[e]['plain_mocap_deviation_cm']:.1f}" for e in encs],
-                                                     ["nearest recorded pose"] + [f"{alone[e]['plain_nearest_pose_cm']:.1f}" for e in encs]]) + "\n")
+    md.append(
+        table(
+            ["enc"] + [str(e) for e in encs],
+            [
+                ["all points"] + [f"{alone[e]['plain_mocap_deviation_cm']:.1f}" for e in encs],
+                ["nearest recorded pose"] + [f"{alone[e]['plain_nearest_pose_cm']:.1f}" for e in encs],
+            ],
+        )
+        + "\n"
+    )
     panels = [(e, k) for e, k in grid.fig2_panels if (e, k) in cells]
-    stick_panel(figures / "enc_int.png", [original] + [pose(orient=Orient(SHOULDER, PAPER_EULER, e, k)) for e, k in panels],
-                ["original mocap"] + [f"enc {e} int {k}" for e, k in panels], skel, box=SHOULDER)
-    md.append("The panels: the original mocap, then the pairs the paper's text names (enc 5 int 0, enc 10 int 6) with the grid's "
-              "corners (its figure itself was not available to compare); frame 40 of dance_a, the red box along the held upper arm.\n")
-    md.append("![Figure 2: the original mocap, then enc/int panels; the red box is the controlled upper arm](figures/enc_int.png)\n")
+    stick_panel(
+        figures / "enc_int.png",
+        [original] + [pose(orient=Orient(SHOULDER, PAPER_EULER, e, k)) for e, k in panels],
+        ["original mocap"] + [f"enc {e} int {k}" for e, k in panels],
+        skel,
+        box=SHOULDER,
+    )
+    md.append(
+        "The panels: the original mocap, then the pairs the paper's text names (enc 5 int 0, enc 10 int 6) with the grid's "
+        "corners (its figure itself was not available to compare); frame 40 of dance_a, the red box along the held upper arm.\n"
+    )
+    md.append(
+        "![Figure 2: the original mocap, then enc/int panels; the red box is the controlled upper arm](figures/enc_int.png)\n"
+    )
 
     sweep, pull = r["fig3"]["sweep"], r["fig3"]["pull"]
     md.append("## Figure 3 · Orientation control: the third Euler angle from 180° to −120° (enc = int = 5)\n")
-    md.append(table(["angle", "error (deg)", "without control (deg)", "arm moved (cm)", "body moved (cm)", "nearest recorded pose (cm)", "beyond recorded range"],
-                    [[a, f"{m['orientation_error_deg']:.1f}", f"{m['baseline_orientation_error_deg']:.1f}", f"{m['limb_deviation_cm']:.1f}",
-                      f"{m['body_deviation_cm']:.1f}", f"{m['nearest_pose_cm']:.1f}", f"{m['range_violations']:.1%}"] for a, m in sweep.items()]))
-    md.append("\nThe pull-back as int falls below enc = 10, for an orientation the shoulder holds in the recording and for the one "
-              "of the sweep's farthest from any it holds (the share of the set change the output keeps: 1 − error / error without control):\n")
+    md.append(
+        table(
+            [
+                "angle",
+                "error (deg)",
+                "without control (deg)",
+                "arm moved (cm)",
+                "body moved (cm)",
+                "nearest recorded pose (cm)",
+                "beyond recorded range",
+            ],
+            [
+                [
+                    a,
+                    f"{m['orientation_error_deg']:.1f}",
+                    f"{m['baseline_orientation_error_deg']:.1f}",
+                    f"{m['limb_deviation_cm']:.1f}",
+                    f"{m['body_deviation_cm']:.1f}",
+                    f"{m['nearest_pose_cm']:.1f}",
+                    f"{m['range_violations']:.1%}",
+                ]
+                for a, m in sweep.items()
+            ],
+        )
+    )
+    md.append(
+        "\nThe pull-back as int falls below enc = 10, for an orientation the shoulder holds in the recording and for the one "
+        "of the sweep's farthest from any it holds (the share of the set change the output keeps: 1 − error / error without control):\n"
+    )
     ks = [k for k in pull[next(iter(pull))] if isinstance(k, int)]
-    md.append(table(["orientation", "from any recorded (deg)"] + [f"int {k}" for k in ks],
-                    [[lab, f"{p['nearest_recorded_deg']:.0f}"] + [f"{p[k]['kept']:.0%} ({p[k]['error']:.0f}°)" for k in ks] for lab, p in pull.items()]) + "\n")
+    md.append(
+        table(
+            ["orientation", "from any recorded (deg)"] + [f"int {k}" for k in ks],
+            [
+                [lab, f"{p['nearest_recorded_deg']:.0f}"] + [f"{p[k]['kept']:.0%} ({p[k]['error']:.0f}°)" for k in ks]
+                for lab, p in pull.items()
+            ],
+        )
+        + "\n"
+    )
     angles = [a for a in (180, 120, 60, 0, -60, -120) if a in sweep]
-    stick_panel(figures / "euler_sweep.png", [original] + [pose(orient=Orient(SHOULDER, (0.0, 0.0, float(a)), 5, 5)) for a in angles],
-                ["original mocap"] + [f"third angle {a}°" for a in angles], skel, box=SHOULDER)
+    stick_panel(
+        figures / "euler_sweep.png",
+        [original] + [pose(orient=Orient(SHOULDER, (0.0, 0.0, float(a)), 5, 5)) for a in angles],
+        ["original mocap"] + [f"third angle {a}°" for a in angles],
+        skel,
+        box=SHOULDER,
+    )
     md.append("\n![Figure 3: the original mocap, then the sweep](figures/euler_sweep.png)\n")
 
     md.append("## Figures 4 and 5 · Position control, and which axes the paper's targets use\n")
-    md.append("The paper gives its targets relative to the hip — (−60, 0, 0) for figure 4, x ±60 and y ±120 for figure 5 — without "
-              "naming its axes, and its figures were not available to this project to read them from. y spans twice x, which fits a "
-              "vertical axis (the hand ranges from about −90 cm to +110 cm around the pelvis) and the +Y-up convention every mocap "
-              "exporter here uses, so y is read as up. x is either the dancer's **forward** (our +X, the DeepMimic clips' own axis: "
-              "(−60, 0, 0) lies behind the pelvis) or its **side** (the horizontal of a frontal view, our +Z, the dancer's right: "
-              "(−60, 0, 0) lies to its left): both readings are run.\n")
+    md.append(
+        "The paper gives its targets relative to the hip — (−60, 0, 0) for figure 4, x ±60 and y ±120 for figure 5 — without "
+        "naming its axes, and its figures were not available to this project to read them from. y spans twice x, which fits a "
+        "vertical axis (the hand ranges from about −90 cm to +110 cm around the pelvis) and the +Y-up convention every mocap "
+        "exporter here uses, so y is read as up. x is either the dancer's **forward** (our +X, the DeepMimic clips' own axis: "
+        "(−60, 0, 0) lies behind the pelvis) or its **side** (the horizontal of a frontal view, our +Z, the dancer's right: "
+        "(−60, 0, 0) lies to its left): both readings are run.\n"
+    )
     for reading, cells4 in r["fig4"].items():
         pngs, scas = sorted({p for p, _ in cells4}), sorted({s for _, s in cells4})
         plain = cells4[(pngs[0], 0.0)]["baseline_distance_cm"]
@@ -479,46 +634,118 @@ def markdown(r: dict, grid: Grid, model_name: str, out: Path) -> str:
         md.append(f"Distance of the right hand to the target (cm; without control {plain:.1f}):\n")
         md.append(grid_table(pick(cells4, "target_distance_cm"), "png", pngs, "sca", scas))
         md.append("\nThe right arm / the rest of the body moved from the stream without control (cm):\n")
-        md.append(grid_table({k: f"{v['limb_deviation_cm']:.1f} / {v['body_deviation_cm']:.1f}" for k, v in cells4.items()},
-                             "png", pngs, "sca", scas, fmt="{}"))
+        md.append(
+            grid_table(
+                {k: f"{v['limb_deviation_cm']:.1f} / {v['body_deviation_cm']:.1f}" for k, v in cells4.items()},
+                "png",
+                pngs,
+                "sca",
+                scas,
+                fmt="{}",
+            )
+        )
         md.append("\nRealism: distance to the nearest recorded pose (cm) / joint orientations beyond the recorded range:\n")
-        md.append(grid_table({k: f"{v['nearest_pose_cm']:.1f} / {v['range_violations']:.0%}" for k, v in cells4.items()},
-                             "png", pngs, "sca", scas, fmt="{}"))
+        md.append(
+            grid_table(
+                {k: f"{v['nearest_pose_cm']:.1f} / {v['range_violations']:.0%}" for k, v in cells4.items()},
+                "png",
+                pngs,
+                "sca",
+                scas,
+                fmt="{}",
+            )
+        )
         md.append("")
     target = READINGS["x forward"](-60.0, 0.0, 0.0)
     settings = [(2, 1.0), (20, 1.0), (20, -1.0), (20, 3.0)]
-    stick_panel(figures / "png_sca.png", [original] + [pose(reach=ReachTarget(HAND, target, p, s, "paper")) for p, s in settings],
-                ["original mocap"] + [f"png {p} sca {s:+g}" for p, s in settings], skel, box="right_elbow",
-                balls=[None] + [target] * len(settings), view="side")
-    md.append("![Figure 4, x forward, seen from the side: the red ball is the target, the red box the reaching forearm](figures/png_sca.png)\n")
+    stick_panel(
+        figures / "png_sca.png",
+        [original] + [pose(reach=ReachTarget(HAND, target, p, s, "paper")) for p, s in settings],
+        ["original mocap"] + [f"png {p} sca {s:+g}" for p, s in settings],
+        skel,
+        box="right_elbow",
+        balls=[None] + [target] * len(settings),
+        view="side",
+    )
+    md.append(
+        "![Figure 4, x forward, seen from the side: the red ball is the target, the red box the reaching forearm](figures/png_sca.png)\n"
+    )
 
     for reading, cells5 in r["fig5"].items():
         xs, ys = sorted({x for _, x in cells5}), sorted({y for y, _ in cells5})
         md.append(f"### Figure 5, {reading}: target grid (png 20, sca 1, z = 0)\n")
         md.append("Distance of the right hand to the target with control / without (cm):\n")
-        md.append(grid_table({k: f"{v['target_distance_cm']:.1f} / {v['baseline_distance_cm']:.1f}" for k, v in cells5.items()},
-                             "y", ys, "x", xs, fmt="{}"))
-        md.append("\nThe arm / the rest of the body moved (cm), and the target's distance from every recorded hand position (cm):\n")
-        md.append(grid_table({k: f"{v['limb_deviation_cm']:.1f} / {v['body_deviation_cm']:.1f} ({v['recorded_cm']:.0f})" for k, v in cells5.items()},
-                             "y", ys, "x", xs, fmt="{}"))
+        md.append(
+            grid_table(
+                {k: f"{v['target_distance_cm']:.1f} / {v['baseline_distance_cm']:.1f}" for k, v in cells5.items()},
+                "y",
+                ys,
+                "x",
+                xs,
+                fmt="{}",
+            )
+        )
+        md.append(
+            "\nThe arm / the rest of the body moved (cm), and the target's distance from every recorded hand position (cm):\n"
+        )
+        md.append(
+            grid_table(
+                {
+                    k: f"{v['limb_deviation_cm']:.1f} / {v['body_deviation_cm']:.1f} ({v['recorded_cm']:.0f})"
+                    for k, v in cells5.items()
+                },
+                "y",
+                ys,
+                "x",
+                xs,
+                fmt="{}",
+            )
+        )
         md.append("")
     corners = [(-60, 120), (60, 120), (-60, -120), (60, -120)]
     for reading, view in (("x forward", "side"), ("x sideways", "front")):
         targets = [READINGS[reading](float(x), float(y), 0.0) for x, y in corners]
-        stick_panel(figures / f"targets_{reading.split()[1]}.png", [original] + [pose(reach=ReachTarget(HAND, t, 20, 1.0, "paper")) for t in targets],
-                    ["original mocap"] + [f"target x {x} y {y}" for x, y in corners], skel, box="right_elbow",
-                    balls=[None] + targets, view=view)
+        stick_panel(
+            figures / f"targets_{reading.split()[1]}.png",
+            [original] + [pose(reach=ReachTarget(HAND, t, 20, 1.0, "paper")) for t in targets],
+            ["original mocap"] + [f"target x {x} y {y}" for x, y in corners],
+            skel,
+            box="right_elbow",
+            balls=[None] + targets,
+            view=view,
+        )
         md.append(f"![Figure 5, {reading}, seen from the {view}](figures/targets_{reading.split()[1]}.png)\n")
 
     starts = r["initial"]
     md.append("### The initial pose sequence\n")
-    md.append("The same target (x forward, png 20, sca 1) from two initial pose sequences of 16 frames of dance_b, where the "
-              "playhead then loops: where the hand is nearest the target in the recording and where it is farthest.\n")
-    md.append(table(["target", "initial sequence (frames)", "hand to target, with control (cm)", "without (cm)", "arm / body moved (cm)", "nearest recorded pose (cm)"],
-                    [[f"{t} {starts[(t, lab, 1.0)]['target']}", f"{lab}: {starts[(t, lab, 1.0)]['range'][0]}–{starts[(t, lab, 1.0)]['range'][1]}",
-                      f"{starts[(t, lab, 1.0)]['target_distance_cm']:.1f}", f"{starts[(t, lab, 0.0)]['target_distance_cm']:.1f}",
-                      f"{starts[(t, lab, 1.0)]['limb_deviation_cm']:.1f} / {starts[(t, lab, 1.0)]['body_deviation_cm']:.1f}",
-                      f"{starts[(t, lab, 1.0)]['nearest_pose_cm']:.1f}"] for t, lab, sca in starts if sca == 1.0]))
+    md.append(
+        "The same target (x forward, png 20, sca 1) from two initial pose sequences of 16 frames of dance_b, where the "
+        "playhead then loops: where the hand is nearest the target in the recording and where it is farthest.\n"
+    )
+    md.append(
+        table(
+            [
+                "target",
+                "initial sequence (frames)",
+                "hand to target, with control (cm)",
+                "without (cm)",
+                "arm / body moved (cm)",
+                "nearest recorded pose (cm)",
+            ],
+            [
+                [
+                    f"{t} {starts[(t, lab, 1.0)]['target']}",
+                    f"{lab}: {starts[(t, lab, 1.0)]['range'][0]}–{starts[(t, lab, 1.0)]['range'][1]}",
+                    f"{starts[(t, lab, 1.0)]['target_distance_cm']:.1f}",
+                    f"{starts[(t, lab, 0.0)]['target_distance_cm']:.1f}",
+                    f"{starts[(t, lab, 1.0)]['limb_deviation_cm']:.1f} / {starts[(t, lab, 1.0)]['body_deviation_cm']:.1f}",
+                    f"{starts[(t, lab, 1.0)]['nearest_pose_cm']:.1f}",
+                ]
+                for t, lab, sca in starts
+                if sca == 1.0
+            ],
+        )
+    )
     md.append("\n## The paper's findings\n")
     md.append("The paper's statements are paraphrased; each verdict follows the rule stated beside its numbers.\n")
     for k, (sentence, v, numbers) in enumerate(findings(r), start=1):
@@ -527,47 +754,101 @@ def markdown(r: dict, grid: Grid, model_name: str, out: Path) -> str:
     study = r["study"]
     bank = BankConfig()
     md.append("\n## The instrument study\n")
-    md.append(f"The paper's set-up: the wearable sensor's orientation, in cylindrical coordinates, is discretised onto the 10 × 10 "
-              f"filters and gives the right hand's target (png 20, sca 1); the hands and feet strike the filters they come within "
-              f"25 cm of. The sensor is simulated (`sensor_path`: turning through the front half of the cylinder and back in 8 s, "
-              f"tilting ±35° every 4 s); dance_b plays for {grid.study_seconds:g} s from a short excerpt (frames "
-              f"{study['short']['range'][0]}–{study['short']['range'][1]}) and from its whole trained part, and without control for "
-              "reference. *Periodicity* is the largest autocorrelation of the strike pattern (frames × filters) at a lag of 0.2–3 s; "
-              "*at the target*: the right hand's strikes on the target filter or one next to it; *far*: the other joints' strikes "
-              "three or more filters from it.\n")
-    md.append(table(["input", "strikes", "distinct filters", "periodicity (lag)", "right hand at the target", "other joints' share",
-                     "other joints far from the target", "of all strikes"],
-                    [[lab, s["strikes"], s["distinct"], f"{s['periodicity']:.2f} ({s['period_s']:.2f} s)", f"{s['hand_at_target']:.0%}",
-                      f"{s['others_share']:.0%}", f"{s['others_far']:.0%}", f"{s['distant_by_others']:.0%}"] for lab, s in study.items()]))
+    md.append(
+        f"The paper's set-up: the wearable sensor's orientation, in cylindrical coordinates, is discretised onto the 10 × 10 "
+        f"filters and gives the right hand's target (png 20, sca 1); the hands and feet strike the filters they come within "
+        f"25 cm of. The sensor is simulated (`sensor_path`: turning through the front half of the cylinder and back in 8 s, "
+        f"tilting ±35° every 4 s); dance_b plays for {grid.study_seconds:g} s from a short excerpt (frames "
+        f"{study['short']['range'][0]}–{study['short']['range'][1]}) and from its whole trained part, and without control for "
+        "reference. *Periodicity* is the largest autocorrelation of the strike pattern (frames × filters) at a lag of 0.2–3 s; "
+        "*at the target*: the right hand's strikes on the target filter or one next to it; *far*: the other joints' strikes "
+        "three or more filters from it.\n"
+    )
+    md.append(
+        table(
+            [
+                "input",
+                "strikes",
+                "distinct filters",
+                "periodicity (lag)",
+                "right hand at the target",
+                "other joints' share",
+                "other joints far from the target",
+                "of all strikes",
+            ],
+            [
+                [
+                    lab,
+                    s["strikes"],
+                    s["distinct"],
+                    f"{s['periodicity']:.2f} ({s['period_s']:.2f} s)",
+                    f"{s['hand_at_target']:.0%}",
+                    f"{s['others_share']:.0%}",
+                    f"{s['others_far']:.0%}",
+                    f"{s['distant_by_others']:.0%}",
+                ]
+                for lab, s in study.items()
+            ],
+        )
+    )
     short, long_, plain = study["short"], study["long"], study["no control"]
     periodic = short["periodicity"] > long_["periodicity"]
     often = short["hand_at_target"] >= 1.5 * plain["hand_at_target"]
     occasionally = 0 < short["distant_by_others"] <= 1 / 3
-    md.append(f"\n*A short excerpt gives partly periodic motion and recurring melodic patterns*: {verdict(periodic, periodic)} "
-              f"(periodicity {short['periodicity']:.2f} from the short excerpt against {long_['periodicity']:.2f} from the long one with "
-              f"the same control; without control the long excerpt repeats at its own loop, {plain['periodicity']:.2f} at "
-              f"{plain['period_s']:.2f} s).\n")
-    md.append(f"*The controlled joint often strikes the filter at its target; other joints occasionally strike distant filters*: "
-              f"{verdict(often and occasionally, often or occasionally)} (the right hand strikes at or next to the target filter in "
-              f"{short['hand_at_target']:.0%} of its strikes, {plain['hand_at_target']:.0%} without control; strikes by other joints three "
-              f"or more filters from the target are {short['distant_by_others']:.0%} of all strikes. Rule: often if at least 1.5× the "
-              "rate without control; occasionally if at most a third of all strikes.)\n")
+    md.append(
+        f"\n*A short excerpt gives partly periodic motion and recurring melodic patterns*: {verdict(periodic, periodic)} "
+        f"(periodicity {short['periodicity']:.2f} from the short excerpt against {long_['periodicity']:.2f} from the long one with "
+        f"the same control; without control the long excerpt repeats at its own loop, {plain['periodicity']:.2f} at "
+        f"{plain['period_s']:.2f} s).\n"
+    )
+    md.append(
+        f"*The controlled joint often strikes the filter at its target; other joints occasionally strike distant filters*: "
+        f"{verdict(often and occasionally, often or occasionally)} (the right hand strikes at or next to the target filter in "
+        f"{short['hand_at_target']:.0%} of its strikes, {plain['hand_at_target']:.0%} without control; strikes by other joints three "
+        f"or more filters from the target are {short['distant_by_others']:.0%} of all strikes. Rule: often if at least 1.5× the "
+        "rate without control; occasionally if at most a third of all strikes.)\n"
+    )
     strikes_figure(figures / "instrument_study.png", study, bank)
     audio = study["short"]["audio"][: 6 * bank.sample_rate]
     save_wav(resample_poly(audio, 1, 2, axis=0), figures / "instrument_study.wav", bank.sample_rate // 2)
-    md.append("![Strikes over time: the filter struck, by joint, with the sensor's target filter in grey](figures/instrument_study.png)\n")
-    md.append("Listen: [instrument_study.wav](figures/instrument_study.wav) (the first 6 s from the short excerpt; notebook 07 plays it).\n")
+    md.append(
+        "![Strikes over time: the filter struck, by joint, with the sensor's target filter in grey](figures/instrument_study.png)\n"
+    )
+    md.append(
+        "Listen: [instrument_study.wav](figures/instrument_study.wav) (the first 6 s from the short excerpt; notebook 07 plays it).\n"
+    )
 
     fw = r["future"]
     md.append("## Future work, measured\n")
-    md.append("The paper proposes both methods at once and several reaching joints. Right shoulder at (0, 0, −120), enc = int = 5; "
-              "left hand toward (30, 40, −40); right hand toward (30, 40, 40) (x forward); png 20, sca 1.\n")
-    md.append(table(["controls", "orientation error (deg)", "hand to target (cm)", "without control (cm)", "controlled limbs / body moved (cm)", "nearest recorded pose (cm)", "beyond recorded range"],
-                    [[lab, f"{m['orientation_error_deg']:.1f}" if "orientation_error_deg" in m else "",
-                      f"{m['target_distance_cm']:.1f}" if "target_distance_cm" in m else "",
-                      f"{m['baseline_distance_cm']:.1f}" if "baseline_distance_cm" in m else "",
-                      f"{m['limb_deviation_cm']:.1f} / {m['body_deviation_cm']:.1f}", f"{m['nearest_pose_cm']:.1f}", f"{m['range_violations']:.1%}"]
-                     for lab, m in fw.items()]))
+    md.append(
+        "The paper proposes both methods at once and several reaching joints. Right shoulder at (0, 0, −120), enc = int = 5; "
+        "left hand toward (30, 40, −40); right hand toward (30, 40, 40) (x forward); png 20, sca 1.\n"
+    )
+    md.append(
+        table(
+            [
+                "controls",
+                "orientation error (deg)",
+                "hand to target (cm)",
+                "without control (cm)",
+                "controlled limbs / body moved (cm)",
+                "nearest recorded pose (cm)",
+                "beyond recorded range",
+            ],
+            [
+                [
+                    lab,
+                    f"{m['orientation_error_deg']:.1f}" if "orientation_error_deg" in m else "",
+                    f"{m['target_distance_cm']:.1f}" if "target_distance_cm" in m else "",
+                    f"{m['baseline_distance_cm']:.1f}" if "baseline_distance_cm" in m else "",
+                    f"{m['limb_deviation_cm']:.1f} / {m['body_deviation_cm']:.1f}",
+                    f"{m['nearest_pose_cm']:.1f}",
+                    f"{m['range_violations']:.1%}",
+                ]
+                for lab, m in fw.items()
+            ],
+        )
+    )
     return "\n".join(md) + "\n"
 
 
@@ -589,7 +870,7 @@ def main(argv=None):
     name = "models/" + model.path.name if model.path.parent.name == "models" else str(model.path)
     text = markdown(results, grid, name, out)
     previous = (out / "results.md").read_text() if (out / "results.md").is_file() else ""
-    kept = previous[previous.index(STAGE_HEADING):] if STAGE_HEADING in previous else ""
+    kept = previous[previous.index(STAGE_HEADING) :] if STAGE_HEADING in previous else ""
     (out / "results.md").write_text(text + ("\n" + kept if kept else ""))
     print(text)
     return results

@@ -19,14 +19,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import subprocess
 import sys
 import tempfile
-import tomllib
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import tomllib
 from packaging.requirements import Requirement
 from uv import find_uv_bin
 
@@ -69,15 +68,24 @@ def requirements() -> dict[str, list[Requirement]]:
             out += [r for extra in req.extras for r in expand(extras[extra])] if req.name == name else [req]
         return out
 
-    groups = {"core": expand(project["project"]["dependencies"]),
-              "build": [Requirement(r) for r in project["build-system"]["requires"]] + [Requirement(project["tool"]["hatch"]["build"]["hooks"]["custom"]["node-wheel"])]}
+    groups = {
+        "core": expand(project["project"]["dependencies"]),
+        "build": [Requirement(r) for r in project["build-system"]["requires"]]
+        + [Requirement(project["tool"]["hatch"]["build"]["hooks"]["custom"]["node-wheel"])],
+    }
     groups.update({g: expand(extras[g]) for g in GROUPS if g in extras})
     return groups
 
 
 def applies(req: Requirement, system: str, python: str) -> bool:
-    env = dict(MARKERS[system], python_version=python, python_full_version=f"{python}.0", implementation_name="cpython",
-               platform_python_implementation="CPython", extra="")
+    env = dict(
+        MARKERS[system],
+        python_version=python,
+        python_full_version=f"{python}.0",
+        implementation_name="cpython",
+        platform_python_implementation="CPython",
+        extra="",
+    )
     return req.marker is None or req.marker.evaluate(env)
 
 
@@ -86,11 +94,31 @@ def resolve(reqs: list[Requirement], system: str, python: str) -> tuple[bool, st
     with tempfile.TemporaryDirectory() as tmp:
         wanted = Path(tmp) / "requirements.in"
         wanted.write_text("".join(f"{r}\n" for r in reqs))
-        done = subprocess.run([UV, "pip", "compile", "--quiet", "--no-header", "--no-annotate", "--only-binary", ":all:",
-                               "--prerelease", "disallow",  # as pip does: a laptop gets no beta
-                               "--python", sys.executable, "--python-platform", SYSTEMS[system], "--python-version", python,
-                               str(wanted)], capture_output=True, text=True, timeout=600,
-                              env=dict(os.environ, MACOSX_DEPLOYMENT_TARGET=MACOS, UV_PYTHON_DOWNLOADS="never"))
+        done = subprocess.run(
+            [
+                UV,
+                "pip",
+                "compile",
+                "--quiet",
+                "--no-header",
+                "--no-annotate",
+                "--only-binary",
+                ":all:",
+                "--prerelease",
+                "disallow",  # as pip does: a laptop gets no beta
+                "--python",
+                sys.executable,
+                "--python-platform",
+                SYSTEMS[system],
+                "--python-version",
+                python,
+                str(wanted),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=600,
+            env=dict(os.environ, MACOSX_DEPLOYMENT_TARGET=MACOS, UV_PYTHON_DOWNLOADS="never"),
+        )
     if done.returncode == 0:
         got = dict(line.split("==", 1) for line in done.stdout.splitlines() if "==" in line)
         return True, ", ".join(f"{n} {got[n]}" for n in ("numba", "torch") if n in got)
@@ -101,7 +129,9 @@ def culprits(base: list[Requirement], group: list[Requirement], system: str, pyt
     """Which of ``group``'s requirements have no wheels beside ``base`` (``base`` itself, where it fails alone)."""
     if not resolve(base, system, python)[0]:
         return ", ".join(str(r).split(";")[0] for r in base if not resolve([r], system, python)[0]) or "the whole"
-    return ", ".join(str(r).split(";")[0] for r in group if applies(r, system, python) and not resolve(base + [r], system, python)[0])
+    return ", ".join(
+        str(r).split(";")[0] for r in group if applies(r, system, python) and not resolve(base + [r], system, python)[0]
+    )
 
 
 def main() -> int:
@@ -145,12 +175,19 @@ def main() -> int:
             wanted = [r for g in GROUPS for r in groups[g]]
             kept = {r.name for r in wanted if applies(r, system, python)}
             left = sorted({r.name for r in wanted} - kept)
-            versions = results[(system, python, "train")][1] if results[(system, python, "train")][0] else results[(system, python, "core")][1]
+            versions = (
+                results[(system, python, "train")][1]
+                if results[(system, python, "train")][0]
+                else results[(system, python, "core")][1]
+            )
             note = f"; left out by a marker: {', '.join(left)}" if left else ""
             print(f"- {system}, {python}: {versions or 'no versions of note'}{note}")
     if args.json:
-        Path(args.json).write_text(json.dumps([dict(system=s, python=p, group=g, wheels=ok, detail=what)
-                                               for (s, p, g), (ok, what) in results.items()], indent=1))
+        Path(args.json).write_text(
+            json.dumps(
+                [dict(system=s, python=p, group=g, wheels=ok, detail=what) for (s, p, g), (ok, what) in results.items()], indent=1
+            )
+        )
     broken = [(s, p, g) for (s, p, g), (ok, _) in results.items() if g in ("core", "app") and not ok]
     if broken:
         print("the workbench cannot be installed from wheels on: " + "; ".join(f"{s} {p} ({g})" for s, p, g in broken))

@@ -39,8 +39,7 @@ def main() -> None:
         time.sleep(args.seconds)
         gc.collect()
         alive, now = sum(ref() is not None for ref in engines), process.memory_info().rss / 2**20
-        print(f"play {n:2d}: {now:6.0f} MB  ({now - first:+.0f}); "
-              f"engines replaced and still alive: {alive} of {len(engines)}")
+        print(f"play {n:2d}: {now:6.0f} MB  ({now - first:+.0f}); engines replaced and still alive: {alive} of {len(engines)}")
     bench.engine.stop()
 
 

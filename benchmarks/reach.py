@@ -25,7 +25,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parents[1]))
 import workbench as wb  # noqa: E402
-from workbench.core.perform import nearest_pose_cm, smoothness  # noqa: E402
+from workbench.core.performance.perform import nearest_pose_cm, smoothness  # noqa: E402
 
 #: (method, png) of each row; the first is the baseline the step's time is compared with
 MEANS = (("paper", 20), ("paper", 2), ("grip", 20), ("grip", 5), ("grip", 2), ("grip", 1))
@@ -41,7 +41,9 @@ def near_targets(motion, point, rng, n):
         offset = rng.normal(size=3)
         offset *= rng.uniform(0, 10) / np.linalg.norm(offset)
         start = int(rng.integers(0, motion.n_frames - PART))
-        out.append((recorded[rng.integers(motion.n_frames)] + offset, (0, motion.n_frames) if k % 2 == 0 else (start, start + PART)))
+        out.append(
+            (recorded[rng.integers(motion.n_frames)] + offset, (0, motion.n_frames) if k % 2 == 0 else (start, start + PART))
+        )
     return out
 
 
@@ -66,7 +68,7 @@ def played(model, motion, joint, target, frames, method=None, png=20):
     if target is not None:
         engine.set_reach(joint, target, png=min(png, len(engine.index_for(joint))), sca=1.0, method=method)
     out = engine.render(HOLD)
-    return out.positions, list(engine.step_times_ms)[-HOLD // engine.hop:]
+    return out.positions, list(engine.step_times_ms)[-HOLD // engine.hop :]
 
 
 def measure(model, motions, joint, n_near, n_far, seed=0, means=None):
@@ -78,7 +80,10 @@ def measure(model, motions, joint, n_near, n_far, seed=0, means=None):
             rng = np.random.default_rng(seed)
             point = motion.skeleton.index(joint)
             recorded = motion.positions()[:, point]
-            for kind, targets in (("near", near_targets(motion, point, rng, n_near)), ("far", far_targets(motion, point, rng, n_far))):
+            for kind, targets in (
+                ("near", near_targets(motion, point, rng, n_near)),
+                ("far", far_targets(motion, point, rng, n_far)),
+            ):
                 for target, frames in targets:
                     positions, steps = played(model, motion, joint, target, frames, method, png)
                     plain, _ = played(model, motion, joint, None, frames)
@@ -90,8 +95,15 @@ def measure(model, motions, joint, n_near, n_far, seed=0, means=None):
                     else:
                         far.append(distance <= np.linalg.norm(recorded - target, axis=1).min() + 10)
                     times += steps
-        rows[(method, png)] = dict(near=np.median(near), near_p90=np.percentile(near, 90), far=(sum(far), len(far)),
-                                   realism=np.mean(realism), smooth=np.mean(smooth), p50=np.percentile(times, 50), p99=np.percentile(times, 99))
+        rows[(method, png)] = dict(
+            near=np.median(near),
+            near_p90=np.percentile(near, 90),
+            far=(sum(far), len(far)),
+            realism=np.mean(realism),
+            smooth=np.mean(smooth),
+            p50=np.percentile(times, 50),
+            p99=np.percentile(times, 99),
+        )
     return rows
 
 
@@ -108,11 +120,15 @@ def main() -> int:
     rows = measure(model, motions, args.joint, -(-args.targets // len(motions)), -(-args.beyond // len(motions)))
     base = rows[MEANS[0]]["p99"]
     print(f"model {args.model or 'models/default'}, {', '.join(m.source for m in motions)}, the {args.joint}")
-    print("| means | png | to target, median (p90) | beyond reach within +10 cm | realism | smoothness | step p50 / p99 | p99 vs paper |")
+    print(
+        "| means | png | to target, median (p90) | beyond reach within +10 cm | realism | smoothness | step p50 / p99 | p99 vs paper |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for (method, png), r in rows.items():
-        print(f"| {method} | {png} | {r['near']:.1f} cm ({r['near_p90']:.1f}) | {r['far'][0]} of {r['far'][1]} | {r['realism']:.2f}x | "
-              f"{r['smooth']:.2f}x | {r['p50']:.2f} / {r['p99']:.2f} ms | {r['p99'] / base:.2f}x |")
+        print(
+            f"| {method} | {png} | {r['near']:.1f} cm ({r['near_p90']:.1f}) | {r['far'][0]} of {r['far'][1]} | {r['realism']:.2f}x | "
+            f"{r['smooth']:.2f}x | {r['p50']:.2f} / {r['p99']:.2f} ms | {r['p99'] / base:.2f}x |"
+        )
     return 0
 
 

@@ -23,8 +23,8 @@ import time
 import numpy as np
 
 import workbench as wb
+from workbench.core.instrument.sensor_mapping import SENSOR_TO_WORLD, SensorMapping
 from workbench.core.quat import quat_conj, quat_mul, quat_rotate
-from workbench.core.sensor_mapping import SENSOR_TO_WORLD, SensorMapping
 from workbench.devices.bno055 import euler_to_quat
 from workbench.devices.bno055_sim import Bno055Simulator
 from workbench.devices.sensor import Sensor, SensorDriver
@@ -102,8 +102,10 @@ def main() -> int:
     print(f"poll rate, UART registers @115200: {uart:6.1f} Hz   (goal >= 90)")
     print(f"poll rate, text lines     @115200: {text:6.1f} Hz   (the simulator prints 100 lines/s)")
     ms = latency(args.seconds)
-    print(f"sensor-to-target latency: p50 {np.percentile(ms, 50):.1f} ms, p99 {np.percentile(ms, 99):.1f} ms, "
-          f"max {ms.max():.1f} ms over {len(ms)} switches")
+    print(
+        f"sensor-to-target latency: p50 {np.percentile(ms, 50):.1f} ms, p99 {np.percentile(ms, 99):.1f} ms, "
+        f"max {ms.max():.1f} ms over {len(ms)} switches"
+    )
     aim, chain = mapping_cost()
     print(f"mapping a reading: {aim:.0f} us (its direction by quaternion products alone: {chain:.0f} us, {chain / aim:.0f}x)")
     return 0

@@ -169,8 +169,11 @@ class LiveChain:
         self.sensor = Sensor(self.simulator.port, protocol="uart")
         self.driver = SensorDriver(self.sensor, self.engine, joint="right_hand", on_loss="hold")
         self.controller = PtyPort("ttyMIDI")  # the MIDI controller's end of its USB serial line
-        self.midi = MidiInput(MidiMapping([Binding("coupling_horizontal", 1), Binding("t60", 2), Binding("master", 3)]),
-                              self.instrument, f"serial:{self.controller.path}")
+        self.midi = MidiInput(
+            MidiMapping([Binding("coupling_horizontal", 1), Binding("t60", 2), Binding("master", 3)]),
+            self.instrument,
+            f"serial:{self.controller.path}",
+        )
         self._stop = threading.Event()
         self._conductor_thread = threading.Thread(target=self._conductor, daemon=True)
 
@@ -186,8 +189,12 @@ class LiveChain:
         k = 0
         while not self._stop.wait(1.0):
             k += 1
-            self.engine.set_orientation("left_shoulder", euler=(30 * np.sin(k / 3), 20 * np.cos(k / 5), -60 + 50 * np.sin(k / 7)),
-                                        enc=1 + k % 6, int=k % 6 // 2)
+            self.engine.set_orientation(
+                "left_shoulder",
+                euler=(30 * np.sin(k / 3), 20 * np.cos(k / 5), -60 + 50 * np.sin(k / 7)),
+                enc=1 + k % 6,
+                int=k % 6 // 2,
+            )
             self.driver.png, self.driver.sca = 5 + k % 16, 0.5 + 0.5 * ((k // 3) % 2)
             for control in (1, 2, 3):
                 self.controller.write(bytes([0xB0, control, (17 * k + 40 * control) % 128]))  # control change, channel 1
@@ -210,8 +217,11 @@ class LiveChain:
 
     def result(self) -> dict:
         seconds, now = time.monotonic() - self.began, thread_times()
-        shares = {name: [round(100 * (now[name][i] - start[i]) / seconds, 1) for i in (0, 1)]
-                  for name, start in self.times_start.items() if name in now}
+        shares = {
+            name: [round(100 * (now[name][i] - start[i]) / seconds, 1) for i in (0, 1)]
+            for name, start in self.times_start.items()
+            if name in now
+        }
         busy = {name: share for name, share in shares.items() if max(share) >= 0.5}
         return {
             "minutes": round(seconds / 60, 3),
@@ -255,7 +265,7 @@ class LiveChain:
 def training_beside(folder: Path):
     """The your-own-dancer panel's training (`TrainingProcess`: niced, one torch thread) at full length on
     the CMU file where this machine has it, else a bundled clip written as BVH; yields the run."""
-    from workbench.core.training_process import TrainingProcess
+    from workbench.core.training.process import TrainingProcess
 
     source = Path("/usr/share/assimp/models/BVH/01_01.bvh")  # Debian's assimp-testmodels
     if not source.is_file():
@@ -296,15 +306,20 @@ def page_beside(folder: Path):
         page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 50", timeout=120_000)
         page.locator(".workbench-sound-start").click()
         page.wait_for_function("window.__workbench_sounds[0].playing === true", timeout=20_000)
-        stats = ("({drawn: window.__workbench_views[0].drawn, underruns: window.__workbench_sounds[0].underruns, "
-                 "gap: window.__workbench_sounds[0].longestGap})")
+        stats = (
+            "({drawn: window.__workbench_views[0].drawn, underruns: window.__workbench_sounds[0].underruns, "
+            "gap: window.__workbench_sounds[0].longestGap})"
+        )
         first, began = page.evaluate(stats), time.monotonic()
 
         def figures() -> dict:
             now = page.evaluate(stats)
-            return {"page_drawn_per_s": round((now["drawn"] - first["drawn"]) / (time.monotonic() - began), 1),
-                    "page_underruns": now["underruns"] - first["underruns"], "page_longest_gap_ms": round(now["gap"]),
-                    "page_errors": len(page.problems)}
+            return {
+                "page_drawn_per_s": round((now["drawn"] - first["drawn"]) / (time.monotonic() - began), 1),
+                "page_underruns": now["underruns"] - first["underruns"],
+                "page_longest_gap_ms": round(now["gap"]),
+                "page_errors": len(page.problems),
+            }
 
         yield figures
 
@@ -331,9 +346,13 @@ def _soak(minutes: float, progress, **sound) -> dict:
             if time.monotonic() >= next_report:
                 next_report += 60
                 r = chain.result()
-                print(f"{r['minutes']:5.1f} min  steps {r['steps']}  late {r['late_steps']}  max step {r['max_step_ms']:.1f} ms  "
-                      f"rss {r['rss_end_mb']:.0f} MB  threads {r['threads_end']}  underruns {r['audio_underruns']}  "
-                      f"sensor {chain.sensor.status}", file=progress, flush=True)
+                print(
+                    f"{r['minutes']:5.1f} min  steps {r['steps']}  late {r['late_steps']}  max step {r['max_step_ms']:.1f} ms  "
+                    f"rss {r['rss_end_mb']:.0f} MB  threads {r['threads_end']}  underruns {r['audio_underruns']}  "
+                    f"sensor {chain.sensor.status}",
+                    file=progress,
+                    flush=True,
+                )
         result = chain.result()
     finally:
         chain.stop()

@@ -72,11 +72,12 @@ def seconds(python: Path, code: str, runs: int) -> list[float]:
 
 def first_frame_s(python: Path, home: Path) -> float:
     began = time.perf_counter()
-    with app_server(home, timeout=180, python=python, env={"PATH": f"{python.parent}:/usr/bin:/bin"}) as url, \
-            chromium_page(home) as page:
+    with (
+        app_server(home, timeout=180, python=python, env={"PATH": f"{python.parent}:/usr/bin:/bin"}) as url,
+        chromium_page(home) as page,
+    ):
         page.goto(url, wait_until="commit")
-        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn >= 1", timeout=180_000,
-                               polling=50)
+        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn >= 1", timeout=180_000, polling=50)
         return time.perf_counter() - began
 
 
@@ -94,21 +95,48 @@ def main() -> int:
         began = time.perf_counter()
         python = fresh_env(work / ("torch" if with_torch else "app"), wheel, with_torch)
         install = time.perf_counter() - began
-        has_torch = subprocess.run([str(python), "-c", "import importlib.util as u; print(u.find_spec('torch') is not None)"],
-                                   capture_output=True, text=True, check=True).stdout.strip() == "True"
+        has_torch = (
+            subprocess.run(
+                [str(python), "-c", "import importlib.util as u; print(u.find_spec('torch') is not None)"],
+                capture_output=True,
+                text=True,
+                check=True,
+            ).stdout.strip()
+            == "True"
+        )
         imports = seconds(python, "import torch, workbench" if with_torch else "import workbench", args.runs)
-        rss = float(subprocess.run([str(python), "-c", ("import torch\n" if with_torch else "") + CHAIN], capture_output=True,
-                                   text=True, check=True, env={**os.environ, "PUPPETEER_CACHE": str(work / "cache")}).stdout)
+        rss = float(
+            subprocess.run(
+                [str(python), "-c", ("import torch\n" if with_torch else "") + CHAIN],
+                capture_output=True,
+                text=True,
+                check=True,
+                env={**os.environ, "PUPPETEER_CACHE": str(work / "cache")},
+            ).stdout
+        )
         frames = [first_frame_s(python, Path(tempfile.mkdtemp(prefix="page-", dir=work))) for _ in range(2)]
-        rows[name] = {"size": size_mb(python.parents[1]), "install": install, "torch": has_torch, "import_best": min(imports),
-                      "import_median": statistics.median(imports), "rss": rss, "frame_first": frames[0], "frame_again": frames[1]}
+        rows[name] = {
+            "size": size_mb(python.parents[1]),
+            "install": install,
+            "torch": has_torch,
+            "import_best": min(imports),
+            "import_median": statistics.median(imports),
+            "rss": rss,
+            "frame_first": frames[0],
+            "frame_again": frames[1],
+        }
         print(f"{name}: built in {install:.0f} s", flush=True)
     print()
     print(f"{'':28}" + "".join(f"{name:>26}" for name in rows))
-    lines = [("environment on disk (MB)", "size", "{:.0f}"), ("torch importable", "torch", "{}"),
-             ("import workbench, best (s)", "import_best", "{:.2f}"), ("import workbench, median (s)", "import_median", "{:.2f}"),
-             ("live chain resident (MB)", "rss", "{:.0f}"), ("app to first frame, 1st (s)", "frame_first", "{:.1f}"),
-             ("app to first frame, 2nd (s)", "frame_again", "{:.1f}")]
+    lines = [
+        ("environment on disk (MB)", "size", "{:.0f}"),
+        ("torch importable", "torch", "{}"),
+        ("import workbench, best (s)", "import_best", "{:.2f}"),
+        ("import workbench, median (s)", "import_median", "{:.2f}"),
+        ("live chain resident (MB)", "rss", "{:.0f}"),
+        ("app to first frame, 1st (s)", "frame_first", "{:.1f}"),
+        ("app to first frame, 2nd (s)", "frame_again", "{:.1f}"),
+    ]
     for label, key, form in lines:
         print(f"{label:28}" + "".join(f"{form.format(row[key]):>26}" for row in rows.values()))
     return 0

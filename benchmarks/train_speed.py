@@ -30,7 +30,7 @@ import torch
 
 import workbench as wb
 from workbench.core.motion import FPS
-from workbench.core.fitting import _Trainer
+from workbench.core.training.fitting import _Trainer
 
 CMU = Path("/usr/share/assimp/models/BVH")
 SPEEDS = (1.0, 0.8, 0.9, 1.1, 1.25)
@@ -53,12 +53,13 @@ def batch_ms(clips, batch_sizes=(16, 32, 64, 128), threads=(1, 2)) -> dict:
     x = torch.from_numpy(wb.windows(clips[0].rotations, 8)).float()
     config = wb.ModelConfig(n_joints=clips[0].skeleton.n_joints)
     before, out = torch.get_num_threads(), {}
-    torch.set_flush_denormal(True)  # as training does (workbench.core.fitting.fit)
+    torch.set_flush_denormal(True)  # as training does (workbench.core.training.fitting.fit)
     for n in threads:
         torch.set_num_threads(n)
         for b in batch_sizes:
-            trainer = _Trainer(wb.AdversarialAutoencoder(config), wb.TrainConfig(batch_size=b), 1, clips[0].skeleton,
-                               torch.device("cpu"))
+            trainer = _Trainer(
+                wb.AdversarialAutoencoder(config), wb.TrainConfig(batch_size=b), 1, clips[0].skeleton, torch.device("cpu")
+            )
             generator = torch.Generator().manual_seed(0)
             trainer.step(x[:b], generator)
             began = time.perf_counter()
@@ -77,15 +78,26 @@ def run(label: str, clips, config: wb.TrainConfig, out: Path) -> dict:
     checkpoint = out / label / "checkpoint.pt"
     earlier = torch.load(checkpoint, weights_only=True)["wall_s"] if checkpoint.is_file() else 0.0
     began = time.perf_counter()
-    model = wb.train(clips, out / label, train_config=config, resume=checkpoint.is_file(),
-                     command=f"benchmarks/train_speed.py ({label})")
+    model = wb.train(
+        clips, out / label, train_config=config, resume=checkpoint.is_file(), command=f"benchmarks/train_speed.py ({label})"
+    )
     card, wall = model.card, earlier + time.perf_counter() - began
     metrics = card["metrics"]["validation"]
-    return {"label": label, "wall_s": wall, "resumed": earlier > 0, "epochs": card["epochs"], "max_epochs": card["max_epochs"],
-            "best_epoch": card["best_epoch"], "estimate_s": card["estimated_time_s"],
-            "per_epoch_s": card["wall_time_s"] / card["epochs"], "windows_per_epoch": card["windows_per_epoch"],
-            "val_cm": metrics["position_error_cm"], "val_deg": metrics["rotation_error_deg"],
-            "last_cm": card["history"][-1]["val_position_cm"], "last_deg": card["history"][-1]["val_rotation_deg"]}
+    return {
+        "label": label,
+        "wall_s": wall,
+        "resumed": earlier > 0,
+        "epochs": card["epochs"],
+        "max_epochs": card["max_epochs"],
+        "best_epoch": card["best_epoch"],
+        "estimate_s": card["estimated_time_s"],
+        "per_epoch_s": card["wall_time_s"] / card["epochs"],
+        "windows_per_epoch": card["windows_per_epoch"],
+        "val_cm": metrics["position_error_cm"],
+        "val_deg": metrics["rotation_error_deg"],
+        "last_cm": card["history"][-1]["val_position_cm"],
+        "last_deg": card["history"][-1]["val_rotation_deg"],
+    }
 
 
 def main():
@@ -93,49 +105,75 @@ def main():
     parser.add_argument("--minutes-of-data", type=float, default=5.0)
     parser.add_argument("--baseline-epochs", type=int, default=200, help="0: the default settings only")
     parser.add_argument("--windows-seen", type=int, help="cap the default settings' run at this many windows (a quick check)")
-    parser.add_argument("--seed", type=int, default=0, help="of both runs' weights, windows and augmentations: how much "
-                        "the validation error varies from run to run")
-    parser.add_argument("--out", help="where to write the two models (default: a temporary directory); run again "
-                        "with the same --out to go on from the checkpoints of a benchmark that was stopped")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="of both runs' weights, windows and augmentations: how much the validation error varies from run to run",
+    )
+    parser.add_argument(
+        "--out",
+        help="where to write the two models (default: a temporary directory); run again "
+        "with the same --out to go on from the checkpoints of a benchmark that was stopped",
+    )
     args = parser.parse_args()
     clips = workshop_data(args.minutes_of_data)
     seconds = sum(c.n_frames for c in clips) / FPS
-    print(f"data: {len(clips)} clips of {clips[0].skeleton.n_joints} joints, {seconds / 60:.2f} minutes at 50 fps "
-          f"(mirrored in training): " + ", ".join(Path(c.source).name for c in clips), flush=True)
+    print(
+        f"data: {len(clips)} clips of {clips[0].skeleton.n_joints} joints, {seconds / 60:.2f} minutes at 50 fps "
+        f"(mirrored in training): " + ", ".join(Path(c.source).name for c in clips),
+        flush=True,
+    )
     times = batch_ms(clips)
     for n in sorted({n for _, n in times}):
-        print(f"one batch, {n} thread{'s' * (n > 1)}: " + ", ".join(
-            f"{b} windows {ms:.1f} ms ({ms / b * 1e3:.0f} us each)" for (b, m), ms in times.items() if m == n))
+        print(
+            f"one batch, {n} thread{'s' * (n > 1)}: "
+            + ", ".join(f"{b} windows {ms:.1f} ms ({ms / b * 1e3:.0f} us each)" for (b, m), ms in times.items() if m == n)
+        )
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", flush=True)
     configs = {"default settings": wb.TrainConfig(seed=args.seed)}
     if args.windows_seen:
-        configs = {f"default settings, at most {args.windows_seen} windows": wb.TrainConfig(windows_seen=args.windows_seen, seed=args.seed)}
+        configs = {
+            f"default settings, at most {args.windows_seen} windows": wb.TrainConfig(
+                windows_seen=args.windows_seen, seed=args.seed
+            )
+        }
     if args.baseline_epochs:  # TrainConfig's defaults before #15
         configs[f"before #15, {args.baseline_epochs} epochs"] = wb.TrainConfig(
-            epochs=args.baseline_epochs, patience=0, window_stride=1, batch_size=32, lr=1e-3, seed=args.seed)
+            epochs=args.baseline_epochs, patience=0, window_stride=1, batch_size=32, lr=1e-3, seed=args.seed
+        )
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
         for label, config in configs.items():
             r = run(label, clips, config, Path(args.out or tmp))
             runs.append(r)
-            print(f"{label}: {r['wall_s'] / 60:.1f} min ({r['wall_s']:.0f} s; estimated {r['estimate_s']:.0f} s), "
-                  f"{r['epochs']} of at most {r['max_epochs']} epochs of {r['windows_per_epoch']} windows "
-                  f"({r['per_epoch_s']:.2f} s each), the best at epoch {r['best_epoch']}: validation {r['val_cm']:.2f} cm, "
-                  f"{r['val_deg']:.2f} deg; load average {os.getloadavg()[0]:.2f}"
-                  + (" (resumed after a stop)" if r["resumed"] else ""), flush=True)
+            print(
+                f"{label}: {r['wall_s'] / 60:.1f} min ({r['wall_s']:.0f} s; estimated {r['estimate_s']:.0f} s), "
+                f"{r['epochs']} of at most {r['max_epochs']} epochs of {r['windows_per_epoch']} windows "
+                f"({r['per_epoch_s']:.2f} s each), the best at epoch {r['best_epoch']}: validation {r['val_cm']:.2f} cm, "
+                f"{r['val_deg']:.2f} deg; load average {os.getloadavg()[0]:.2f}"
+                + (" (resumed after a stop)" if r["resumed"] else ""),
+                flush=True,
+            )
     new = runs[0]
     print(f"goal, at most 15 min: {new['wall_s'] / 60:.1f} min, {'met' if new['wall_s'] <= 900 else 'NOT met'}")
     if len(runs) > 1:
         base = runs[1]
         full = base["wall_s"] * 200 / args.baseline_epochs
         note = "" if args.baseline_epochs == 200 else f" (extrapolated from {args.baseline_epochs} epochs)"
-        print(f"baseline, 200 epochs: {full / 60:.1f} min{note}; the default settings take {new['wall_s'] / full:.2f} "
-              f"of it ({full / new['wall_s']:.1f}x faster)")
-        print(f"the baseline's last epoch (the model it wrote before #15): {base['last_cm']:.2f} cm, {base['last_deg']:.2f} deg"
-              + ("" if args.baseline_epochs == 200 else f", after only {args.baseline_epochs} epochs"))
+        print(
+            f"baseline, 200 epochs: {full / 60:.1f} min{note}; the default settings take {new['wall_s'] / full:.2f} "
+            f"of it ({full / new['wall_s']:.1f}x faster)"
+        )
+        print(
+            f"the baseline's last epoch (the model it wrote before #15): {base['last_cm']:.2f} cm, {base['last_deg']:.2f} deg"
+            + ("" if args.baseline_epochs == 200 else f", after only {args.baseline_epochs} epochs")
+        )
         for name, cm, deg in (("last", base["last_cm"], base["last_deg"]), ("best", base["val_cm"], base["val_deg"])):
-            print(f"validation error, default settings / the baseline's {name} epoch: {new['val_cm'] / cm:.3f} (position), "
-                  f"{new['val_deg'] / deg:.3f} (rotation)")
+            print(
+                f"validation error, default settings / the baseline's {name} epoch: {new['val_cm'] / cm:.3f} (position), "
+                f"{new['val_deg'] / deg:.3f} (rotation)"
+            )
 
 
 if __name__ == "__main__":

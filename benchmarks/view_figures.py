@@ -39,7 +39,9 @@ def main() -> int:
         x, y = on_page(page, view_stats(page)["screen"]["targets"][0][1:])
         drag(page, (x, y), (x + 60, y - 110))
         page.get_by_text("hold this joint").click()
-        page.wait_for_function(f"window.__workbench_views[0].held === {RIGHT_SHOULDER} && window.__workbench_views[0].screen.ring")
+        page.wait_for_function(
+            f"window.__workbench_views[0].held === {RIGHT_SHOULDER} && window.__workbench_views[0].screen.ring"
+        )
         page.wait_for_timeout(1000)  # the arm settles where it is held
         x, y = on_page(page, view_stats(page)["screen"]["ring"])
         drag(page, (x, y), (x - 40, y - 120))

@@ -13,12 +13,19 @@ import subprocess
 import sys
 import time
 from contextlib import contextmanager
-from urllib.parse import urlsplit
 from pathlib import Path
+from urllib.parse import urlsplit
 
 CHROMIUM = "/usr/bin/chromium"
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run"]
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 #: console errors that are not ours: Voila's page asks a CDN for FontAwesome, unreachable here
 #: the hosts a page of the workbench may ask anything of: this computer
 LOCAL = ("127.0.0.1", "localhost", "::1")
@@ -81,8 +88,19 @@ def voila_server(home: Path, notebook: Path, timeout: float = 90.0):
     """Serve one ``notebook`` with Voila on a free loopback port, as `puppeteer app` serves its own (its
     template, nothing from a CDN); yield its URL."""
     port, token = free_port(), "workbench-test-token"
-    command = [sys.executable, "-m", "voila", str(notebook), "--no-browser", "--Voila.ip=127.0.0.1", f"--port={port}",
-               "--Voila.port_retries=0", f"--token={token}", "--show_tracebacks=True", "--template=workbench"]
+    command = [
+        sys.executable,
+        "-m",
+        "voila",
+        str(notebook),
+        "--no-browser",
+        "--Voila.ip=127.0.0.1",
+        f"--port={port}",
+        "--Voila.port_retries=0",
+        f"--token={token}",
+        "--show_tracebacks=True",
+        "--template=workbench",
+    ]
     env = isolated_env(home)
     env["JUPYTER_PATH"] = str(Path(__file__).parents[1] / "workbench")
     with _server(command, port, home, "voila", env, timeout):
@@ -93,9 +111,19 @@ def voila_server(home: Path, notebook: Path, timeout: float = 90.0):
 def lab_server(home: Path, timeout: float = 120.0):
     """Start JupyterLab on a free loopback port serving ``home``; yield ``url(notebook)``."""
     port, token = free_port(), "workbench-test-token"
-    command = [sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root", "--ServerApp.ip=127.0.0.1",
-               f"--ServerApp.port={port}", f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={home}",
-               f"--LabApp.workspaces_dir={home / 'workspaces'}", "--LabApp.expose_app_in_browser=True"]
+    command = [
+        sys.executable,
+        "-m",
+        "jupyterlab",
+        "--no-browser",
+        "--allow-root",
+        "--ServerApp.ip=127.0.0.1",
+        f"--ServerApp.port={port}",
+        f"--IdentityProvider.token={token}",
+        f"--ServerApp.root_dir={home}",
+        f"--LabApp.workspaces_dir={home / 'workspaces'}",
+        "--LabApp.expose_app_in_browser=True",
+    ]
     with _server(command, port, home, "lab", isolated_env(home / "jupyter-home"), timeout):
         yield lambda notebook: f"http://127.0.0.1:{port}/lab/tree/{notebook}?token={token}"
 
@@ -112,9 +140,17 @@ def chromium_page(home: Path, extra_flags=()):
         try:
             page = browser.new_page(viewport={"width": 1400, "height": 900})
             page.problems, page.away = [], []  # console and page errors; requests to any host but this computer's
-            page.on("console", lambda m: m.type == "error" and not any(f in m.text for f in FOREIGN) and page.problems.append(m.text))
-            page.on("request", lambda r: urlsplit(r.url).scheme in ("http", "https", "ws", "wss")
-                    and urlsplit(r.url).hostname not in LOCAL and page.away.append(r.url))
+            page.on(
+                "console", lambda m: m.type == "error" and not any(f in m.text for f in FOREIGN) and page.problems.append(m.text)
+            )
+            page.on(
+                "request",
+                lambda r: (
+                    urlsplit(r.url).scheme in ("http", "https", "ws", "wss")
+                    and urlsplit(r.url).hostname not in LOCAL
+                    and page.away.append(r.url)
+                ),
+            )
             page.on("pageerror", lambda e: page.problems.append(str(e)))
             yield page
         finally:

@@ -21,7 +21,7 @@ def cmu_dir():
 @pytest.fixture(scope="session")
 def pybullet_clips():
     """The DeepMimic clips of pybullet_data (the [clips] extra), name -> file; skipped where pybullet has no wheel."""
-    from workbench.core import deepmimic
+    from workbench.core.motion import deepmimic
 
     clips = deepmimic.pybullet_clips()
     if not clips:

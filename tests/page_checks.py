@@ -45,7 +45,9 @@ def canvas_aspect(page) -> float:
 
 def view_stats(page, i: int = 0) -> dict:
     """What the view drew last (`window.__workbench_views[i]`, see js/view.js), the pose as a list."""
-    return page.evaluate(f"(() => {{ const s = window.__workbench_views[{i}]; return {{...s, pose: Array.from(s.pose), project: null}}; }})()")
+    return page.evaluate(
+        f"(() => {{ const s = window.__workbench_views[{i}]; return {{...s, pose: Array.from(s.pose), project: null}}; }})()"
+    )
 
 
 def on_page(page, xy) -> tuple[float, float]:

@@ -11,7 +11,6 @@ import time
 
 import numpy as np
 import pytest
-
 from browser import CHROMIUM, app_server, chromium_page
 
 if not shutil.which(CHROMIUM):
@@ -29,7 +28,9 @@ def page(tmp_path_factory):
         page.said_while_loading = page.wait_for_function(
             "() => { const line = document.querySelector('.workbench-loading');"
             " return line && line.innerText.trim() && !document.querySelector('.workbench-view canvas') && line.innerText; }",
-            timeout=120_000, polling=100).json_value()
+            timeout=120_000,
+            polling=100,
+        ).json_value()
         page.wait_for_selector(".workbench-view canvas", timeout=120_000)
         page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 50", timeout=60_000)
         yield page
@@ -132,7 +133,6 @@ def test_the_page_asks_nothing_of_another_host(page):
     assert page.away == []
 
 
-
 @pytest.mark.parametrize("width", [700, 1000, 1400, 1920])
 def test_the_view_and_the_panels_never_overlap(page, width):
     from page_checks import canvas_aspect, layout_problems
@@ -169,7 +169,9 @@ def test_the_page_speaks_plain_words(page):
     assert page.get_by_text("What to try").is_visible()
     assert page.locator("a", has_text="teaching notebooks").count() == 1
     assert page.locator('[title="null"]').evaluate_all("els => els.map(e => e.outerHTML.slice(0, 200))") == []
-    page.get_by_text("hold a joint (orientation control)").click() if not page.get_by_text("passes through the model (enc)").is_visible() else None
+    page.get_by_text("hold a joint (orientation control)").click() if not page.get_by_text(
+        "passes through the model (enc)"
+    ).is_visible() else None
     assert page.get_by_text("passes through the model (enc)").is_visible()
     options = page.locator(".widget-dropdown select").first.locator("option").all_inner_texts()
     assert len(options) == len(set(options)) and not any("(right_shoulder)" in o for o in options), options

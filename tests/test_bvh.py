@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import workbench as wb
-from workbench.core.bvh import read_bvh
+from workbench.core.motion.bvh import read_bvh
 from workbench.core.quat import quat_angle
 
 
@@ -10,9 +10,9 @@ def max_angle_deg(a, b):
     return np.degrees(quat_angle(a, b)).max()
 
 
-@pytest.mark.parametrize("name, joints, frames, fps", [
-    ("01_01.bvh", 31, 2752, 120), ("01_03.bvh", 31, 4511, 120), ("Boxing_Toes.bvh", 21, 3069, 100),
-])
+@pytest.mark.parametrize(
+    "name, joints, frames, fps", [("01_01.bvh", 31, 2752, 120), ("01_03.bvh", 31, 4511, 120), ("Boxing_Toes.bvh", 21, 3069, 100)]
+)
 def test_real_bvh_files(cmu_dir, name, joints, frames, fps):
     native = wb.load_motion(cmu_dir / name, fps=None)
     assert native.skeleton.n_joints == joints and native.n_frames == frames and round(native.fps) == fps
@@ -72,8 +72,13 @@ def make_bvh(orders, six_channels_everywhere=False, newline="\n", indent="\t"):
         pad = indent * j
         lines += [pad + ("ROOT" if j == 0 else "JOINT") + f" j{j}", pad + "{", pad + indent + f"OFFSET 0 {10 * j} 0"]
         pos = j == 0 or six_channels_everywhere
-        lines.append(pad + indent + f"CHANNELS {6 if pos else 3} " + ("Xposition Yposition Zposition " if pos else "")
-                     + " ".join(f"{a}rotation" for a in order))
+        lines.append(
+            pad
+            + indent
+            + f"CHANNELS {6 if pos else 3} "
+            + ("Xposition Yposition Zposition " if pos else "")
+            + " ".join(f"{a}rotation" for a in order)
+        )
     lines += [indent * 3 + "End Site", indent * 3 + "{", indent * 4 + "OFFSET 0 5 0", indent * 3 + "}"]
     lines += [indent * j + "}" for j in reversed(range(3))]
     for t in range(frames):
@@ -129,20 +134,32 @@ def set_value(lines, index, word):
     lines[index] = " ".join(tokens)
 
 
-@pytest.mark.parametrize("edit, message", [
-    (lambda l: l.clear(), "file is empty"),
-    (lambda l: l.__delitem__(slice(MOTION_LINE + 2 + 500, None)), "truncated MOTION block: 'Frames:' says 2752, the file has 500"),
-    (lambda l: l.__setitem__(199, l[199] + " 1.5"), r"line 200: frame line has 97 values, the hierarchy has 96 channels"),
-    (lambda l: set_value(l, 204, "zero"), r"line 205: frame value 'zero' is not a number"),
-    (lambda l: set_value(l, 209, "nan"), r"line 210: frame values must be finite"),
-    (lambda l: set_value(l, 209, "-inf"), r"line 210: frame values must be finite"),
-    (lambda l: l.__setitem__(4, l[4].replace("Zrotation", "Wrotation")), r"line 5: unknown channel 'Wrotation' on 'Hips'"),
-    (lambda l: l.__setitem__(MOTION_LINE, "Frames: many"), r"'Frames:' must be followed by a number"),
-    (lambda l: l.__setitem__(MOTION_LINE + 1, "Frame Time: 0"), r"'Frame Time:' must be a positive number"),
-    (lambda l: l.__setitem__(3, "\tOFFSET 0 x 0"), r"line 4: OFFSET of 'Hips' must be a number, found 'x'"),
-    (lambda l: l.__delitem__(slice(MOTION_LINE - 1, None)), "no MOTION block"),
-    (lambda l: l.__delitem__(MOTION_LINE - 2), "hierarchy ends early"),
-])
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda lines: lines.clear(), "file is empty"),
+        (
+            lambda lines: lines.__delitem__(slice(MOTION_LINE + 2 + 500, None)),
+            "truncated MOTION block: 'Frames:' says 2752, the file has 500",
+        ),
+        (
+            lambda lines: lines.__setitem__(199, lines[199] + " 1.5"),
+            r"line 200: frame line has 97 values, the hierarchy has 96 channels",
+        ),
+        (lambda lines: set_value(lines, 204, "zero"), r"line 205: frame value 'zero' is not a number"),
+        (lambda lines: set_value(lines, 209, "nan"), r"line 210: frame values must be finite"),
+        (lambda lines: set_value(lines, 209, "-inf"), r"line 210: frame values must be finite"),
+        (
+            lambda lines: lines.__setitem__(4, lines[4].replace("Zrotation", "Wrotation")),
+            r"line 5: unknown channel 'Wrotation' on 'Hips'",
+        ),
+        (lambda lines: lines.__setitem__(MOTION_LINE, "Frames: many"), r"'Frames:' must be followed by a number"),
+        (lambda lines: lines.__setitem__(MOTION_LINE + 1, "Frame Time: 0"), r"'Frame Time:' must be a positive number"),
+        (lambda lines: lines.__setitem__(3, "\tOFFSET 0 x 0"), r"line 4: OFFSET of 'Hips' must be a number, found 'x'"),
+        (lambda lines: lines.__delitem__(slice(MOTION_LINE - 1, None)), "no MOTION block"),
+        (lambda lines: lines.__delitem__(MOTION_LINE - 2), "hierarchy ends early"),
+    ],
+)
 def test_bad_bvh_files_name_file_line_and_fault(tmp_path, cmu_dir, edit, message):
     path = bad_file(tmp_path, cmu_dir, edit)
     with pytest.raises(wb.MotionFileError, match=message) as err:

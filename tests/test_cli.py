@@ -12,7 +12,9 @@ import workbench as wb
 
 
 def puppeteer(*args):
-    exe = shutil.which("puppeteer", path=os.path.dirname(sys.executable)) or shutil.which("puppeteer")  # the venv's, active or not
+    exe = shutil.which("puppeteer", path=os.path.dirname(sys.executable)) or shutil.which(
+        "puppeteer"
+    )  # the venv's, active or not
     assert exe, "the console script `puppeteer` is not installed (pip install -e .)"
     return subprocess.run([exe, *args], capture_output=True, text=True, timeout=120)
 
@@ -39,10 +41,13 @@ def test_list_names_every_bundled_clip(pybullet_clips):
     assert "deepmimic:dance_a" in names and "deepmimic:walker/turn_left0" in names and len(names) == 20
 
 
-@pytest.mark.parametrize("args, message", [
-    (("info", "nowhere.bvh"), "nowhere.bvh: no such file"),
-    (("info", "deepmimic:tango"), "deepmimic:tango"),  # no such clip, or pybullet's clips are not installed
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (("info", "nowhere.bvh"), "nowhere.bvh: no such file"),
+        (("info", "deepmimic:tango"), "deepmimic:tango"),  # no such clip, or pybullet's clips are not installed
+    ],
+)
 def test_errors_are_one_clear_line(args, message):
     out = puppeteer(*args)
     assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr
@@ -97,17 +102,54 @@ def test_perform_writes_a_bvh_and_the_metrics(tmp_path):
     import workbench as wb
 
     out = tmp_path / "show"
-    run = puppeteer("perform", "--motion", "deepmimic:dance_b", "--seconds", "2", "--orient", "right_shoulder",
-                    "--euler", "0", "0", "-120", "--enc", "5", "--int", "5", "--reach", "left_hand",
-                    "--target", "20", "30", "-40", "--png", "10", "--sca", "0.8", "--out", str(out))
+    run = puppeteer(
+        "perform",
+        "--motion",
+        "deepmimic:dance_b",
+        "--seconds",
+        "2",
+        "--orient",
+        "right_shoulder",
+        "--euler",
+        "0",
+        "0",
+        "-120",
+        "--enc",
+        "5",
+        "--int",
+        "5",
+        "--reach",
+        "left_hand",
+        "--target",
+        "20",
+        "30",
+        "-40",
+        "--png",
+        "10",
+        "--sca",
+        "0.8",
+        "--out",
+        str(out),
+    )
     assert run.returncode == 0, run.stderr
     metrics = json.loads((out / "metrics.json").read_text())
-    for key in ("frames", "step_ms_p50", "step_ms_p99", "orientation_error_deg", "target_distance_cm",
-                "baseline_distance_cm", "deviation_cm"):
+    for key in (
+        "frames",
+        "step_ms_p50",
+        "step_ms_p99",
+        "orientation_error_deg",
+        "target_distance_cm",
+        "baseline_distance_cm",
+        "deviation_cm",
+    ):
         assert isinstance(metrics[key], (int, float)), key
     assert metrics["frames"] == 100 and metrics["target_distance_cm"] < metrics["baseline_distance_cm"]
     motion = wb.load_motion(out / "motion.bvh", fps=None)
-    assert motion.n_frames == 100 and motion.fps == 50 and motion.skeleton.joint_names == wb.load_motion("deepmimic:dance_b").skeleton.joint_names
+    assert (
+        motion.n_frames == 100
+        and motion.fps == 50
+        and motion.skeleton.joint_names == wb.load_motion("deepmimic:dance_b").skeleton.joint_names
+    )
 
 
 def test_perform_reads_and_writes_paths_with_spaces_and_letters_beyond_ascii(tmp_path):
@@ -150,30 +192,55 @@ def test_every_config_field_is_an_option_of_train():
 
     from workbench.cli import _config_from, build_parser
 
-    args = build_parser().parse_args(["train", "deepmimic:dance_a", "--out", "m", "--lr-final", "1e-4", "--no-mirror",
-                                      "--lstm-layers", "2", "--epochs", "3", "--yaw-augment", "--w-prior", "0.5"])
+    args = build_parser().parse_args(
+        [
+            "train",
+            "deepmimic:dance_a",
+            "--out",
+            "m",
+            "--lr-final",
+            "1e-4",
+            "--no-mirror",
+            "--lstm-layers",
+            "2",
+            "--epochs",
+            "3",
+            "--yaw-augment",
+            "--w-prior",
+            "0.5",
+        ]
+    )
     train, model = _config_from(args, wb.TrainConfig, "train_"), _config_from(args, wb.ModelConfig, "model_")
     assert (train.lr_final, train.mirror, train.yaw_augment, train.epochs) == (1e-4, False, True, 3)
     assert (model.lstm_layers, model.w_prior) == (2, 0.5)
-    assert dataclasses.replace(train, lr_final=wb.TrainConfig.lr_final, mirror=True, yaw_augment=False, epochs=None) == wb.TrainConfig()
+    assert (
+        dataclasses.replace(train, lr_final=wb.TrainConfig.lr_final, mirror=True, yaw_augment=False, epochs=None)
+        == wb.TrainConfig()
+    )
     help_text = build_parser()._subparsers._group_actions[0].choices["train"].format_help()
     for config, skipped in ((wb.TrainConfig, {"sources"}), (wb.ModelConfig, {"n_joints", "joint_weights"})):
         for f in dataclasses.fields(config):
             assert f.name in skipped or "--" + f.name.replace("_", "-") in help_text, f.name
-    words = " ".join(help_text.split())  # a field's comment, its lines under it included, is its help; a heading is not
-    assert "consecutive windows share 7 of 8 frames, so a quarter of them shows every frame twice (default 4)" in words
-    assert "loss weights" not in words
+    words = " ".join(help_text.split())  # each option's help is its field's, from the field's metadata
+    for config, skipped in ((wb.TrainConfig, {"sources"}), (wb.ModelConfig, {"n_joints", "joint_weights"})):
+        for f in dataclasses.fields(config):
+            if f.name not in skipped:
+                assert f"{' '.join(f.metadata['help'].split())} (default {f.default})" in words, f.name
+    assert "an epoch trains on one window in this many, drawn anew each epoch" in words
 
 
-@pytest.mark.parametrize("option, value, need", [
-    ("--seq-len", "0", "must be a whole number of at least 2"),
-    ("--batch-size", "0", "must be a whole number of at least 1"),
-    ("--lr", "0", "must be a number more than 0"),
-    ("--epochs", "-1", "must be None (sized by the data) or a whole number of at least 1"),
-    ("--hidden", "0", "must be a whole number of at least 1"),
-    ("--val-fraction", "1", "must be a number at least 0 and at most 0.9"),
-    ("--device", "gpu", "must be auto, cpu, cuda (or cuda:N) or mps"),
-])
+@pytest.mark.parametrize(
+    "option, value, need",
+    [
+        ("--seq-len", "0", "must be a whole number of at least 2"),
+        ("--batch-size", "0", "must be a whole number of at least 1"),
+        ("--lr", "0", "must be a number more than 0"),
+        ("--epochs", "-1", "must be None (sized by the data) or a whole number of at least 1"),
+        ("--hidden", "0", "must be a whole number of at least 1"),
+        ("--val-fraction", "1", "must be a number at least 0 and at most 0.9"),
+        ("--device", "gpu", "must be auto, cpu, cuda (or cuda:N) or mps"),
+    ],
+)
 def test_train_refuses_an_unusable_setting_in_one_line_naming_the_option(tmp_path, capsys, option, value, need):
     from workbench.cli import main
 

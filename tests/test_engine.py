@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import workbench as wb
+from workbench.core.engine.step import encode as encode_passes
 from workbench.core.quat import quat_angle
-from workbench.core.step import encode as encode_passes
 
 
 @pytest.fixture(autouse=True)
@@ -44,7 +44,9 @@ def test_orientation_control_shows_at_enc_equal_int_and_is_pulled_back_at_int_0(
         errors[overwrite] = np.degrees(quat_angle(rotations[:, joint], target)).mean()
         if overwrite == 10:
             others = np.delete(np.arange(rotations.shape[1]), joint)
-            assert np.degrees(quat_angle(rotations[:, others], plain[:, others])).mean() > 5, "the model moves the body around the joint"
+            assert np.degrees(quat_angle(rotations[:, others], plain[:, others])).mean() > 5, (
+                "the model moves the body around the joint"
+            )
         if overwrite == 0:
             alone = wb.Engine(model, dance_b)
             alone.set_iterations(enc=10)
@@ -84,7 +86,9 @@ def test_the_glide_leaves_the_plain_stream_as_the_papers_and_settles_on_the_pape
     added, gaps = np.zeros(model.config.latent_dim), []
     for _ in range(8):
         z = encode_passes(model.codec, c, window)
-        z, added = wb.core.step.glide(wb.core.step.plain_encoding(model.codec, c, window, z), z, shift, added, wb.Engine.GLIDE)
+        z, added = wb.core.engine.step.glide(
+            wb.core.engine.step.plain_encoding(model.codec, c, window, z), z, shift, added, wb.Engine.GLIDE
+        )
         gaps.append(np.linalg.norm(z - papers))
     assert np.allclose(np.array(gaps[1:]) / gaps[:-1], wb.Engine.GLIDE, rtol=1e-6), gaps
     with pytest.raises(ValueError, match="glide's pole"):
@@ -94,7 +98,7 @@ def test_the_glide_leaves_the_plain_stream_as_the_papers_and_settles_on_the_pape
 def test_the_alignment_turns_back_a_share_of_the_disagreement_that_the_controls_add(model, dance_b):
     """A controlled window turned 10° away from the stream, where the plain window agrees with the plain
     stream, comes in turned 10° less the alignment's share; the held joint, set at int = enc, stays as set."""
-    from workbench.core.blend import StreamBlender
+    from workbench.core.motion.blend import StreamBlender
     from workbench.core.quat import quat_angle, quat_from_axis_angle, quat_mul
 
     engine, share = wb.Engine(model, dance_b), 0.5
@@ -104,11 +108,11 @@ def test_the_alignment_turns_back_a_share_of_the_disagreement_that_the_controls_
     stream.push(recording[:8]), plain_stream.push(recording[:8])
     plain = recording[4:12]  # agrees with the stream where they overlap
     turned = quat_mul(quat_from_axis_angle(np.array([0.6, 0.8, 0.0]), np.radians(10.0)), plain)
-    aligned = wb.core.step.align(turned, plain, stream, plain_stream, share, engine.controls)
+    aligned = wb.core.engine.step.align(turned, plain, stream, plain_stream, share, engine.controls)
     left = np.degrees(quat_angle(stream.disagreement(aligned), np.array([1.0, 0, 0, 0])))
     others = np.arange(dance_b.skeleton.n_joints) != held
     assert np.allclose(left[others], 10 * (1 - share), atol=1e-6) and left[held] == pytest.approx(10, abs=1e-6)
-    assert np.allclose(wb.core.step.align(plain, plain, stream, plain_stream, share, engine.controls), plain)
+    assert np.allclose(wb.core.engine.step.align(plain, plain, stream, plain_stream, share, engine.controls), plain)
 
 
 def test_with_no_joint_held_or_reaching_the_alignment_leaves_the_stream_and_lets_go_after_one(model, dance_b):
@@ -142,7 +146,7 @@ def test_the_engine_aligns_as_the_models_card_says(model, dance_b):
     none for the shipped model, whose body does not tremble under its controls."""
     assert model.align is None and wb.Engine(model, dance_b).align is None
     card = {**model.card, "engine": {**model.card.get("engine", {}), "align": 0.5}}
-    trembling = wb.core.model_file.Model(model.config, model.weights, model.skeleton, card)
+    trembling = wb.core.model.trained.Model(model.config, model.weights, model.skeleton, card)
     assert wb.Engine(trembling, dance_b).align == 0.5 and wb.Engine(trembling, dance_b, align=None).align is None
     with pytest.raises(ValueError, match="None or 'model'"):
         wb.Engine(model, dance_b, align="card")
@@ -173,18 +177,21 @@ def test_two_joints_can_reach_at_once_with_orientation_control_on_a_third(model,
     assert [r.name for r in engine.controls.reaches] == ["left_hand"]
 
 
-@pytest.mark.parametrize("call, message", [
-    (lambda e: e.set_orientation("tail", euler=(0, 0, 0)), "no joint 'tail'"),
-    (lambda e: e.set_orientation("right_hand", euler=(0, 0, 0)), "fixed site"),
-    (lambda e: e.set_orientation("right_shoulder", euler=(0, 0, 0), enc=3, int=5), r"int \(5\) must not exceed enc \(3\)"),
-    (lambda e: e.set_orientation("right_shoulder", euler=(0, 0, 0), order="XQZ"), "Euler sequence 'XQZ' not understood"),
-    (lambda e: e.set_orientation("right_shoulder", euler=(0, float("nan"), 0)), "euler must be 3 finite numbers"),
-    (lambda e: e.set_reach("right_hand", (0, float("inf"), 0)), "target .* must be 3 finite numbers"),
-    (lambda e: e.set_reach("right_hand", (0, 0, 0), png=100_000), "png .* from 1 to"),
-    (lambda e: e.set_reach("right_hand", (0, 0, 0), sca=3.5), "sca must be a number from -3.0 to 3.0"),
-    (lambda e: e.set_playhead(start=50, stop=52), "playhead stop"),
-    (lambda e: e.set_latent_offset([1, 2]), "latent offset must be 32 finite numbers"),
-])
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda e: e.set_orientation("tail", euler=(0, 0, 0)), "no joint 'tail'"),
+        (lambda e: e.set_orientation("right_hand", euler=(0, 0, 0)), "fixed site"),
+        (lambda e: e.set_orientation("right_shoulder", euler=(0, 0, 0), enc=3, int=5), r"int \(5\) must not exceed enc \(3\)"),
+        (lambda e: e.set_orientation("right_shoulder", euler=(0, 0, 0), order="XQZ"), "Euler sequence 'XQZ' not understood"),
+        (lambda e: e.set_orientation("right_shoulder", euler=(0, float("nan"), 0)), "euler must be 3 finite numbers"),
+        (lambda e: e.set_reach("right_hand", (0, float("inf"), 0)), "target .* must be 3 finite numbers"),
+        (lambda e: e.set_reach("right_hand", (0, 0, 0), png=100_000), "png .* from 1 to"),
+        (lambda e: e.set_reach("right_hand", (0, 0, 0), sca=3.5), "sca must be a number from -3.0 to 3.0"),
+        (lambda e: e.set_playhead(start=50, stop=52), "playhead stop"),
+        (lambda e: e.set_latent_offset([1, 2]), "latent offset must be 32 finite numbers"),
+    ],
+)
 def test_bad_input_is_refused_and_the_engine_keeps_its_controls(model, dance_b, call, message):
     engine = wb.Engine(model, dance_b)
     engine.set_orientation("right_shoulder", euler=(0, 0, -120), enc=4, int=2)
@@ -393,12 +400,11 @@ def test_sca_goes_beyond_one_within_its_range(model, dance_a):
     assert engine.controls.reaches[0].sca == 3.0  # what was set stays
 
 
-
 def test_a_step_longer_than_the_stop_never_runs_beside_the_next_start(model, dance_a, monkeypatch):
     """A step that outlives stop()'s 2 s join: the next start waits for it, so one stepper feeds the dancer
     (its frames follow on, none twice), and refuses while it would wait longer than STILL_RUNNING_S."""
+    from workbench.core.engine.live_clock import LiveClock
     from workbench.core.errors import StillRunningError
-    from workbench.core.live_clock import LiveClock
 
     engine, slow, in_step = wb.Engine(model, dance_a), threading.Event(), threading.Event()
     step = engine.step

@@ -27,9 +27,12 @@ def test_every_error_class_of_the_family_is_in_errors_py():
 
 
 def test_no_module_raises_the_bare_base_class():
-    raised = [f"{path.relative_to(Path(workbench.__file__).parent)}:{n}"
-              for path in Path(workbench.__file__).parent.rglob("*.py")
-              for n, line in enumerate(path.read_text().splitlines(), 1) if re.search(r"raise WorkbenchError\b", line)]
+    raised = [
+        f"{path.relative_to(Path(workbench.__file__).parent)}:{n}"
+        for path in Path(workbench.__file__).parent.rglob("*.py")
+        for n, line in enumerate(path.read_text().splitlines(), 1)
+        if re.search(r"raise WorkbenchError\b", line)
+    ]
     assert raised == []
 
 

@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 
 import workbench as wb
-
-from workbench.core.excitation import Exciter, ExciterConfig
 from workbench.core.instrument import ModalBank
+from workbench.core.instrument.excitation import Exciter, ExciterConfig
 
 FS, FPS = 48_000, 50.0
 PER_FRAME = int(FS / FPS)
@@ -108,7 +107,7 @@ def test_the_fused_noise_kernel_is_the_pink_filter_times_the_envelope():
     and with the envelope held at 1 (the strength is what it already was)."""
     from scipy.signal import lfilter
 
-    from workbench.core.excitation import _PINK_A, _PINK_B, _add_noise
+    from workbench.core.instrument.excitation import _PINK_A, _PINK_B, _add_noise
 
     rng = np.random.default_rng(3)
     columns, per_frame, frames = np.array([1, 4]), 960, 2

@@ -79,8 +79,23 @@ def test_perform_plays_the_performance_out_over_osc_in_real_time(tmp_path):
     listener = udp_listener()
     host, port = listener.getsockname()
     began = time.monotonic()
-    proc = subprocess.Popen([sys.executable, "-m", "workbench.cli", "perform", "--seconds", "1.6", "--osc", f"{host}:{port}",
-                             "--out", str(tmp_path / "o")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "workbench.cli",
+            "perform",
+            "--seconds",
+            "1.6",
+            "--osc",
+            f"{host}:{port}",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     got = []
     while proc.poll() is None:
         got += drain(listener, 0.5)
@@ -108,8 +123,20 @@ def test_serve_stops_the_sensor_and_the_midi_input_it_started_when_the_osc_port_
     port = taken.getsockname()[1]
     try:
         with Bno055Simulator() as sim:
-            code = cli.main(["serve", "--seconds", "5", "--no-sound", "--sensor", sim.port, "--midi", f"serial:{controller.path}",
-                             "--osc-listen", f"127.0.0.1:{port}"])
+            code = cli.main(
+                [
+                    "serve",
+                    "--seconds",
+                    "5",
+                    "--no-sound",
+                    "--sensor",
+                    sim.port,
+                    "--midi",
+                    f"serial:{controller.path}",
+                    "--osc-listen",
+                    f"127.0.0.1:{port}",
+                ]
+            )
             left = [t.name for t in threading.enumerate() if t.name in ("workbench-sensor", "workbench-midi", "workbench-engine")]
     finally:
         taken.close()
@@ -128,16 +155,34 @@ def test_serve_runs_live_with_osc_in_and_out_and_a_midi_controller():
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         control_port = s.getsockname()[1]
-    proc = subprocess.Popen([sys.executable, "-m", "workbench.cli", "serve", "--seconds", "10", "--no-sound",
-                             "--osc-listen", f"127.0.0.1:{control_port}", "--osc-send", f"{host}:{port}",
-                             "--midi", f"serial:{controller.path}"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "workbench.cli",
+            "serve",
+            "--seconds",
+            "10",
+            "--no-sound",
+            "--osc-listen",
+            f"127.0.0.1:{control_port}",
+            "--osc-send",
+            f"{host}:{port}",
+            "--midi",
+            f"serial:{controller.path}",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 60
         while not drain(listener, 0.1) and time.monotonic() < deadline and proc.poll() is None:
             pass  # starting up: the model, the kernel's compilation
         got = drain(listener, 1.0)
-        assert [a for a, _ in got].count("/mocap/0/joint/pos_world") > 40, proc.stderr.read() if proc.poll() is not None else got[:3]
+        assert [a for a, _ in got].count("/mocap/0/joint/pos_world") > 40, (
+            proc.stderr.read() if proc.poll() is not None else got[:3]
+        )
         client = SimpleUDPClient("127.0.0.1", control_port)
         client.send_message("/workbench/reach", ["right_hand", 10.0, 20.0, 30.0, 20, 1.0])
         client._sock.sendto(b"\x00not osc at all", ("127.0.0.1", control_port))

@@ -18,7 +18,7 @@ from pythonosc.udp_client import SimpleUDPClient  # noqa: E402
 from soak import LiveChain  # noqa: E402
 
 import workbench as wb  # noqa: E402
-from workbench.core.controls import MAX_ITERATIONS  # noqa: E402
+from workbench.core.engine.controls import MAX_ITERATIONS  # noqa: E402
 from workbench.core.instrument import PARAMETERS  # noqa: E402
 
 
@@ -114,7 +114,9 @@ def test_parameter_changes_from_three_threads_at_once(chain):
                 elif what == 1:
                     engine.set_iterations(int(rng.integers(1, 8)), int(rng.integers(0, 8)))  # int > enc is refused
                 elif what == 2:
-                    engine.set_reach("left_hand", rng.uniform(-80, 80, 3), png=int(rng.integers(1, 30)), sca=float(rng.uniform(-1, 1)))
+                    engine.set_reach(
+                        "left_hand", rng.uniform(-80, 80, 3), png=int(rng.integers(1, 30)), sca=float(rng.uniform(-1, 1))
+                    )
                 elif what == 3:
                     instrument.set_parameter(str(rng.choice(list(PARAMETERS))), float(rng.uniform(-10, 10)))
                 else:

@@ -18,15 +18,20 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import workbench as wb
-from workbench.core.bvh import read_bvh
-from workbench.core.deepmimic import read_deepmimic
 from workbench.core.errors import WorkbenchError
-from workbench.core.model_file import load_model
+from workbench.core.model.trained import load_model
+from workbench.core.motion.bvh import read_bvh
+from workbench.core.motion.deepmimic import read_deepmimic
 
 EXAMPLES = int(os.environ.get("WORKBENCH_FUZZ_EXAMPLES", "100"))
 # the short run in CI is the same every time (derandomized); a long run set by the variable explores anew
-FUZZ = settings(max_examples=EXAMPLES, deadline=5000, suppress_health_check=list(HealthCheck),
-                derandomize="WORKBENCH_FUZZ_EXAMPLES" not in os.environ, database=None)
+FUZZ = settings(
+    max_examples=EXAMPLES,
+    deadline=5000,
+    suppress_health_check=list(HealthCheck),
+    derandomize="WORKBENCH_FUZZ_EXAMPLES" not in os.environ,
+    database=None,
+)
 
 
 @st.composite
@@ -50,7 +55,9 @@ def mutated(draw, original: bytes):
         elif kind == "truncate":
             del data[at:]
         else:
-            data[at:at] = draw(st.sampled_from([b" nan ", b" inf ", b" -1e309 ", b" 1e308 ", b" 0 ", b" -7 ", b"\n", b" }", b" ]"]))
+            data[at:at] = draw(
+                st.sampled_from([b" nan ", b" inf ", b" -1e309 ", b" 1e308 ", b" 0 ", b" -7 ", b"\n", b" }", b" ]"])
+            )
     return bytes(data)
 
 
@@ -101,7 +108,7 @@ def test_deepmimic_reader(scratch, pybullet_clips):
 
 def test_model_card_reader(scratch):
     folder = scratch / "model"
-    shutil.copytree(wb.core.model_file.DEFAULT_MODEL, folder, ignore=shutil.ignore_patterns("checkpoint.pt"))
+    shutil.copytree(wb.core.model.trained.DEFAULT_MODEL, folder, ignore=shutil.ignore_patterns("checkpoint.pt"))
     original = (folder / "card.json").read_bytes()
 
     @FUZZ
@@ -173,8 +180,10 @@ def test_sensor_uart_answers():
 def test_sensor_text_lines():
     from workbench.devices.bno055 import parse_text_line
 
-    words = st.sampled_from(["X:", "Y:", "Z:", "Orientation:", "Quaternion:", "Calibration:", "Sys:", "G:", "A:", "M:", ",", " ", "\t"])
-    numbers = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(str), st.integers(-10**30, 10**30).map(str))
+    words = st.sampled_from(
+        ["X:", "Y:", "Z:", "Orientation:", "Quaternion:", "Calibration:", "Sys:", "G:", "A:", "M:", ",", " ", "\t"]
+    )
+    numbers = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(str), st.integers(-(10**30), 10**30).map(str))
 
     @FUZZ
     @given(st.one_of(st.text(max_size=120), st.lists(st.one_of(words, numbers), max_size=14).map(" ".join)))
@@ -197,8 +206,15 @@ def test_osc_packets_and_arguments(dance_a, tmp_path, monkeypatch):
     monkeypatch.setenv("PUPPETEER_CACHE", str(tmp_path / "cache"))
     engine = wb.Engine(wb.load_model(), dance_a)
     bridge = OscBridge(engine, wb.Instrument(dance_a.skeleton), send=None, listen=None)
-    arguments = st.lists(st.one_of(st.integers(-2**31, 2**31 - 1), st.floats(width=32), st.text(max_size=12),
-                                   st.sampled_from(["right_hand", "left_shoulder", "deepmimic:dance_b", "noise"])), max_size=8)
+    arguments = st.lists(
+        st.one_of(
+            st.integers(-(2**31), 2**31 - 1),
+            st.floats(width=32),
+            st.text(max_size=12),
+            st.sampled_from(["right_hand", "left_shoulder", "deepmimic:dance_b", "noise"]),
+        ),
+        max_size=8,
+    )
 
     @FUZZ
     @given(st.sampled_from([a.path for a in ADDRESSES] + ["/nope", "/workbench"]), arguments, st.binary(max_size=64))

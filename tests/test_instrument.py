@@ -16,8 +16,9 @@ def impulse(bank, index, n, amplitude=1.0):
 
 def test_an_isolated_filter_rings_at_its_frequency_and_decays_in_its_t60():
     freq = np.array([[440.0, 1000.0, 2000.0]])
-    bank = ModalBank(BankConfig(rings=1, per_ring=3, frequencies=freq, t60=0.5, coupling_horizontal=0.0,
-                                coupling_vertical=0.0, master=1.0))
+    bank = ModalBank(
+        BankConfig(rings=1, per_ring=3, frequencies=freq, t60=0.5, coupling_horizontal=0.0, coupling_vertical=0.0, master=1.0)
+    )
     out = bank.render(impulse(bank, 0, FS, amplitude=1e-3))[:, 0]  # small: the output limiter stays linear
     spectrum = np.abs(np.fft.rfft(out))
     peak = np.fft.rfftfreq(len(out), 1 / FS)[spectrum.argmax()]
@@ -78,8 +79,11 @@ def test_a_field_changed_in_place_is_heard_from_the_next_block():
     bank = ModalBank(config)
     x = np.random.default_rng(2).normal(size=(2000, bank.n_filters)) * 0.3
     bank.render(x[:500])
-    for change in (lambda: setattr(config, "t60", 0.2), lambda: setattr(config, "gain", 2.5),
-                   lambda: config.frequencies.__setitem__((3, 4), 2000.0)):
+    for change in (
+        lambda: setattr(config, "t60", 0.2),
+        lambda: setattr(config, "gain", 2.5),
+        lambda: config.frequencies.__setitem__((3, 4), 2000.0),
+    ):
         change()
         expected = reference_render(bank, x[500:1000])
         assert np.abs(bank.render(x[500:1000]) - expected).max() < 1e-9

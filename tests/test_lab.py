@@ -6,7 +6,6 @@ import time
 from pathlib import Path
 
 import pytest
-
 from browser import CHROMIUM, chromium_page, lab_server
 
 if not shutil.which(CHROMIUM):
@@ -38,8 +37,10 @@ def test_a_tab_closed_and_reopened_on_a_running_workbench_catches_up(tmp_path):
         time.sleep(5)  # no tab open: the dancer goes on in the kernel
         with chromium_page(tmp_path) as page:
             page.goto(url("show.ipynb"))
-            page.wait_for_function("window.__workbench_views && window.__workbench_views.length && window.__workbench_views[0].drawn > 50",
-                                   timeout=120_000)
+            page.wait_for_function(
+                "window.__workbench_views && window.__workbench_views.length && window.__workbench_views[0].drawn > 50",
+                timeout=120_000,
+            )
             now_at = page.evaluate("window.__workbench_views[0].last")
             problems += page.problems
     assert now_at > left_at + 5 * 50 * 0.8, (left_at, now_at)  # the engine kept running while no tab was open
@@ -75,7 +76,7 @@ def run_all(page, url, notebook):
 
 @pytest.mark.parametrize("notebook", NOTEBOOKS, ids=lambda p: p.stem)
 def test_run_all_leaves_the_dancer_on_screen(lab, notebook):
-    """"Run All" gives what running cell by cell gives: the notebook's views are drawing at the end."""
+    """ "Run All" gives what running cell by cell gives: the notebook's views are drawing at the end."""
     home, url = lab
     with chromium_page(home) as page:
         run_all(page, url, notebook.name)

@@ -51,8 +51,9 @@ def test_the_engine_clock_feeds_the_card_without_underruns(engine):
     assert 0.09 <= max(levels) <= 0.1 + 0.02, "the card's buffer is kept as full as the latency asked, about one frame more"
     assert np.isfinite(audio).all() and 0 < np.abs(audio).max() <= 1.0 and sound.peak == np.abs(audio).max()
     assert sound._stream is None and not engine.listeners, "stopped: no card, no listener"
-    assert card.writers == {threading.main_thread().name, "workbench-engine"}, \
+    assert card.writers == {threading.main_thread().name, "workbench-engine"}, (
         "the silence is written as the card starts, every frame on the clock's thread: no thread waits in between"
+    )
 
 
 @pytest.mark.parametrize("latency, heard", [(0.1, True), (0.4, False)])

@@ -114,7 +114,9 @@ def test_a_controller_that_is_not_there_is_waited_for_and_said(instrument, tmp_p
         midi.stop()
     named = MidiInput(MidiMapping(), instrument, "Launch Control XL", retry=0.05).start()  # no MIDI system here, or no such port
     try:
-        assert wait_for(lambda: named.status == "connecting" and ("Launch Control XL" in named.detail or "backend" in named.detail))
+        assert wait_for(
+            lambda: named.status == "connecting" and ("Launch Control XL" in named.detail or "backend" in named.detail)
+        )
     finally:
         named.stop()
 
@@ -127,7 +129,8 @@ def test_the_default_faders_take_the_ccs_the_table_states_each_once():
     assert len({p.cc for p in PARAMETERS.values()}) == len(PARAMETERS)
     panel = InstrumentControls(wb.Instrument(wb.load_motion("deepmimic:dance_a").skeleton))
     assert {name: (s.description, s.tooltip) for name, s in panel.sliders.items()} == {
-        p.name: (p.label, p.tooltip) for p in PARAMETERS.values()}  # the panel's words are the table's
+        p.name: (p.label, p.tooltip) for p in PARAMETERS.values()
+    }  # the panel's words are the table's
 
 
 def test_a_message_the_instrument_refuses_and_a_failing_view_are_reported_and_the_input_goes_on(dance_a, monkeypatch):

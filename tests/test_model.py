@@ -10,8 +10,8 @@ from safetensors.numpy import save_file
 
 import workbench as wb
 from workbench.core.model import ModelConfig, WindowCodec, weight_shapes
-from workbench.core.network import AdversarialAutoencoder, autoencoder_losses, weights_of
-from workbench.core.perform import ALIGN_SHARES, TREMBLES, alignment_for
+from workbench.core.model.network import AdversarialAutoencoder, autoencoder_losses, weights_of
+from workbench.core.performance.perform import ALIGN_SHARES, TREMBLES, alignment_for
 from workbench.core.training import split_by_time
 
 
@@ -73,8 +73,13 @@ def test_the_window_codec_computes_what_the_network_does(net, dance_windows):
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory, dance_a):
     out = tmp_path_factory.mktemp("tiny")
-    model = wb.train([dance_a], out, ModelConfig(hidden=32, dense=32, disc_hidden=32),
-                     wb.TrainConfig(epochs=6, checkpoint_every=3, mirror=False, seed=3, batch_size=8, window_stride=1, patience=0), progress=False)
+    model = wb.train(
+        [dance_a],
+        out,
+        ModelConfig(hidden=32, dense=32, disc_hidden=32),
+        wb.TrainConfig(epochs=6, checkpoint_every=3, mirror=False, seed=3, batch_size=8, window_stride=1, patience=0),
+        progress=False,
+    )
     return model, out
 
 
@@ -84,17 +89,36 @@ def test_training_lowers_the_loss_and_writes_a_full_card(tiny):
     assert history[-1]["rotation"] < 0.8 * history[0]["rotation"]
     assert history[-1]["position"] < history[0]["position"]
     card = json.loads((out / "card.json").read_text())
-    for key in ("skeleton", "model_config", "train_config", "data", "seed", "epochs", "max_epochs", "best_epoch",
-                "stopped_early", "estimated_time_s", "wall_time_s", "metrics", "date", "engine"):
+    for key in (
+        "skeleton",
+        "model_config",
+        "train_config",
+        "data",
+        "seed",
+        "epochs",
+        "max_epochs",
+        "best_epoch",
+        "stopped_early",
+        "estimated_time_s",
+        "wall_time_s",
+        "metrics",
+        "date",
+        "engine",
+    ):
         assert key in card, key
     engine = card["engine"]  # six epochs: a body that trembles under its controls, aligned
-    assert engine["measured_on"] == ["deepmimic:dance_a"] and set(engine["acceleration_ratio"]["deepmimic:dance_a"]) == {"orientation", "position"}
+    assert engine["measured_on"] == ["deepmimic:dance_a"] and set(engine["acceleration_ratio"]["deepmimic:dance_a"]) == {
+        "orientation",
+        "position",
+    }
     worst = max(engine["acceleration_ratio"]["deepmimic:dance_a"].values())
     assert (engine["align"] is None) == (worst <= TREMBLES)
     if engine["align"] is not None:  # the least share that steadies it, or the last: each one tried, in order
         tried = {float(k): max(v["deepmimic:dance_a"].values()) for k, v in engine["aligned_acceleration_ratio"].items()}
-        assert list(tried) == list(ALIGN_SHARES[:len(tried)]) and engine["align"] == list(tried)[-1]
-        assert all(v > TREMBLES for v in list(tried.values())[:-1]) and (tried[engine["align"]] <= TREMBLES or len(tried) == len(ALIGN_SHARES))
+        assert list(tried) == list(ALIGN_SHARES[: len(tried)]) and engine["align"] == list(tried)[-1]
+        assert all(v > TREMBLES for v in list(tried.values())[:-1]) and (
+            tried[engine["align"]] <= TREMBLES or len(tried) == len(ALIGN_SHARES)
+        )
         assert min(tried.values()) < worst
     assert model.align == engine["align"] and wb.Engine(model, wb.load_motion("deepmimic:dance_a")).align == engine["align"]
     assert card["data"][0]["validation_frames"] == [69, 81] and card["data"][0]["train_frames"] == [0, 69]
@@ -118,8 +142,12 @@ def test_training_is_deterministic_and_resumes_exactly_after_a_crash(tiny, tmp_p
         if row["epoch"] == 4:
             raise KeyboardInterrupt  # the kernel dies after epoch 4; the checkpoint holds epoch 3
 
-    args = ([dance_a], tmp_path, ModelConfig(hidden=32, dense=32, disc_hidden=32),
-            wb.TrainConfig(epochs=6, checkpoint_every=3, mirror=False, seed=3, batch_size=8, window_stride=1, patience=0))
+    args = (
+        [dance_a],
+        tmp_path,
+        ModelConfig(hidden=32, dense=32, disc_hidden=32),
+        wb.TrainConfig(epochs=6, checkpoint_every=3, mirror=False, seed=3, batch_size=8, window_stride=1, patience=0),
+    )
     with pytest.raises(KeyboardInterrupt):
         wb.train(*args, progress=False, on_epoch=crash)
     resumed = wb.train(*args, resume=True, progress=False)
@@ -167,19 +195,25 @@ class Exploit:
         return (open, ("/tmp/workbench-pickle-ran", "w"))
 
 
-@pytest.mark.parametrize("damage, message", [
-    (lambda f: (f / "card.json").unlink(), "no model card here"),
-    (lambda f: (f / "card.json").write_text("{not json"), "not readable JSON"),
-    (lambda f: edit_card(f, lambda c: c.pop("model_config")), "lacks the field 'model_config'"),
-    (lambda f: edit_card(f, lambda c: c["model_config"].update(colour=1)), "unknown keys: colour"),
-    (lambda f: edit_card(f, lambda c: c["model_config"].update(hidden=-4)), r"ModelConfig.hidden = -4: must be a whole number of at least 1"),
-    (lambda f: edit_card(f, lambda c: c["skeleton"].pop("parents")), "'skeleton' lacks 'parents'"),
-    (lambda f: edit_card(f, lambda c: c.update(format="something else")), "card field 'format'"),
-    (lambda f: (f / "model.safetensors").write_bytes((f / "model.safetensors").read_bytes()[:500]), "sha256 differs"),
-    (lambda f: (f / "model.safetensors").unlink(), "no weights file"),
-    (lambda f: edit_card(f, lambda c: c["weights"].update(file="../elsewhere.bin")), "'weights.file' must be"),
-    (lambda f: edit_card(f, lambda c: c.update(engine={"align": 1.5})), "'engine.align' must be a number in"),
-])
+@pytest.mark.parametrize(
+    "damage, message",
+    [
+        (lambda f: (f / "card.json").unlink(), "no model card here"),
+        (lambda f: (f / "card.json").write_text("{not json"), "not readable JSON"),
+        (lambda f: edit_card(f, lambda c: c.pop("model_config")), "lacks the field 'model_config'"),
+        (lambda f: edit_card(f, lambda c: c["model_config"].update(colour=1)), "unknown keys: colour"),
+        (
+            lambda f: edit_card(f, lambda c: c["model_config"].update(hidden=-4)),
+            r"ModelConfig.hidden = -4: must be a whole number of at least 1",
+        ),
+        (lambda f: edit_card(f, lambda c: c["skeleton"].pop("parents")), "'skeleton' lacks 'parents'"),
+        (lambda f: edit_card(f, lambda c: c.update(format="something else")), "card field 'format'"),
+        (lambda f: (f / "model.safetensors").write_bytes((f / "model.safetensors").read_bytes()[:500]), "sha256 differs"),
+        (lambda f: (f / "model.safetensors").unlink(), "no weights file"),
+        (lambda f: edit_card(f, lambda c: c["weights"].update(file="../elsewhere.bin")), "'weights.file' must be"),
+        (lambda f: edit_card(f, lambda c: c.update(engine={"align": 1.5})), "'engine.align' must be a number in"),
+    ],
+)
 def test_bad_model_files_are_refused_clearly(model_copy, damage, message):
     damage(model_copy)
     with pytest.raises(wb.ModelFileError, match=message) as err:
@@ -218,7 +252,9 @@ def test_an_old_model_pt_plays_where_torch_is_and_converts_once(tiny, model_copy
     old_format(model_copy, model)
     x = dance_windows[:20].numpy()
     assert np.array_equal(wb.load_model(model_copy).encode(x), model.encode(x))
-    ran = subprocess.run([sys.executable, "-m", "workbench.cli", "convert-model", str(model_copy)], capture_output=True, text=True)
+    ran = subprocess.run(
+        [sys.executable, "-m", "workbench.cli", "convert-model", str(model_copy)], capture_output=True, text=True
+    )
     assert ran.returncode == 0, ran.stderr
     assert not (model_copy / "model.pt").exists() and (model_copy / "model.safetensors").is_file()
     assert np.array_equal(wb.load_model(model_copy).encode(x), model.encode(x))
@@ -236,12 +272,12 @@ def test_the_shipped_model_meets_its_cards_numbers():
     model = wb.load_model()
     card = model.card
     assert card["command"].startswith("puppeteer train") and card["model_config"]["latent_dim"] == 32
-    assert (wb.core.model_file.DEFAULT_MODEL / "model.safetensors").stat().st_size <= 20 * 2**20
+    assert (wb.core.model.trained.DEFAULT_MODEL / "model.safetensors").stat().st_size <= 20 * 2**20
     parts = []
     for entry in card["data"]:
         motion = wb.load_motion(entry["source"])
         a, b = entry["validation_frames"]
-        for variant in ([motion, motion.mirrored()] if card["train_config"]["mirror"] else [motion]):
+        for variant in [motion, motion.mirrored()] if card["train_config"]["mirror"] else [motion]:
             parts.append(wb.windows(variant.rotations[a:b], model.config.seq_len))
     metrics = wb.evaluate(model, np.concatenate(parts))
     expected = card["metrics"]["validation"]
@@ -256,7 +292,7 @@ def test_the_shipped_model_meets_its_cards_numbers():
 
 
 def test_joint_swap_gives_one_joint_another_windows_rotations(dance_windows):
-    from workbench.core.fitting import _swap_joint
+    from workbench.core.training.fitting import _swap_joint
 
     x = dance_windows[:64]
     out = _swap_joint(x, 1.0, torch.Generator().manual_seed(1))
@@ -271,7 +307,7 @@ def test_joint_swap_gives_one_joint_another_windows_rotations(dance_windows):
 def test_the_blend_loss_sees_overlapping_windows_that_disagree(dance_a):
     """Three windows a hop apart, blended as the stream blends them: no loss when each decodes to the
     recording, a loss when the middle one is late by a frame (the wobble at the hop rate)."""
-    from workbench.core.network import blend_loss
+    from workbench.core.model.network import blend_loss
 
     config = ModelConfig(w_blend=1.0)
     sequences = torch.from_numpy(wb.windows(dance_a.rotations, config.training_frames + 1)[::9].copy())
@@ -286,8 +322,13 @@ def test_the_blend_loss_sees_overlapping_windows_that_disagree(dance_a):
 
 
 def test_training_with_the_blend_loss_trains_on_sequences_of_three_windows(dance_a, tmp_path):
-    model = wb.train([dance_a], tmp_path, ModelConfig(hidden=32, dense=32, disc_hidden=32, w_blend=1.0),
-                     wb.TrainConfig(epochs=2, mirror=False, batch_size=8, window_stride=1, patience=0), progress=False)
+    model = wb.train(
+        [dance_a],
+        tmp_path,
+        ModelConfig(hidden=32, dense=32, disc_hidden=32, w_blend=1.0),
+        wb.TrainConfig(epochs=2, mirror=False, batch_size=8, window_stride=1, patience=0),
+        progress=False,
+    )
     assert model.card["training_windows"] == 69 - 16 + 1  # the training frames [0, 69) in sequences of 16
     assert all(row["blend"] > 0 for row in model.card["history"])
 
@@ -298,7 +339,7 @@ def test_the_second_pass_loss_is_the_first_pass_loss_of_the_decoded_windows(danc
     import torch
 
     from workbench.core.fk import forward_kinematics
-    from workbench.core.network import AdversarialAutoencoder, autoencoder_losses
+    from workbench.core.model.network import AdversarialAutoencoder, autoencoder_losses
 
     torch.manual_seed(0)
     config = ModelConfig(hidden=16, dense=16, disc_hidden=16, w_iterate=1.0)
@@ -311,7 +352,9 @@ def test_the_second_pass_loss_is_the_first_pass_loss_of_the_decoded_windows(danc
     again = net(net(x))  # two passes, normalised outputs
     rotation = (1 - (again * x).sum(-1) ** 2).mean()
     parents = dance_a.skeleton.parents
-    position = (((forward_kinematics(again, offsets, parents) - forward_kinematics(x, offsets, parents)) / 10.0) ** 2).sum(-1).mean()
+    position = (
+        (((forward_kinematics(again, offsets, parents) - forward_kinematics(x, offsets, parents)) / 10.0) ** 2).sum(-1).mean()
+    )
     expected = config.w_rotation * rotation + config.w_position * position
     assert float(parts["iterate"]) == pytest.approx(expected.item(), rel=1e-5)
     assert (with_second - without).item() == pytest.approx(expected.item(), rel=1e-5)
@@ -321,7 +364,7 @@ def test_the_gradient_penalty_is_the_discriminators_slope_at_the_prior_samples_a
     """With w_penalty the discriminator's loss grows by w/2 times the mean squared gradient of its logit at
     the prior samples (R1): here the slope is estimated by central differences, not by autograd; and the
     term reaches the discriminator's weights."""
-    from workbench.core.network import discriminator_loss
+    from workbench.core.model.network import discriminator_loss
 
     torch.manual_seed(0)
     net = AdversarialAutoencoder(ModelConfig(hidden=16, dense=16, disc_hidden=16)).double()

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import workbench as wb
-from workbench.core import deepmimic
+from workbench.core.motion import deepmimic
 
 
 def bone_lengths(motion):
@@ -74,13 +74,19 @@ def write_clip(tmp_path, mutate, clips):
     return path
 
 
-@pytest.mark.parametrize("mutate, message", [
-    (lambda d: d["Frames"][3].pop(), r"'Frames'\[3\] must hold 44 numbers, found 43"),
-    (lambda d: d["Frames"][5].__setitem__(9, "x"), r"'Frames'\[5\] holds a value that is not a number"),
-    (lambda d: d["Frames"][2].__setitem__(slice(4, 8), [0, 0, 0, 0]), r"'Frames'\[2\]: the quaternion of 'root' has zero length"),
-    (lambda d: d.__setitem__("Frames", []), "non-empty list 'Frames'"),
-    (lambda d: d["Frames"][1].__setitem__(0, -0.1), r"'Frames'\[1\]: the time to the next frame must be positive"),
-])
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda d: d["Frames"][3].pop(), r"'Frames'\[3\] must hold 44 numbers, found 43"),
+        (lambda d: d["Frames"][5].__setitem__(9, "x"), r"'Frames'\[5\] holds a value that is not a number"),
+        (
+            lambda d: d["Frames"][2].__setitem__(slice(4, 8), [0, 0, 0, 0]),
+            r"'Frames'\[2\]: the quaternion of 'root' has zero length",
+        ),
+        (lambda d: d.__setitem__("Frames", []), "non-empty list 'Frames'"),
+        (lambda d: d["Frames"][1].__setitem__(0, -0.1), r"'Frames'\[1\]: the time to the next frame must be positive"),
+    ],
+)
 def test_bad_deepmimic_files_name_the_fault(tmp_path, mutate, message, pybullet_clips):
     path = write_clip(tmp_path, mutate, pybullet_clips)
     with pytest.raises(wb.MotionFileError, match=message) as err:
@@ -113,8 +119,12 @@ def test_the_shipped_dance_is_pybullets_converted(tmp_path, pybullet_clips):
     for name in deepmimic.DANCE_CLIPS:
         for fps in (50, None):
             carried, original = wb.load_motion(f"deepmimic:{name}", fps=fps), wb.load_motion(pybullet_clips[name], fps=fps)
-            assert np.array_equal(carried.rotations, original.rotations) and np.array_equal(carried.root_positions, original.root_positions)
-            assert carried.skeleton.names == original.skeleton.names and np.array_equal(carried.skeleton.offsets, original.skeleton.offsets)
+            assert np.array_equal(carried.rotations, original.rotations) and np.array_equal(
+                carried.root_positions, original.root_positions
+            )
+            assert carried.skeleton.names == original.skeleton.names and np.array_equal(
+                carried.skeleton.offsets, original.skeleton.offsets
+            )
             assert carried.skeleton.aliases == original.skeleton.aliases and carried.source_fps == original.source_fps
 
 
@@ -129,11 +139,7 @@ def test_the_dance_plays_without_pybullet(monkeypatch):
         assert source in message and "pip install 'puppeteering-workbench[clips]'" in message and "\n" not in message
 
 
-@pytest.mark.parametrize("damage, says", [
-    (None, "missing"),
-    (b"", "damaged"),
-    (b"PK\x03\x04 not a zip", "damaged"),
-])
+@pytest.mark.parametrize("damage, says", [(None, "missing"), (b"", "damaged"), (b"PK\x03\x04 not a zip", "damaged")])
 def test_a_missing_or_damaged_dance_file_says_how_to_restore_it(tmp_path, monkeypatch, damage, says):
     path = tmp_path / "deepmimic_dance.npz"
     if damage is not None:

@@ -1,6 +1,6 @@
 """The dancer moves like the dancer (#16): the stream's smoothness against the recording it plays.
 
-The measures (`workbench.core.perform.smoothness`) must see a tremor at the hop rate, and the shipped
+The measures (`workbench.core.performance.perform.smoothness`) must see a tremor at the hop rate, and the shipped
 model's plain stream and its stream under each control must stay within bounds taken from
 `benchmarks/motion_quality.py` with a margin.
 """
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import workbench as wb
-from workbench.core.perform import ALIGN_SHARES, controlled_stream, smoothness
+from workbench.core.performance.perform import ALIGN_SHARES, controlled_stream, smoothness
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
 
@@ -53,14 +53,20 @@ def test_the_shipped_models_stream_stays_as_smooth_as_measured(clip):
 #: acceleration ratios measured with the engine's glide and without it, 1.26 and 2.64 (dance_b, left
 #: shoulder at enc = int = 10), 1.41 and 1.65 (dance_a, the right hand 30 cm up and 20 cm out, png 20);
 #: with the alignment as well (`Engine(align=0.5)`), 0.88 for that held joint
-CONTROLLED = [("deepmimic:dance_b", "orientation", ("left_shoulder", (0, 0, -120))),
-              ("deepmimic:dance_a", "position", ("right_hand", (0, 30, 20)))]
+CONTROLLED = [
+    ("deepmimic:dance_b", "orientation", ("left_shoulder", (0, 0, -120))),
+    ("deepmimic:dance_a", "position", ("right_hand", (0, 30, 20))),
+]
 
 
 def controlled_ratios(clip, control, pose, runs) -> dict:
     motion, model = wb.load_motion(clip), wb.load_model()
-    return {name: smoothness(controlled_stream(model, motion, 400, control, pose, notch=wb.Engine.NOTCH, glide=glide, align=align), motion)["acceleration_ratio"]
-            for name, glide, align in runs}
+    return {
+        name: smoothness(
+            controlled_stream(model, motion, 400, control, pose, notch=wb.Engine.NOTCH, glide=glide, align=align), motion
+        )["acceleration_ratio"]
+        for name, glide, align in runs
+    }
 
 
 @pytest.mark.parametrize("clip, control, pose", CONTROLLED)
@@ -94,7 +100,9 @@ def test_the_priors_yardstick_cuts_stretches_of_the_training_part_as_long_as_the
 def test_the_alignments_measure_leaves_out_the_poses_of_joints_the_skeleton_lacks(monkeypatch, dance_b):
     """A skeleton without a shoulder or a hand that `HELD_POSES` and `REACHES` name is measured on the rest
     (`perform.controls_tremor`), and a card of none says nothing of its controls."""
-    perform = importlib.import_module("workbench.core.perform")  # the module: workbench.core.perform is also its function
+    perform = importlib.import_module(
+        "workbench.core.performance.perform"
+    )  # the module: workbench.core.performance.perform is also its function
     model = wb.load_model()
     for control in ("orientation", "position"):
         with pytest.raises(wb.ControlError, match="tail"):
@@ -102,7 +110,12 @@ def test_the_alignments_measure_leaves_out_the_poses_of_joints_the_skeleton_lack
     monkeypatch.setattr(perform, "HELD_POSES", (("tail", (0, 0, 0)), perform.HELD_POSES[1]))
     monkeypatch.setattr(perform, "REACHES", (("tail", (0, 30, 20)),))
     figures = perform.controls_tremor(model, [dance_b], None)
-    one = smoothness(controlled_stream(model, dance_b, 400, "orientation", perform.HELD_POSES[1], notch=wb.Engine.NOTCH, glide=wb.Engine.GLIDE), dance_b)
+    one = smoothness(
+        controlled_stream(
+            model, dance_b, 400, "orientation", perform.HELD_POSES[1], notch=wb.Engine.NOTCH, glide=wb.Engine.GLIDE
+        ),
+        dance_b,
+    )
     assert figures == {"deepmimic:dance_b": {"orientation": round(one["acceleration_ratio"], 3)}}
     monkeypatch.setattr(perform, "HELD_POSES", ())
     assert perform.alignment_for(model, [dance_b])["align"] is None
@@ -111,7 +124,7 @@ def test_the_alignments_measure_leaves_out_the_poses_of_joints_the_skeleton_lack
 def test_a_body_that_trembles_gets_the_least_share_that_steadies_it(monkeypatch):
     """`perform.alignment_for` on the shipped body, judged by a stricter goal: where no share brings it
     within, every share is tried and the last given; where the first does, only the first."""
-    perform = importlib.import_module("workbench.core.perform")
+    perform = importlib.import_module("workbench.core.performance.perform")
     model, dance_a = wb.load_model(), wb.load_motion("deepmimic:dance_a")
 
     def worst(figures):
@@ -125,5 +138,7 @@ def test_a_body_that_trembles_gets_the_least_share_that_steadies_it(monkeypatch)
     assert first < unaligned  # the alignment steadies it
     monkeypatch.setattr(perform, "TREMBLES", (first + unaligned) / 2)
     steadied = perform.alignment_for(model, [dance_a])
-    assert steadied["align"] == perform.ALIGN_SHARES[0] and list(steadied["aligned_acceleration_ratio"]) == [str(perform.ALIGN_SHARES[0])]
+    assert steadied["align"] == perform.ALIGN_SHARES[0] and list(steadied["aligned_acceleration_ratio"]) == [
+        str(perform.ALIGN_SHARES[0])
+    ]
     assert steadied["acceleration_ratio"] == strict["acceleration_ratio"]

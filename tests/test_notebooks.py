@@ -6,9 +6,8 @@ from pathlib import Path
 
 import nbformat
 import pytest
-from nbclient import NotebookClient
-
 from browser import isolated_env
+from nbclient import NotebookClient
 
 NOTEBOOKS = sorted((Path(__file__).parents[1] / "notebooks").glob("*.ipynb"))
 #: what a reader without pybullet's wheel (macOS, Windows, Python 3.12 and newer) can run
@@ -40,10 +39,25 @@ def test_notebook_runs_top_to_bottom(path, tmp_path, monkeypatch):
 
 
 #: what the notebooks emphasise that is no control of the page: names of methods and terms, Jupyter's own menu
-NOT_CONTROLS = {"iterative autoencoding", "run all", "forward kinematics + kd-tree + latent difference", "current", "target",
-                "the reach", "impulse", "chain", "noise", "bno055", "through", "blue figure", "pale blue ghost", "red box",
-                "red ball", "the data used in this project was obtained from mocap.cs.cmu.edu. the database was created with "
-                "funding from nsf eia-0196217."}
+NOT_CONTROLS = {
+    "iterative autoencoding",
+    "run all",
+    "forward kinematics + kd-tree + latent difference",
+    "current",
+    "target",
+    "the reach",
+    "impulse",
+    "chain",
+    "noise",
+    "bno055",
+    "through",
+    "blue figure",
+    "pale blue ghost",
+    "red box",
+    "red ball",
+    "the data used in this project was obtained from mocap.cs.cmu.edu. the database was created with "
+    "funding from nsf eia-0196217.",
+}
 
 
 def page_words() -> set[str]:

@@ -104,8 +104,11 @@ def test_the_world_rotations_sent_are_the_frames_own_whether_a_step_gave_them_or
     skeleton = dance_a.skeleton
     frames = engine.step()
     held = engine.held((dance_a.rotations[40], dance_a.positions()[40]))
-    for index, rotations in [(frames.first + 3, frames.rotations[3]), (held.first, held.rotations[0]),
-                             (frames.first + 1, dance_a.rotations[7])]:
+    for index, rotations in [
+        (frames.first + 3, frames.rotations[3]),
+        (held.first, held.rotations[0]),
+        (frames.first + 1, dance_a.rotations[7]),
+    ]:
         bridge.on_frame(index, rotations, dance_a.positions()[0])
         got = dict(receive(listener, 3))
         _, world = forward_kinematics_with_rotations(rotations[None], skeleton.offsets, skeleton.parents)
@@ -132,7 +135,14 @@ def test_malformed_wrong_typed_refused_and_unknown_messages_are_survived(bench):
     engine, _, bridge, client = bench
     raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     not_utf8 = b"/workbench/playhead/clip\x00\x00\x00\x00,s\x00\x00\x80\x00\x00\x00"  # found by the fuzzer
-    for packet in (b"", b"\x00garbage", b"/workbench/reach\x00\x00\x00\x00,fff", b"#bundle\x00" + b"\xff" * 20, bytes(range(256)), not_utf8):
+    for packet in (
+        b"",
+        b"\x00garbage",
+        b"/workbench/reach\x00\x00\x00\x00,fff",
+        b"#bundle\x00" + b"\xff" * 20,
+        bytes(range(256)),
+        not_utf8,
+    ):
         raw.sendto(packet, bridge.listen_on)
     client.send_message("/workbench/latent/walk", "fast")  # wrong type
     client.send_message("/workbench/orientation/iterations", [2, 5])  # int > enc: refused by the engine
@@ -182,11 +192,19 @@ def test_messages_out_are_byte_for_byte_what_python_osc_builds():
     def built(address, values):
         builder = OscMessageBuilder(address=address)
         for v in values:
-            builder.add_arg(*((v, "s") if isinstance(v, str) else (int(v), "i") if isinstance(v, (int, np.integer)) else (float(v), "f")))
+            builder.add_arg(
+                *((v, "s") if isinstance(v, str) else (int(v), "i") if isinstance(v, (int, np.integer)) else (float(v), "f"))
+            )
         return builder.build().dgram
 
     poses = np.random.default_rng(3).normal(size=(2, 60)).astype(np.float32)
-    for address, values in [("/workbench/frame", [123456]), ("/workbench/instrument/strike", [np.int64(17), 0.25]),
-                            ("/workbench/controls", ['{"reaches": []}']), ("/x", ["left_hand", -2, 1.5, "é"]), ("/abc", []),
-                            ("/mocap/0/joint/pos_world", poses[0]), ("/mocap/0/joint/rot_world", poses[1].astype(np.float64))]:
+    for address, values in [
+        ("/workbench/frame", [123456]),
+        ("/workbench/instrument/strike", [np.int64(17), 0.25]),
+        ("/workbench/controls", ['{"reaches": []}']),
+        ("/x", ["left_hand", -2, 1.5, "é"]),
+        ("/abc", []),
+        ("/mocap/0/joint/pos_world", poses[0]),
+        ("/mocap/0/joint/rot_world", poses[1].astype(np.float64)),
+    ]:
         assert _message(address, values) == built(address, values), address

@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_roles import renamed
 
 import workbench as wb
-from test_roles import renamed
-from workbench.core.bvh import write_bvh
+from workbench.core.motion.bvh import write_bvh
 from workbench.widgets.own_dancer import QUICK_EPOCHS, OwnDancerPanel, curves_svg, skeleton_svg
 
 
@@ -38,8 +38,15 @@ def unity_file(tmp_path_factory, cmu_dir):
 
 
 def upload(panel, name, content: bytes):
-    panel.upload.value = ({"name": name, "type": "", "size": len(content), "content": memoryview(content),
-                           "last_modified": datetime.now(timezone.utc)},)
+    panel.upload.value = (
+        {
+            "name": name,
+            "type": "",
+            "size": len(content),
+            "content": memoryview(content),
+            "last_modified": datetime.now(timezone.utc),
+        },
+    )
 
 
 def test_an_uploaded_file_shows_its_roles_unit_up_axis_height_and_still(unity_file):
@@ -51,7 +58,7 @@ def test_an_uploaded_file_shows_its_roles_unit_up_axis_height_and_still(unity_fi
         m = panel.motion
         assert (m.unit, m.up) == ("inch", "+Z") and m.skeleton.n_joints == cmu.skeleton.n_joints
         assert m.roles.joints["right_hand"] == names[cmu.roles.joints["right_hand"]]
-        height = wb.core.roles.body_height(cmu.skeleton)
+        height = wb.core.motion.roles.body_height(cmu.skeleton)
         assert f"height <b>{height:.0f} cm</b>" in panel.summary.value and "unit <b>inch</b>" in panel.summary.value
         assert "600 frames at 50 fps" in panel.summary.value and "up <b>+Z</b>" in panel.summary.value
         rows = {row.children[0].value: row.children[1] for row in panel.table.children}
@@ -98,8 +105,8 @@ def test_a_unit_chosen_by_hand_reads_the_file_again(unity_file):
         panel.load(path)
         panel.unit.value = "cm"
         assert panel.motion.unit == "cm"
-        tall = wb.core.roles.body_height(panel.motion.skeleton)
-        assert tall == pytest.approx(wb.core.roles.body_height(cmu.skeleton) / 2.54, rel=1e-6)
+        tall = wb.core.motion.roles.body_height(panel.motion.skeleton)
+        assert tall == pytest.approx(wb.core.motion.roles.body_height(cmu.skeleton) / 2.54, rel=1e-6)
     finally:
         panel.close()
 
@@ -115,7 +122,9 @@ def test_bad_files_are_said_by_name_and_what_was_read_is_kept(tmp_path, unity_fi
         assert "fake.bvh is not a BVH file" in panel.status.value
         upload(panel, "cut.bvh", path.read_bytes()[:3000])  # the hierarchy cut off in the middle
         assert "cut.bvh" in panel.status.value and "My Dance.bvh is still the one read" in panel.status.value
-        prop = wb.Skeleton(("handle", "shaft", "tip", "tip_end"), (-1, 0, 1, 2), np.array([[0, 0, 0], [0, 10, 0], [0, 30, 0], [0, 5, 0.0]]), 3)
+        prop = wb.Skeleton(
+            ("handle", "shaft", "tip", "tip_end"), (-1, 0, 1, 2), np.array([[0, 0, 0], [0, 10, 0], [0, 30, 0], [0, 5, 0.0]]), 3
+        )
         write_bvh(tmp_path / "prop.bvh", prop, np.tile([1.0, 0, 0, 0], (5, 3, 1)), np.zeros((5, 3)), 30)
         upload(panel, "prop.bvh", (tmp_path / "prop.bvh").read_bytes())
         assert "prop.bvh: not humanoid enough" in panel.status.value and "role file" in panel.status.value
@@ -174,7 +183,9 @@ def test_quick_training_runs_in_its_own_process_and_play_swaps_the_workbenchs_sk
         assert "<polyline" in panel.curves.value and "validation error (cm)" in panel.curves.value
         words = panel.result.value
         assert f"Trained {QUICK_EPOCHS} epochs" in words and " cm from where the recording has them" in words and "°" in words
-        assert "Under a held joint or a reach its body" in words and ("steadies it" in words) == (panel.trained[0].align is not None), words
+        assert "Under a held joint or a reach its body" in words and ("steadies it" in words) == (
+            panel.trained[0].align is not None
+        ), words
         assert panel.play_button.layout.display == "flex"
         panel.play_button.click()
         assert bench.engine is not old and not old.running and bench.engine.running

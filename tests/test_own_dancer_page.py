@@ -7,10 +7,10 @@ import shutil
 from dataclasses import replace
 
 import pytest
-
-import workbench as wb
 from browser import CHROMIUM, app_server, chromium_page
 from test_roles import renamed
+
+import workbench as wb
 
 if not shutil.which(CHROMIUM):
     if os.environ.get("WORKBENCH_REQUIRE_BROWSER"):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.io import wavfile
 
-from workbench.core.perform import Orient, ReachTarget, nearest_pose_cm, perform, range_violations
+from workbench.core.performance.perform import Orient, ReachTarget, nearest_pose_cm, perform, range_violations
 from workbench.core.training import TrainConfig, split_by_time
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
@@ -39,7 +39,7 @@ def test_a_table_entry_is_the_runs_it_says(tiny, model, dance_a, dance_b):
     assert cell["orientation_error_deg"] == pytest.approx(error, abs=1e-9)
     assert cell["body_deviation_cm"] == pytest.approx(body, abs=1e-9)
     text = (out / "results.md").read_text()
-    section = text[text.index("Orientation error of the right shoulder"):]
+    section = text[text.index("Orientation error of the right shoulder") :]
     row = re.search(r"^\| 2 \| ([^|]+) \| ([^|]+) \|", section, re.M)
     assert float(row.group(2)) == pytest.approx(error, abs=0.051)
 
@@ -57,12 +57,19 @@ def test_the_page_has_every_figure_each_finding_a_verdict_and_the_kept_part(tiny
     results, out = tiny
     text = (out / "results.md").read_text()
     assert text.endswith("# Stage-proof: soak and fuzzing, measured\n\nkept as it was\n") and "# old experiments" not in text
-    for figure in ("enc_int.png", "euler_sweep.png", "png_sca.png", "targets_forward.png", "targets_sideways.png", "instrument_study.png"):
+    for figure in (
+        "enc_int.png",
+        "euler_sweep.png",
+        "png_sca.png",
+        "targets_forward.png",
+        "targets_sideways.png",
+        "instrument_study.png",
+    ):
         assert (out / "figures" / figure).stat().st_size > 5_000, figure
         assert f"figures/{figure}" in text
     rate, audio = wavfile.read(out / "figures" / "instrument_study.wav")
     assert rate == 24_000 and audio.shape[1] == 2 and np.abs(audio).max() > 100  # it sounds
-    findings = text[text.index("## The paper's findings"):text.index("## The instrument study")]
+    findings = text[text.index("## The paper's findings") : text.index("## The instrument study")]
     verdicts = re.findall(r"^\d+\. \*.+?\* \*\*(confirmed|partly|not confirmed)\*\*: ", findings, re.M)
     assert len(verdicts) == 7, findings
     for reading in ("x forward", "x sideways"):
@@ -80,7 +87,7 @@ def test_the_instrument_study_counts_strikes_by_joint(tiny):
 
 
 def test_the_simulated_sensor_sweeps_the_front_of_the_cylinder():
-    from workbench.core.sensor_mapping import SensorMapping
+    from workbench.core.instrument.sensor_mapping import SensorMapping
 
     mapping = SensorMapping()
     aims = [mapping.aim(q) for q in paper_experiments.sensor_path(400)]

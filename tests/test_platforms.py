@@ -4,7 +4,6 @@ and what is POSIX- or Linux-only degrading on the other systems with a clear mes
 
 import importlib.util
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -12,16 +11,20 @@ from pathlib import Path
 import pytest
 
 import workbench as wb
-from workbench.core import training_process
 from workbench.core.errors import SensorError
+from workbench.core.training import process as training_process
 from workbench.devices import bno055_sim
 
 ROOT = Path(__file__).parents[1]
 
 
-@pytest.mark.skipif(importlib.util.find_spec("uv") is None and not os.environ.get("CI"), reason="uv is missing (the [test] extra has it)")
+@pytest.mark.skipif(
+    importlib.util.find_spec("uv") is None and not os.environ.get("CI"), reason="uv is missing (the [test] extra has it)"
+)
 def test_every_system_and_python_installs_the_workbench_from_wheels():
-    done = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "platforms.py")], capture_output=True, text=True, timeout=900)
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "platforms.py")], capture_output=True, text=True, timeout=900
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     rows = [line for line in done.stdout.splitlines() if line.startswith("| ") and "Python" not in line]
     assert len(rows) == 5 * 4, done.stdout
@@ -31,11 +34,14 @@ def test_every_system_and_python_installs_the_workbench_from_wheels():
     assert "left out by a marker: python-rtmidi" in done.stdout  # 3.13: MIDI over serial only, as the README says
 
 
-@pytest.mark.parametrize("system, words", [
-    ("linux", "in the idle scheduling class"),
-    ("darwin", "at nice 19 in the background band"),
-    ("win32", "in Windows' idle priority class"),
-])
+@pytest.mark.parametrize(
+    "system, words",
+    [
+        ("linux", "in the idle scheduling class"),
+        ("darwin", "at nice 19 in the background band"),
+        ("win32", "in Windows' idle priority class"),
+    ],
+)
 def test_the_training_runs_below_the_dancer_on_every_system(monkeypatch, system, words):
     if system != "linux":
         monkeypatch.delattr(os, "sched_setscheduler", raising=False)

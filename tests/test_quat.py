@@ -84,10 +84,18 @@ def test_numpy_and_torch_compute_the_same_maths():
 
     a, b = random_quats(50), random_quats(50)[::-1].copy()
     v, t = rng.normal(size=(50, 3)), rng.random(50)
-    cases = [(Q.quat_mul, (a, b)), (Q.quat_rotate, (a, v)), (Q.quat_conj, (a,)), (Q.quat_angle, (a, b)),
-             (Q.quat_slerp_shortest, (a, b, t)), (lambda q: Q.quat_power(q, 0.3), (a,)), (Q.quat_make_continuous, (a * np.sign(rng.normal(size=(50, 1))),)),
-             (lambda q: Q.quat_mirror(q, 0), (a,)), (Q.quat_from_axis_angle, (v / np.linalg.norm(v, axis=1, keepdims=True), t)),
-             (lambda e: Q.quat_from_euler(e, "ZXY"), (v * 50,))]
+    cases = [
+        (Q.quat_mul, (a, b)),
+        (Q.quat_rotate, (a, v)),
+        (Q.quat_conj, (a,)),
+        (Q.quat_angle, (a, b)),
+        (Q.quat_slerp_shortest, (a, b, t)),
+        (lambda q: Q.quat_power(q, 0.3), (a,)),
+        (Q.quat_make_continuous, (a * np.sign(rng.normal(size=(50, 1))),)),
+        (lambda q: Q.quat_mirror(q, 0), (a,)),
+        (Q.quat_from_axis_angle, (v / np.linalg.norm(v, axis=1, keepdims=True), t)),
+        (lambda e: Q.quat_from_euler(e, "ZXY"), (v * 50,)),
+    ]
     for fn, args in cases:
         ours = fn(*args)
         theirs = fn(*(torch.from_numpy(x) for x in args))

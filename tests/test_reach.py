@@ -5,15 +5,17 @@ import numpy as np
 import pytest
 
 import workbench as wb
-from workbench.core.controls import DEFAULT_PNG
-from workbench.core.limb import limb_chain, put_limb_end
+from workbench.core.engine.controls import DEFAULT_PNG
+from workbench.core.engine.limb import limb_chain, put_limb_end
 
 
 def at(motion, rotations, point):
     return wb.forward_kinematics(rotations, motion.skeleton.offsets, motion.skeleton.parents)[:, point]
 
 
-@pytest.mark.parametrize("joint, direction", [("right_hand", (1, 0.5, 0.5)), ("left_hand", (0.5, -1, -0.3)), ("left_foot", (0.6, -1, 0))])
+@pytest.mark.parametrize(
+    "joint, direction", [("right_hand", (1, 0.5, 0.5)), ("left_hand", (0.5, -1, -0.3)), ("left_foot", (0.6, -1, 0))]
+)
 def test_the_grip_puts_a_hand_or_foot_on_a_target_it_can_reach_turning_only_its_limb(dance_a, joint, direction):
     """Targets 70 % of the limb's length from its upper joint, in a direction of their own, frame by frame."""
     skeleton = dance_a.skeleton
@@ -98,7 +100,7 @@ def test_a_bad_method_is_refused_by_name(model, dance_a):
 
 
 def test_sessions_keep_the_method_and_an_older_record_replays_the_papers(model, dance_a, tmp_path):
-    from workbench.core.session import SessionRecorder, load_session, replay
+    from workbench.core.performance.session import SessionRecorder, load_session, replay
 
     engine = wb.Engine(model, dance_a, seed=3)
     recorder = SessionRecorder(engine)

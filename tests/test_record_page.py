@@ -6,9 +6,9 @@ import shutil
 
 import nbformat
 import pytest
+from browser import CHROMIUM, chromium_page, voila_server
 
 import workbench as wb
-from browser import CHROMIUM, chromium_page, voila_server
 
 if not shutil.which(CHROMIUM):
     if os.environ.get("WORKBENCH_REQUIRE_BROWSER"):

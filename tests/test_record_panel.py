@@ -14,7 +14,7 @@ import pytest
 
 import workbench as wb
 from workbench.core.instrument import Instrument, play
-from workbench.core.session import load_session, replay
+from workbench.core.performance.session import load_session, replay
 from workbench.widgets import RecordPanel
 
 
@@ -156,7 +156,7 @@ def test_the_take_sounds_as_the_instrument_is_played_meanwhile(engine, tmp_path)
     path, _ = download(panel, "sound", tmp_path)
     with wave.open(str(path)) as w:
         audio = np.frombuffer(w.readframes(w.getnframes()), np.int16).reshape(-1, 2)
-    assert np.abs(audio[: 48_000]).max() > 0  # the dancer played in the first second
+    assert np.abs(audio[:48_000]).max() > 0  # the dancer played in the first second
     assert np.abs(audio[-24_000:]).max() == 0  # and was silent after the volume went to 0
 
 

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import workbench as wb
-from workbench.core.recording import BvhStream, WavStream
-from workbench.core.session import load_session
+from workbench.core.performance.recording import BvhStream, WavStream
+from workbench.core.performance.session import load_session
 
 
 def test_streams_are_valid_after_every_flush(tmp_path, dance_a):
@@ -34,9 +34,24 @@ def test_streams_are_valid_after_every_flush(tmp_path, dance_a):
 def test_a_killed_show_leaves_readable_files(tmp_path):
     pytest.importorskip("pythonosc")
     out = tmp_path / "show"
-    proc = subprocess.Popen([sys.executable, "-m", "workbench.cli", "serve", "--no-sound", "--record", str(out),
-                             "--osc-listen", "127.0.0.1:0", "--osc-send", "127.0.0.1:9"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "workbench.cli",
+            "serve",
+            "--no-sound",
+            "--record",
+            str(out),
+            "--osc-listen",
+            "127.0.0.1:0",
+            "--osc-send",
+            "127.0.0.1:9",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 90
         while time.monotonic() < deadline and proc.poll() is None:

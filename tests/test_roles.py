@@ -12,49 +12,123 @@ import numpy as np
 import pytest
 
 import workbench as wb
-from workbench.core.bvh import write_bvh
 from workbench.core.instrument import REFERENCE_HEIGHT_CM
+from workbench.core.motion.bvh import write_bvh
+from workbench.core.motion.roles import body_height, side_and_key
 from workbench.core.quat import quat_conj, quat_mul, quat_rotate
-from workbench.core.roles import body_height, side_and_key
 
 #: each convention: how a side's part is named, the side's part words, and the centre's names
 CONVENTIONS = {
-    "unity": (lambda side, word: f"{word}_{side[0].upper()}",
-              dict(clavicle="Shoulder", shoulder="UpperArm", elbow="LowerArm", hand="Hand", hip="UpperLeg", knee="LowerLeg",
-                   foot="Foot", toes="Toes"),
-              dict(root="Hips", spine="Spine", chest="Chest", neck="Neck", head="Head")),
-    "blender": (lambda side, word: f"{word}.{side[0].upper()}",
-                dict(clavicle="shoulder", shoulder="upper_arm", elbow="forearm", hand="hand", hip="thigh", knee="shin",
-                     foot="foot", toes="toe"),
-                dict(root="pelvis", spine="spine", chest="spine.003", neck="neck", head="head")),
-    "mixamo": (lambda side, word: f"mixamorig:{side.title()}{word}",
-               dict(clavicle="Shoulder", shoulder="Arm", elbow="ForeArm", hand="Hand", hip="UpLeg", knee="Leg", foot="Foot",
-                    toes="ToeBase"),
-               dict(root="mixamorig:Hips", spine="mixamorig:Spine", chest="mixamorig:Spine2", neck="mixamorig:Neck",
-                    head="mixamorig:Head")),
-    "xsens": (lambda side, word: f"{side.title()}{word}",
-              dict(clavicle="Shoulder", shoulder="UpperArm", elbow="ForeArm", hand="Hand", hip="UpperLeg", knee="LowerLeg",
-                   foot="Foot", toes="Toe"),
-              dict(root="Pelvis", spine="L5", chest="T8", neck="Neck", head="Head")),
-    "biped": (lambda side, word: f"Bip01 {side[0].upper()} {word}",
-              dict(clavicle="Clavicle", shoulder="UpperArm", elbow="Forearm", hand="Hand", hip="Thigh", knee="Calf",
-                   foot="Foot", toes="Toe0"),
-              dict(root="Bip01 Pelvis", spine="Bip01 Spine", chest="Bip01 Spine2", neck="Bip01 Neck", head="Bip01 Head")),
-    "daz": (lambda side, word: f"{side[0]}{word}",
-            dict(clavicle="Collar", shoulder="Shldr", elbow="ForeArm", hand="Hand", hip="Thigh", knee="Shin", foot="Foot",
-                 toes="Toe"),
-            dict(root="hip", spine="abdomen", chest="chest", neck="neck", head="head")),
-    "unreal": (lambda side, word: f"{word}_{side[0]}",
-               dict(clavicle="clavicle", shoulder="upperarm", elbow="lowerarm", hand="hand", hip="thigh", knee="calf",
-                    foot="foot", toes="ball"),
-               dict(root="pelvis", spine="spine_01", chest="spine_03", neck="neck_01", head="head")),
-    "plain": (lambda side, word: f"{side.title()}{word}",
-              dict(clavicle="Collar", shoulder="Shoulder", elbow="Elbow", hand="Hand", hip="Hip", knee="Knee", foot="Ankle",
-                   toes="Toes"),
-              dict(root="Hips", spine="Abdomen", chest="Chest", neck="Neck", head="Head")),
+    "unity": (
+        lambda side, word: f"{word}_{side[0].upper()}",
+        dict(
+            clavicle="Shoulder",
+            shoulder="UpperArm",
+            elbow="LowerArm",
+            hand="Hand",
+            hip="UpperLeg",
+            knee="LowerLeg",
+            foot="Foot",
+            toes="Toes",
+        ),
+        dict(root="Hips", spine="Spine", chest="Chest", neck="Neck", head="Head"),
+    ),
+    "blender": (
+        lambda side, word: f"{word}.{side[0].upper()}",
+        dict(
+            clavicle="shoulder",
+            shoulder="upper_arm",
+            elbow="forearm",
+            hand="hand",
+            hip="thigh",
+            knee="shin",
+            foot="foot",
+            toes="toe",
+        ),
+        dict(root="pelvis", spine="spine", chest="spine.003", neck="neck", head="head"),
+    ),
+    "mixamo": (
+        lambda side, word: f"mixamorig:{side.title()}{word}",
+        dict(
+            clavicle="Shoulder",
+            shoulder="Arm",
+            elbow="ForeArm",
+            hand="Hand",
+            hip="UpLeg",
+            knee="Leg",
+            foot="Foot",
+            toes="ToeBase",
+        ),
+        dict(
+            root="mixamorig:Hips", spine="mixamorig:Spine", chest="mixamorig:Spine2", neck="mixamorig:Neck", head="mixamorig:Head"
+        ),
+    ),
+    "xsens": (
+        lambda side, word: f"{side.title()}{word}",
+        dict(
+            clavicle="Shoulder",
+            shoulder="UpperArm",
+            elbow="ForeArm",
+            hand="Hand",
+            hip="UpperLeg",
+            knee="LowerLeg",
+            foot="Foot",
+            toes="Toe",
+        ),
+        dict(root="Pelvis", spine="L5", chest="T8", neck="Neck", head="Head"),
+    ),
+    "biped": (
+        lambda side, word: f"Bip01 {side[0].upper()} {word}",
+        dict(
+            clavicle="Clavicle",
+            shoulder="UpperArm",
+            elbow="Forearm",
+            hand="Hand",
+            hip="Thigh",
+            knee="Calf",
+            foot="Foot",
+            toes="Toe0",
+        ),
+        dict(root="Bip01 Pelvis", spine="Bip01 Spine", chest="Bip01 Spine2", neck="Bip01 Neck", head="Bip01 Head"),
+    ),
+    "daz": (
+        lambda side, word: f"{side[0]}{word}",
+        dict(
+            clavicle="Collar", shoulder="Shldr", elbow="ForeArm", hand="Hand", hip="Thigh", knee="Shin", foot="Foot", toes="Toe"
+        ),
+        dict(root="hip", spine="abdomen", chest="chest", neck="neck", head="head"),
+    ),
+    "unreal": (
+        lambda side, word: f"{word}_{side[0]}",
+        dict(
+            clavicle="clavicle",
+            shoulder="upperarm",
+            elbow="lowerarm",
+            hand="hand",
+            hip="thigh",
+            knee="calf",
+            foot="foot",
+            toes="ball",
+        ),
+        dict(root="pelvis", spine="spine_01", chest="spine_03", neck="neck_01", head="head"),
+    ),
+    "plain": (
+        lambda side, word: f"{side.title()}{word}",
+        dict(
+            clavicle="Collar", shoulder="Shoulder", elbow="Elbow", hand="Hand", hip="Hip", knee="Knee", foot="Ankle", toes="Toes"
+        ),
+        dict(root="Hips", spine="Abdomen", chest="Chest", neck="Neck", head="Head"),
+    ),
 }
 SHAPES = [  # (unit, up) per file, cycled through the conventions
-    ("m", "+Z"), ("mm", "+Y"), ("inch", "-Z"), ("cm", "+X"), ("ft", "+Z"), ("m", "-X"), ("mm", "+Z"), ("inch", "-Y"),
+    ("m", "+Z"),
+    ("mm", "+Y"),
+    ("inch", "-Z"),
+    ("cm", "+X"),
+    ("ft", "+Z"),
+    ("m", "-X"),
+    ("mm", "+Z"),
+    ("inch", "-Y"),
 ]
 
 
@@ -130,8 +204,13 @@ def test_every_convention_unit_and_up_axis_gives_the_same_body(tmp_path, ref, co
 
 def test_meaningless_names_still_get_their_roles_from_the_body(tmp_path, ref):
     names = {n: f"joint{i + 1}" for i, n in enumerate(ref.skeleton.joint_names)}
-    names.update({n: names[ref.skeleton.names[ref.skeleton.parents[i]]] + "_end"
-                  for i, n in enumerate(ref.skeleton.names) if i >= ref.skeleton.n_joints})
+    names.update(
+        {
+            n: names[ref.skeleton.names[ref.skeleton.parents[i]]] + "_end"
+            for i, n in enumerate(ref.skeleton.names)
+            if i >= ref.skeleton.n_joints
+        }
+    )
     path = tmp_path / "joints.bvh"
     wb.save_bvh(ref, path, names=names, unit="mm", up="+Z")
     motion = wb.load_motion(path, fps=None)
@@ -142,8 +221,11 @@ def test_meaningless_names_still_get_their_roles_from_the_body(tmp_path, ref):
 
 def test_left_and_right_names_swapped_the_body_wins_and_says_so(tmp_path, ref):
     def swapped(name):
-        return re.sub(r"left|right|Left|Right|^L(?=[A-Z])|^R(?=[A-Z])",
-                      lambda m: {"left": "right", "right": "left", "Left": "Right", "Right": "Left", "L": "R", "R": "L"}[m[0]], name)
+        return re.sub(
+            r"left|right|Left|Right|^L(?=[A-Z])|^R(?=[A-Z])",
+            lambda m: {"left": "right", "right": "left", "Left": "Right", "Right": "Left", "L": "R", "R": "L"}[m[0]],
+            name,
+        )
 
     names = {n: swapped(n) for n in ref.skeleton.names}
     path = tmp_path / "swapped.bvh"
@@ -158,26 +240,69 @@ def test_left_and_right_names_swapped_the_body_wins_and_says_so(tmp_path, ref):
 def test_the_reference_roles(cmu_dir):
     """The roles themselves, on the real files as they are."""
     cmu = wb.load_motion(cmu_dir / "01_01.bvh")
-    assert {r: cmu.roles.joints[r] for r in ("right_clavicle", "right_shoulder", "right_elbow", "right_hand", "left_hip",
-                                             "left_knee", "left_foot", "left_toes", "spine", "chest", "neck", "head")} == {
-        "right_clavicle": "RightShoulder", "right_shoulder": "RightArm", "right_elbow": "RightForeArm",
-        "right_hand": "RightHand", "left_hip": "LeftUpLeg", "left_knee": "LeftLeg", "left_foot": "LeftFoot",
-        "left_toes": "LeftToeBase", "spine": "LowerBack", "chest": "Spine1", "neck": "Neck", "head": "Head"}
+    assert {
+        r: cmu.roles.joints[r]
+        for r in (
+            "right_clavicle",
+            "right_shoulder",
+            "right_elbow",
+            "right_hand",
+            "left_hip",
+            "left_knee",
+            "left_foot",
+            "left_toes",
+            "spine",
+            "chest",
+            "neck",
+            "head",
+        )
+    } == {
+        "right_clavicle": "RightShoulder",
+        "right_shoulder": "RightArm",
+        "right_elbow": "RightForeArm",
+        "right_hand": "RightHand",
+        "left_hip": "LeftUpLeg",
+        "left_knee": "LeftLeg",
+        "left_foot": "LeftFoot",
+        "left_toes": "LeftToeBase",
+        "spine": "LowerBack",
+        "chest": "Spine1",
+        "neck": "Neck",
+        "head": "Head",
+    }
     boxing = wb.load_motion(cmu_dir / "Boxing_Toes.bvh")
     assert [boxing.roles.joints[r] for r in ("right_clavicle", "right_shoulder", "right_elbow", "right_hand", "right_toes")] == [
-        "RightCollar", "RightShoulder", "RightElbow", "RightWrist", "RightToes"]
+        "RightCollar",
+        "RightShoulder",
+        "RightElbow",
+        "RightWrist",
+        "RightToes",
+    ]
     dance = wb.load_motion("deepmimic:dance_a")
     assert dance.skeleton.aliases == {
-        "root": "root", "spine": "chest", "neck": "neck", "head": "neck_end", "right_shoulder": "right_shoulder",
-        "right_elbow": "right_elbow", "right_hand": "right_wrist", "left_shoulder": "left_shoulder",
-        "left_elbow": "left_elbow", "left_hand": "left_wrist", "right_hip": "right_hip", "right_knee": "right_knee",
-        "right_foot": "right_ankle", "left_hip": "left_hip", "left_knee": "left_knee", "left_foot": "left_ankle"}
+        "root": "root",
+        "spine": "chest",
+        "neck": "neck",
+        "head": "neck_end",
+        "right_shoulder": "right_shoulder",
+        "right_elbow": "right_elbow",
+        "right_hand": "right_wrist",
+        "left_shoulder": "left_shoulder",
+        "left_elbow": "left_elbow",
+        "left_hand": "left_wrist",
+        "right_hip": "right_hip",
+        "right_knee": "right_knee",
+        "right_foot": "right_ankle",
+        "left_hip": "left_hip",
+        "left_knee": "left_knee",
+        "left_foot": "left_ankle",
+    }
     assert "clavicle" not in " ".join(dance.roles.joints) and "toes" not in " ".join(dance.roles.joints)
 
 
 def test_every_bundled_clip_has_the_same_roles(dance_a, pybullet_clips):
     """Crawling, rolling and getting up included: the sides come from the body's own frame, not the world's."""
-    for clip in wb.core.deepmimic.bundled_clips():
+    for clip in wb.core.motion.deepmimic.bundled_clips():
         assert wb.load_motion(f"deepmimic:{clip}", fps=None).roles.joints == dance_a.roles.joints, clip
 
 
@@ -204,7 +329,9 @@ def test_overrides_and_role_files(tmp_path, cmu_dir):
     assert wb.load_motion(path, fps=None, roles=role_file).roles.joints["head"] == "Neck1"
 
     role_file.write_text(json.dumps({"right_hand": "Hand_X"}))
-    with pytest.raises(wb.SkeletonError, match=rf"{re.escape(str(role_file))}: role 'right_hand' names 'Hand_X', which .* does not have"):
+    with pytest.raises(
+        wb.SkeletonError, match=rf"{re.escape(str(role_file))}: role 'right_hand' names 'Hand_X', which .* does not have"
+    ):
         wb.load_motion(path, roles=role_file)
     role_file.write_text(json.dumps({"tail": "Hips"}))
     with pytest.raises(wb.SkeletonError, match=rf"{re.escape(str(role_file))}: unknown role 'tail'"):
@@ -226,8 +353,11 @@ def test_unit_and_up_overrides(tmp_path, ref):
     assert np.allclose(as_cm.skeleton.offsets * 100, auto.skeleton.offsets)
     with pytest.raises(wb.MotionFileError, match=r"zup.bvh: up axis 'sideways' not known; choose one of \+Y, \+Z"):
         wb.load_motion(path, up="sideways")
-    with pytest.raises(wb.SkeletonError, match=r"zup.bvh: up axis -Z makes no sense here: with -Z up the dancer stands on "
-                                               r"its head; its poses stand along \+Z \(give --up \+Z or auto"):
+    with pytest.raises(
+        wb.SkeletonError,
+        match=r"zup.bvh: up axis -Z makes no sense here: with -Z up the dancer stands on "
+        r"its head; its poses stand along \+Z \(give --up \+Z or auto",
+    ):
         wb.load_motion(path, up="-Z")
     assert wb.load_motion(path, up="+X").up == "+X"  # a dancer lying down (or crawling) is the user's to say
 
@@ -276,19 +406,62 @@ def pruned(skeleton, rotations, top):
     keep = [i for i in range(len(skeleton.names)) if i not in gone]
     new = {old: k for k, old in enumerate(keep)}
     joints = [i for i in keep if i < skeleton.n_joints]
-    return (wb.Skeleton(tuple(skeleton.names[i] for i in keep), tuple(new.get(skeleton.parents[i], -1) for i in keep),
-                        skeleton.offsets[keep], len(joints)), rotations[:, joints])
+    return (
+        wb.Skeleton(
+            tuple(skeleton.names[i] for i in keep),
+            tuple(new.get(skeleton.parents[i], -1) for i in keep),
+            skeleton.offsets[keep],
+            len(joints),
+        ),
+        rotations[:, joints],
+    )
 
 
 def quadruped(tmp_path, tail=True):
     """A dog: four legs hanging from a level spine, a head out in front and a tail; it trots a little."""
-    names = ["pelvis", "tail1", "tail2", "spine", "chest", "neck", "head",
-             "lf_upper", "lf_lower", "lf_paw", "rf_upper", "rf_lower", "rf_paw",
-             "lh_upper", "lh_lower", "lh_paw", "rh_upper", "rh_lower", "rh_paw"]
+    names = [
+        "pelvis",
+        "tail1",
+        "tail2",
+        "spine",
+        "chest",
+        "neck",
+        "head",
+        "lf_upper",
+        "lf_lower",
+        "lf_paw",
+        "rf_upper",
+        "rf_lower",
+        "rf_paw",
+        "lh_upper",
+        "lh_lower",
+        "lh_paw",
+        "rh_upper",
+        "rh_lower",
+        "rh_paw",
+    ]
     parents = [-1, 0, 1, 0, 3, 4, 5, 4, 7, 8, 4, 10, 11, 0, 13, 14, 0, 16, 17]
-    offsets = [[0, 0, 0], [-10, 2, 0], [-15, 0, 0], [20, 0, 0], [25, 0, 0], [12, 10, 0], [10, 5, 0],
-               [0, -5, -8], [0, -20, 0], [0, -20, 0], [0, -5, 8], [0, -20, 0], [0, -20, 0],
-               [0, -5, -8], [0, -22, 0], [0, -20, 0], [0, -5, 8], [0, -22, 0], [0, -20, 0]]
+    offsets = [
+        [0, 0, 0],
+        [-10, 2, 0],
+        [-15, 0, 0],
+        [20, 0, 0],
+        [25, 0, 0],
+        [12, 10, 0],
+        [10, 5, 0],
+        [0, -5, -8],
+        [0, -20, 0],
+        [0, -20, 0],
+        [0, -5, 8],
+        [0, -20, 0],
+        [0, -20, 0],
+        [0, -5, -8],
+        [0, -22, 0],
+        [0, -20, 0],
+        [0, -5, 8],
+        [0, -22, 0],
+        [0, -20, 0],
+    ]
     names += [n + "_end" for n in ("tail2", "head", "lf_paw", "rf_paw", "lh_paw", "rh_paw")]
     parents += [2, 6, 9, 12, 15, 18]
     offsets += [[-10, 0, 0], [8, 0, 0], [4, -2, 0], [4, -2, 0], [4, -2, 0], [4, -2, 0]]
@@ -309,30 +482,52 @@ def quadruped(tmp_path, tail=True):
 def test_what_is_not_humanoid_enough_is_refused_by_name(tmp_path, ref):
     with pytest.raises(wb.SkeletonError, match="dog.bvh: not humanoid enough to find its legs and arms: its limbs .*tail2_end"):
         wb.load_motion(quadruped(tmp_path))
-    with pytest.raises(wb.SkeletonError, match=r"tailless_dog.bvh: not humanoid enough to find its up axis: it does not stand: "
-                                               r"with \+X up, its feet are not below its hips.*--up"):
+    with pytest.raises(
+        wb.SkeletonError,
+        match=r"tailless_dog.bvh: not humanoid enough to find its up axis: it does not stand: "
+        r"with \+X up, its feet are not below its hips.*--up",
+    ):
         wb.load_motion(quadruped(tmp_path, tail=False))
 
-    prop = wb.Skeleton(("handle", "shaft", "tip", "tip_end"), (-1, 0, 1, 2), np.array([[0, 0, 0], [0, 10, 0], [0, 30, 0], [0, 5, 0.0]]), 3)
+    prop = wb.Skeleton(
+        ("handle", "shaft", "tip", "tip_end"), (-1, 0, 1, 2), np.array([[0, 0, 0], [0, 10, 0], [0, 30, 0], [0, 5, 0.0]]), 3
+    )
     write_bvh(tmp_path / "prop.bvh", prop, np.tile([1.0, 0, 0, 0], (5, 3, 1)), np.zeros((5, 3)), 30)
-    with pytest.raises(wb.SkeletonError, match=r"prop.bvh: not humanoid enough to find its head, hands and feet: the tree has "
-                                               r"1 limb end.*name neck, head, right_shoulder.* in a role file "
-                                               r"\(--roles roles.json holding \{\"left_hand\": \"JointName\", ...\}"):
+    with pytest.raises(
+        wb.SkeletonError,
+        match=r"prop.bvh: not humanoid enough to find its head, hands and feet: the tree has "
+        r"1 limb end.*name neck, head, right_shoulder.* in a role file "
+        r"\(--roles roles.json holding \{\"left_hand\": \"JointName\", ...\}",
+    ):
         wb.load_motion(tmp_path / "prop.bvh")
 
     one_arm, rotations = pruned(ref.skeleton, ref.rotations, ref.roles.joints["left_shoulder"])
     write_bvh(tmp_path / "one_arm.bvh", one_arm, rotations, ref.root_positions, 50)
-    with pytest.raises(wb.SkeletonError, match=r"one_arm.bvh: not humanoid enough to find its (arms|head, hands and feet): .*role file"):
+    with pytest.raises(
+        wb.SkeletonError, match=r"one_arm.bvh: not humanoid enough to find its (arms|head, hands and feet): .*role file"
+    ):
         wb.load_motion(tmp_path / "one_arm.bvh")
 
 
 def test_a_role_file_can_stand_in_for_the_body(tmp_path):
     """A body the workbench cannot make out (the dog) loads when a role file names every common role."""
     path = quadruped(tmp_path)
-    roles = {"neck": "neck", "head": "head", "right_shoulder": "rf_upper", "right_elbow": "rf_lower", "right_hand": "rf_paw",
-             "left_shoulder": "lf_upper", "left_elbow": "lf_lower", "left_hand": "lf_paw", "right_hip": "rh_upper",
-             "right_knee": "rh_lower", "right_foot": "rh_paw", "left_hip": "lh_upper", "left_knee": "lh_lower",
-             "left_foot": "lh_paw"}
+    roles = {
+        "neck": "neck",
+        "head": "head",
+        "right_shoulder": "rf_upper",
+        "right_elbow": "rf_lower",
+        "right_hand": "rf_paw",
+        "left_shoulder": "lf_upper",
+        "left_elbow": "lf_lower",
+        "left_hand": "lf_paw",
+        "right_hip": "rh_upper",
+        "right_knee": "rh_lower",
+        "right_foot": "rh_paw",
+        "left_hip": "lh_upper",
+        "left_knee": "lh_lower",
+        "left_foot": "lh_paw",
+    }
     motion = wb.load_motion(path, roles=roles, up="+Y")
     assert motion.skeleton.index("right_hand") == motion.skeleton.index("rf_paw") and motion.up == "+Y"
     assert motion.roles.how["right_hand"] == "role file"
@@ -358,12 +553,26 @@ def test_cmu_heights(cmu_dir):
         assert 0.9 < standing / body_height(motion.skeleton) < 1.3
 
 
-@pytest.mark.parametrize("name, side, key", [
-    ("UpperArm_R", "right", "upperarm"), ("upper_arm.L", "left", "upperarm"), ("mixamorig:LeftForeArm", "left", "forearm"),
-    ("Bip01 L Toe0", "left", "toe"), ("lShldr", "left", "shldr"), ("rHand", "right", "hand"), ("hand_r", "right", "hand"),
-    ("RUArm", "right", "uarm"), ("LHipJoint", "left", "hip"), ("lhumerus", "left", "humerus"), ("L5", None, "l"),
-    ("T8", None, "t"), ("joint7", None, ""), ("Spine1", None, "spine"), ("RightHandIndex1", "right", "handindex"),
-])
+@pytest.mark.parametrize(
+    "name, side, key",
+    [
+        ("UpperArm_R", "right", "upperarm"),
+        ("upper_arm.L", "left", "upperarm"),
+        ("mixamorig:LeftForeArm", "left", "forearm"),
+        ("Bip01 L Toe0", "left", "toe"),
+        ("lShldr", "left", "shldr"),
+        ("rHand", "right", "hand"),
+        ("hand_r", "right", "hand"),
+        ("RUArm", "right", "uarm"),
+        ("LHipJoint", "left", "hip"),
+        ("lhumerus", "left", "humerus"),
+        ("L5", None, "l"),
+        ("T8", None, "t"),
+        ("joint7", None, ""),
+        ("Spine1", None, "spine"),
+        ("RightHandIndex1", "right", "handindex"),
+    ],
+)
 def test_side_marks_and_part_words(name, side, key):
     assert side_and_key(name) == (side, key)
 
@@ -371,7 +580,9 @@ def test_side_marks_and_part_words(name, side, key):
 def test_a_single_frame_or_a_second_gives_the_same_roles(tmp_path, ref):
     """A T-pose file of one frame, or one second of the dance: the roles need no long recording."""
     for start, frames in ((0, 1), (ref.n_frames // 2, 1), (ref.n_frames // 4, 50)):
-        part = replace(ref, rotations=ref.rotations[start : start + frames], root_positions=ref.root_positions[start : start + frames])
+        part = replace(
+            ref, rotations=ref.rotations[start : start + frames], root_positions=ref.root_positions[start : start + frames]
+        )
         wb.save_bvh(part, tmp_path / "part.bvh", unit="inch", up="-Z")
         motion = wb.load_motion(tmp_path / "part.bvh", fps=None)
         assert motion.roles.joints == ref.roles.joints and (motion.unit, motion.up) == ("inch", "-Z"), (start, frames)
@@ -383,7 +594,9 @@ def test_puppeteer_info_prints_roles_unit_up_and_height(tmp_path, ref, capsys):
     path = tmp_path / "zup.bvh"
     wb.save_bvh(ref, path, names=renamed(ref, "blender"), unit="m", up="+Z")
     role_file = tmp_path / "roles.json"
-    toe_tip = next(n for n in ref.skeleton.site_names if n.startswith(ref.roles.joints.get("right_toes", ref.roles.joints["right_foot"])))
+    toe_tip = next(
+        n for n in ref.skeleton.site_names if n.startswith(ref.roles.joints.get("right_toes", ref.roles.joints["right_foot"]))
+    )
     role_file.write_text(json.dumps({"right_toes": renamed(ref, "blender")[toe_tip]}))
     assert main(["info", str(path), "--roles", str(role_file)]) == 0
     out = capsys.readouterr().out

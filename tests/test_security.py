@@ -13,6 +13,7 @@ import urllib.request
 from pathlib import Path
 
 from browser import _server, free_port, isolated_env
+
 from workbench.cli import build_parser
 
 
@@ -27,10 +28,36 @@ def test_a_performance_writes_only_into_its_folder_and_the_caches(tmp_path):
     home, work, caches = tmp_path / "home", tmp_path / "work", tmp_path / "caches"
     for d in (home, work):
         d.mkdir()
-    env = dict(os.environ, HOME=str(home), PUPPETEER_CACHE=str(caches / "index"), NUMBA_CACHE_DIR=str(caches / "numba"),
-               XDG_CACHE_HOME=str(home / ".cache"), MPLCONFIGDIR=str(caches / "matplotlib"))
-    run = subprocess.run([sys.executable, "-m", "workbench.cli", "perform", "--reach", "right_hand", "--target", "30", "0", "0",
-                          "--instrument", "--out", "show"], cwd=work, env=env, capture_output=True, text=True, timeout=300)
+    env = dict(
+        os.environ,
+        HOME=str(home),
+        PUPPETEER_CACHE=str(caches / "index"),
+        NUMBA_CACHE_DIR=str(caches / "numba"),
+        XDG_CACHE_HOME=str(home / ".cache"),
+        MPLCONFIGDIR=str(caches / "matplotlib"),
+    )
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "workbench.cli",
+            "perform",
+            "--reach",
+            "right_hand",
+            "--target",
+            "30",
+            "0",
+            "0",
+            "--instrument",
+            "--out",
+            "show",
+        ],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert run.returncode == 0, run.stderr
     written = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file())
     outside = [p for p in written if not p.startswith(("work/show/", "caches/"))]
@@ -82,9 +109,14 @@ def test_the_app_says_when_its_port_is_taken_or_its_token_empty():
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
-        run = subprocess.run([sys.executable, "-m", "workbench.cli", "app", "--no-browser", f"--port={port}"],
-                             capture_output=True, text=True, timeout=120)
+        run = subprocess.run(
+            [sys.executable, "-m", "workbench.cli", "app", "--no-browser", f"--port={port}"],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
     assert run.returncode == 2 and f"cannot listen on 127.0.0.1 port {port}" in run.stderr and "--port" in run.stderr, run.stderr
-    run = subprocess.run([sys.executable, "-m", "workbench.cli", "app", "--no-browser", "--token="],
-                         capture_output=True, text=True, timeout=120)
+    run = subprocess.run(
+        [sys.executable, "-m", "workbench.cli", "app", "--no-browser", "--token="], capture_output=True, text=True, timeout=120
+    )
     assert run.returncode == 2 and "--token ''" in run.stderr, run.stderr

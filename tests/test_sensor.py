@@ -9,8 +9,8 @@ import pytest
 
 import workbench as wb
 from workbench.cli import main
+from workbench.core.instrument.sensor_mapping import SensorMapping
 from workbench.core.quat import quat_angle, quat_from_axis_angle, quat_mul
-from workbench.core.sensor_mapping import SensorMapping
 from workbench.devices.bno055 import Bno055Uart, SensorError, euler_to_quat, parse_text_line, quat_to_heading_roll_pitch
 from workbench.devices.bno055_sim import Bno055Simulator, sweep
 from workbench.devices.sensor import Sensor, SensorDriver
@@ -159,8 +159,8 @@ def test_the_mapping_puts_a_known_orientation_on_the_expected_ring_and_filter():
 
 def test_the_pointing_direction_is_the_reading_turned_out_of_zero_into_world_axes():
     """`direction` works with a matrix made at set zero; it must equal the quaternions' own chain."""
+    from workbench.core.instrument.sensor_mapping import SENSOR_TO_WORLD
     from workbench.core.quat import quat_conj, quat_rotate
-    from workbench.core.sensor_mapping import SENSOR_TO_WORLD
 
     rng = np.random.default_rng(7)
     mapping = SensorMapping()

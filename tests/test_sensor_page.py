@@ -8,8 +8,8 @@ import re
 import shutil
 
 import pytest
-
 from browser import CHROMIUM, app_server, chromium_page
+
 from workbench.devices.bno055_sim import Bno055Simulator
 
 if not shutil.which(CHROMIUM):

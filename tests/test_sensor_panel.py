@@ -62,7 +62,9 @@ def test_connect_unplug_replug_disconnect(engine, simulator):
     panel.connect.value = True
     try:
         assert panel.connect.description == "disconnect"
-        assert shows(panel, lambda: "connected" in panel.state.value and all(b.value == 3 for b in panel.calibration)), panel.state.value
+        assert shows(panel, lambda: "connected" in panel.state.value and all(b.value == 3 for b in panel.calibration)), (
+            panel.state.value
+        )
         assert simulator.port in panel.state.value and "BNO055 registers" in panel.state.value
         assert not panel.drives.disabled and not panel.zero.disabled
         assert re.search(r"filter \d+, ring \d+ of 10 from the floor", panel.orientation.value), panel.orientation.value
@@ -90,8 +92,10 @@ def test_a_port_that_cannot_be_opened_is_named_and_the_button_offers_to_connect_
     panel.port.value = "/dev/does-not-exist"
     panel.connect.value = True
     idle(panel)
-    assert text(panel.state.value) == ("not connected — cannot open /dev/does-not-exist: there is no such port: "
-                                       "check its name, and that the sensor is plugged in")
+    assert text(panel.state.value) == (
+        "not connected — cannot open /dev/does-not-exist: there is no such port: "
+        "check its name, and that the sensor is plugged in"
+    )
     panel.port.value = " "
     panel.connect.value = True
     idle(panel)
@@ -101,8 +105,17 @@ def test_a_port_that_cannot_be_opened_is_named_and_the_button_offers_to_connect_
 def test_every_control_says_what_it_is(engine):
     panel = SensorPanel(engine)
     assert [bar.description for bar in panel.calibration] == ["system", "gyroscope", "accelerometer", "magnetometer"]
-    controls = [panel.port, panel.protocol, panel.connect, panel.drives, panel.zero, panel.discrete, panel.state,
-                panel.orientation, *panel.calibration]
+    controls = [
+        panel.port,
+        panel.protocol,
+        panel.connect,
+        panel.drives,
+        panel.zero,
+        panel.discrete,
+        panel.state,
+        panel.orientation,
+        *panel.calibration,
+    ]
     for control in controls:
         assert control.tooltip and control.tooltip.count(". ") == 0 and control.tooltip.endswith("."), control
     assert "uart" in panel.protocol.tooltip and "text" in panel.protocol.tooltip

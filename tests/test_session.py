@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import workbench as wb
-from workbench.core.session import SessionError, SessionRecorder, load_session, replay
+from workbench.core.performance.session import SessionError, SessionRecorder, load_session, replay
 
 
 @pytest.fixture(autouse=True)
@@ -70,14 +70,29 @@ def test_perform_replays_a_session_file(tmp_path, capsys):
     assert metrics["frames"] == len(original) and metrics["session"].endswith("session.json")
 
 
-@pytest.mark.parametrize("content, field", [
-    ("not json", "not a readable session file"),
-    ('{"format": "something else"}', "field 'format'"),
-    ('{"format": "puppeteering-workbench session", "model": "m", "hop": 4, "seed": 0, "steps": "x", "timeline": []}', "'steps'"),
-    ('{"format": "puppeteering-workbench session", "model": "m", "hop": 4, "seed": 0, "steps": 1, "timeline": [], "notch": 1.5}', "'notch'"),
-    ('{"format": "puppeteering-workbench session", "model": "m", "hop": 4, "seed": 0, "steps": 1, "timeline": [], "glide": "on"}', "'glide'"),
-    ('{"format": "puppeteering-workbench session", "model": "m", "hop": 4, "seed": 0, "steps": 1, "timeline": [], "align": 1}', "'align'"),
-])
+@pytest.mark.parametrize(
+    "content, field",
+    [
+        ("not json", "not a readable session file"),
+        ('{"format": "something else"}', "field 'format'"),
+        (
+            '{"format": "puppeteering-workbench session", "model": "m", "hop": 4, "seed": 0, "steps": "x", "timeline": []}',
+            "'steps'",
+        ),
+        (
+            '{"format": "puppeteering-workbench session", "model": "m", "hop": 4, "seed": 0, "steps": 1, "timeline": [], "notch": 1.5}',
+            "'notch'",
+        ),
+        (
+            '{"format": "puppeteering-workbench session", "model": "m", "hop": 4, "seed": 0, "steps": 1, "timeline": [], "glide": "on"}',
+            "'glide'",
+        ),
+        (
+            '{"format": "puppeteering-workbench session", "model": "m", "hop": 4, "seed": 0, "steps": 1, "timeline": [], "align": 1}',
+            "'align'",
+        ),
+    ],
+)
 def test_bad_session_files_are_refused_by_name(tmp_path, content, field):
     path = tmp_path / "bad.json"
     path.write_text(content)
@@ -99,7 +114,7 @@ def test_the_session_names_its_model_by_name_and_weights_never_by_a_path(tmp_pat
     file by its folder's name, and a model of other weights is refused by name."""
     import shutil
 
-    from workbench.core.model_file import DEFAULT_MODEL, model_fingerprint
+    from workbench.core.model.trained import DEFAULT_MODEL, model_fingerprint
 
     model = wb.load_model()
     _, recorder = perform_with_changes(model)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import workbench as wb
-from workbench.core.skeleton import Skeleton
+from workbench.core.motion.skeleton import Skeleton
 
 
 def test_deepmimic_fk_matches_pybullet(dance_a, pybullet_clips):
@@ -14,17 +14,23 @@ def test_deepmimic_fk_matches_pybullet(dance_a, pybullet_clips):
 
     client = p.connect(p.DIRECT)
     try:
-        body = p.loadURDF(os.path.join(pybullet_data.getDataPath(), "humanoid/humanoid.urdf"),
-                          globalScaling=0.25, physicsClientId=client)
+        body = p.loadURDF(
+            os.path.join(pybullet_data.getDataPath(), "humanoid/humanoid.urdf"), globalScaling=0.25, physicsClientId=client
+        )
         skel = dance_a.skeleton
         world = dance_a.positions(world=True)
         worst = 0.0
         for t in range(0, dance_a.n_frames, 7):
             r = dance_a.rotations[t]
             xyzw = lambda q: [q[1], q[2], q[3], q[0]]  # noqa: E731
-            p.resetBasePositionAndOrientation(body, (dance_a.root_positions[t] / 100).tolist(), xyzw(r[0]), physicsClientId=client)
+            p.resetBasePositionAndOrientation(
+                body, (dance_a.root_positions[t] / 100).tolist(), xyzw(r[0]), physicsClientId=client
+            )
             for j in range(p.getNumJoints(body, physicsClientId=client)):
-                name, kind = p.getJointInfo(body, j, physicsClientId=client)[1].decode(), p.getJointInfo(body, j, physicsClientId=client)[2]
+                name, kind = (
+                    p.getJointInfo(body, j, physicsClientId=client)[1].decode(),
+                    p.getJointInfo(body, j, physicsClientId=client)[2],
+                )
                 if kind == p.JOINT_SPHERICAL:
                     p.resetJointStateMultiDof(body, j, xyzw(r[skel.index(name)]), physicsClientId=client)
                 elif kind == p.JOINT_REVOLUTE:
@@ -48,7 +54,10 @@ def test_fk_rest_pose_is_cumulative_offsets():
 
 def test_common_names_for_real_skeletons(dance_a, cmu_dir):
     assert {n: dance_a.skeleton.aliases[n] for n in ("right_hand", "right_shoulder", "head")} == {
-        "right_hand": "right_wrist", "right_shoulder": "right_shoulder", "head": "neck_end"}
+        "right_hand": "right_wrist",
+        "right_shoulder": "right_shoulder",
+        "head": "neck_end",
+    }
     cmu = wb.load_motion(cmu_dir / "01_01.bvh").skeleton
     assert cmu.aliases["right_shoulder"] == "RightArm" and cmu.aliases["left_foot"] == "LeftFoot"
     boxing = wb.load_motion(cmu_dir / "Boxing_Toes.bvh").skeleton

@@ -42,10 +42,13 @@ def test_the_estimate_is_printed_before_training_and_holds(cmu_dir, tmp_path, ca
     assert "validation" in printed.err and " cm (best " in printed.err, "the progress bar shows the validation error"
 
 
-@pytest.mark.parametrize("frames, message", [
-    (20, r"10 training windows of 8 frames, fewer than a batch of 32; give at least 0.5 s of motion .*--batch-size"),
-    (12, r"12 frames are too few for windows of 8 on both sides of the split; give at least 16 frames"),
-])
+@pytest.mark.parametrize(
+    "frames, message",
+    [
+        (20, r"10 training windows of 8 frames, fewer than a batch of 32; give at least 0.5 s of motion .*--batch-size"),
+        (12, r"12 frames are too few for windows of 8 on both sides of the split; give at least 16 frames"),
+    ],
+)
 def test_a_recording_too_short_to_train_on_is_refused_and_nothing_is_lost(cmu_dir, tmp_path, frames, message):
     short = tmp_path / "short.bvh"
     clip = wb.load_motion(cmu_dir / "01_01.bvh")
@@ -62,7 +65,13 @@ def test_subnormal_floats_count_as_zero_while_training_and_only_then(dance_a, tm
     torch = pytest.importorskip("torch")
     tiny = 1e-39  # below float32's smallest normal number, 1.2e-38: the CPU's slow path
     seen = []
-    wb.train([dance_a], tmp_path, SMALL, wb.TrainConfig(epochs=2, mirror=False), progress=False,
-             on_epoch=lambda row: seen.append((torch.tensor([tiny]) * 1.0).item()))
+    wb.train(
+        [dance_a],
+        tmp_path,
+        SMALL,
+        wb.TrainConfig(epochs=2, mirror=False),
+        progress=False,
+        on_epoch=lambda row: seen.append((torch.tensor([tiny]) * 1.0).item()),
+    )
     assert seen == [0.0, 0.0], "training flushes subnormals (fitting.fit)"
     assert (torch.tensor([tiny]) * 1.0).item() == pytest.approx(tiny, rel=1e-3), "and gives the setting back"

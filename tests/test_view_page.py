@@ -13,7 +13,6 @@ import shutil
 
 import numpy as np
 import pytest
-
 from browser import CHROMIUM, app_server, chromium_page
 from page_checks import click_point, drag, on_page, playhead_speed, view_stats
 
@@ -40,8 +39,10 @@ def canvas_pixels(page) -> np.ndarray:
 
 
 def reaching_line(page) -> str:
-    return page.evaluate("[...document.querySelectorAll('.workbench-panels .widget-html')]"
-                         ".map(e => e.textContent).find(t => t.startsWith('reaching now')) || ''")
+    return page.evaluate(
+        "[...document.querySelectorAll('.workbench-panels .widget-html')]"
+        ".map(e => e.textContent).find(t => t.startsWith('reaching now')) || ''"
+    )
 
 
 def test_the_body_has_volume_where_the_stick_figure_has_lines(page):
@@ -79,7 +80,9 @@ def test_clicking_a_joint_with_nothing_held_makes_it_reach(page, dance_a):
     playhead_speed(page, 0)  # the dancer stays in place, so that a click lands where it is aimed
     assert "right hand" not in reaching_line(page)
     click_point(page, hand)
-    page.wait_for_function(f"(window.__workbench_views[0].targets || []).some((v, i) => i % 4 == 0 && v == {hand})", timeout=20_000)
+    page.wait_for_function(
+        f"(window.__workbench_views[0].targets || []).some((v, i) => i % 4 == 0 && v == {hand})", timeout=20_000
+    )
     assert "right hand" in reaching_line(page)  # the panel shows what the engine does
 
 
@@ -106,7 +109,7 @@ def test_dragging_the_red_ball_moves_the_reach_target_within_200_ms(page, dance_
     assert reaching_line(page) != before
     page.wait_for_timeout(1500)
     s = view_stats(page)
-    (point, *target), = np.reshape(s["targetsReceived"], (-1, 4))  # the engine's, as the kernel sends it
+    ((point, *target),) = np.reshape(s["targetsReceived"], (-1, 4))  # the engine's, as the kernel sends it
     assert point == hand and np.linalg.norm(np.subtract(target, start[1:])) > 10
     assert f"({target[0]:.0f}, {target[1]:.0f}, {target[2]:.0f})" in reaching_line(page).replace("\u2212", "-")
     np.testing.assert_allclose(s["targets"], s["targetsReceived"], atol=0.01)  # the ball is drawn where the engine has it
@@ -140,7 +143,7 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     page.wait_for_function("window.__workbench_views[0].region && window.__workbench_views[0].region.count > 0", timeout=20_000)
     s = view_stats(page)
     camera, (_, x, y) = s["camera"], s["screen"]["targets"][0]
-    (_, *before), = np.reshape(s["targetsReceived"], (-1, 4))
+    ((_, *before),) = np.reshape(s["targetsReceived"], (-1, 4))
     depth = lambda target: float(np.dot(np.subtract(target, camera["position"]), camera["direction"]))  # noqa: E731
     # toward the spot nearest the ball, 8 cm from it or more and on the canvas, at the ball's depth and within 5 cm
     # of a recorded place of the hand (the view's dots): each dot's line of sight met at the ball's depth
@@ -152,8 +155,14 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     screen = np.array(page.evaluate("(ps) => ps.map((p) => window.__workbench_views[0].project(p))", recorded.tolist()))
     box = page.locator(".workbench-view canvas").bounding_box()
     away = np.linalg.norm(spots - before, axis=1)
-    usable = (away >= 8) & (off < 5) & (screen[:, 0] > 20) & (screen[:, 0] < box["width"] - 20) \
-        & (screen[:, 1] > 20) & (screen[:, 1] < box["height"] - 20)
+    usable = (
+        (away >= 8)
+        & (off < 5)
+        & (screen[:, 0] > 20)
+        & (screen[:, 0] < box["width"] - 20)
+        & (screen[:, 1] > 20)
+        & (screen[:, 1] < box["height"] - 20)
+    )
     assert usable.any(), f"no recorded place of the hand at the ball's depth in sight ({off.min():.1f} cm off)"
     k = np.where(usable, away, np.inf).argmin()
     goal = screen[k]
@@ -161,7 +170,7 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     drag(page, start, (start[0] + goal[0] - x, start[1] + goal[1] - y))
     page.wait_for_timeout(300)
     s = view_stats(page)
-    (point, *after), = np.reshape(s["targetsReceived"], (-1, 4))
+    ((point, *after),) = np.reshape(s["targetsReceived"], (-1, 4))
     assert s["camera"] == camera, "the drag turned the camera"
     assert point == hand and np.linalg.norm(np.subtract(after, before)) > 5
     assert abs(depth(after) - depth(before)) < 5, (depth(before), depth(after))
@@ -177,14 +186,14 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
 def test_with_shift_a_drag_moves_the_ball_nearer_or_farther_where_it_is_on_the_screen(page):
     s = view_stats(page)
     camera, (_, x, y) = s["camera"], s["screen"]["targets"][0]
-    (_, *before), = np.reshape(s["targetsReceived"], (-1, 4))
+    ((_, *before),) = np.reshape(s["targetsReceived"], (-1, 4))
     start = on_page(page, (x, y))
     page.keyboard.down("Shift")
     drag(page, start, (start[0], start[1] - 40))  # up: farther
     page.keyboard.up("Shift")
     page.wait_for_timeout(500)
     s = view_stats(page)
-    (_, *after), = np.reshape(s["targetsReceived"], (-1, 4))
+    ((_, *after),) = np.reshape(s["targetsReceived"], (-1, 4))
     farther = np.linalg.norm(np.subtract(after, camera["position"])) - np.linalg.norm(np.subtract(before, camera["position"]))
     assert farther > 5, farther
     _, x2, y2 = s["screen"]["targets"][0]
@@ -218,7 +227,9 @@ def test_dragging_the_ring_turns_the_held_joint(page, dance_a):
     page.wait_for_function("window.__workbench_views[0].targets.length === 0", timeout=10_000)
     page.get_by_text("hold a joint (orientation control)").click()
     page.get_by_text("hold this joint").click()
-    page.wait_for_function(f"window.__workbench_views[0].held === {shoulder} && window.__workbench_views[0].screen.ring", timeout=10_000)
+    page.wait_for_function(
+        f"window.__workbench_views[0].held === {shoulder} && window.__workbench_views[0].screen.ring", timeout=10_000
+    )
     assert slider_angles(page) == [0, 0, 0]
     page.wait_for_timeout(1000)  # the arm settles where it is held
     pointed = np.asarray(view_stats(page)["boxDirection"])
@@ -236,7 +247,9 @@ def test_dragging_the_ring_turns_the_held_joint(page, dance_a):
         if nearest < 0.5 * turned:
             break
     assert max(abs(a) for a in slider_angles(page)) > 10, slider_angles(page)  # the sliders show the held orientation
-    assert nearest < 0.5 * turned, f"the upper arm came no nearer than {nearest:.0f}° to where it was dragged (it pointed {turned:.0f}° away)"
+    assert nearest < 0.5 * turned, (
+        f"the upper arm came no nearer than {nearest:.0f}° to where it was dragged (it pointed {turned:.0f}° away)"
+    )
     assert s["trail"] > 10  # the trail of the held bone's end
 
 
@@ -244,7 +257,9 @@ def test_clicking_a_joint_while_one_is_held_moves_the_hold(page, dance_a):
     elbow = dance_a.skeleton.index("left_elbow")
     click_point(page, elbow)
     page.wait_for_function(f"window.__workbench_views[0].held === {elbow}", timeout=10_000)
-    chosen = page.evaluate("[...document.querySelectorAll('.workbench-panels select')].map(s => s.selectedOptions[0]?.textContent)")
+    chosen = page.evaluate(
+        "[...document.querySelectorAll('.workbench-panels select')].map(s => s.selectedOptions[0]?.textContent)"
+    )
     assert "left elbow" in [c.replace("\xa0", " ") for c in chosen], chosen
 
 
@@ -261,7 +276,9 @@ def test_the_stage_mode_fills_the_screen(page):
     from page_checks import canvas_aspect, layout_problems
 
     page.locator(".workbench-stage-button").click()
-    page.wait_for_function("document.fullscreenElement && document.fullscreenElement.classList.contains('workbench-stage')", timeout=5_000)
+    page.wait_for_function(
+        "document.fullscreenElement && document.fullscreenElement.classList.contains('workbench-stage')", timeout=5_000
+    )
     page.wait_for_timeout(500)
     screen = page.evaluate("({width: window.innerWidth, height: window.innerHeight})")
     box = page.locator(".workbench-view canvas").bounding_box()

@@ -15,7 +15,6 @@ import zipfile
 from pathlib import Path
 
 import pytest
-
 from browser import CHROMIUM, app_server, chromium_page
 
 ROOT = Path(__file__).parents[1]
@@ -43,15 +42,20 @@ def fresh(tmp_path_factory):
     can be found; Jupyter's data (Voila's templates, the kernel) linked as pip would have installed it."""
     tmp = tmp_path_factory.mktemp("wheel")
     source = tmp / "source"  # the checkout's files without the built front ends, so that the build must make them
-    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=ROOT, check=True, capture_output=True).stdout
+    files = subprocess.run(
+        ["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=ROOT, check=True, capture_output=True
+    ).stdout
     for name in filter(None, files.decode().split("\0")):
         if (ROOT / name).is_file():
             (source / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(ROOT / name, source / name)
     path = path_without_node(tmp / "bin")
     assert shutil.which("npm", path=path) is None and shutil.which("node", path=path) is None
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp / "dist"), str(source)], check=True,
-                   env=dict(os.environ, PATH=path))
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp / "dist"), str(source)],
+        check=True,
+        env=dict(os.environ, PATH=path),
+    )
     (wheel,) = (tmp / "dist").glob("puppeteering_workbench-*.whl")
     ours, borrowed = Path(sysconfig.get_paths()["purelib"]), tmp / "borrowed"
     borrowed.mkdir()
@@ -62,8 +66,9 @@ def fresh(tmp_path_factory):
     venv = tmp / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     python = venv / "bin" / "python"
-    site = subprocess.run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], check=True,
-                          capture_output=True, text=True).stdout.strip()
+    site = subprocess.run(
+        [python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], check=True, capture_output=True, text=True
+    ).stdout.strip()
     (Path(site) / "borrowed.pth").write_text(f"{borrowed}\n")
     (venv / "share").mkdir(exist_ok=True)
     (venv / "share" / "jupyter").symlink_to(Path(sys.prefix) / "share" / "jupyter")
@@ -124,8 +129,13 @@ def test_the_other_clips_say_which_extra_they_need(fresh):
 
 def test_the_wheel_carries_the_default_model(fresh):
     venv, tmp, _ = fresh
-    done = run(venv, tmp, str(venv / "bin" / "python"), "-c",
-               "import workbench as wb, workbench.core.model_file as f; m = wb.load_model(); print(f.DEFAULT_MODEL); print(wb.__file__)")
+    done = run(
+        venv,
+        tmp,
+        str(venv / "bin" / "python"),
+        "-c",
+        "import workbench as wb, workbench.core.model.trained as f; m = wb.load_model(); print(f.DEFAULT_MODEL); print(wb.__file__)",
+    )
     assert done.returncode == 0, done.stderr
     model_dir, package = done.stdout.split()
     assert str(venv) in package and str(ROOT) not in package  # the installed wheel, not this checkout
@@ -159,8 +169,23 @@ def test_playing_needs_no_torch(fresh):
 def test_perform_writes_its_files_without_torch(fresh):
     venv, tmp, _ = fresh
     out = tmp / "performance"
-    done = run(venv, tmp, str(venv / "bin" / "puppeteer"), "perform", "--seconds", "3", "--reach", "right_hand",
-               "--target", "20", "50", "30", "--instrument", "--out", str(out))
+    done = run(
+        venv,
+        tmp,
+        str(venv / "bin" / "puppeteer"),
+        "perform",
+        "--seconds",
+        "3",
+        "--reach",
+        "right_hand",
+        "--target",
+        "20",
+        "50",
+        "30",
+        "--instrument",
+        "--out",
+        str(out),
+    )
     assert done.returncode == 0, done.stderr
     assert {"motion.bvh", "metrics.json", "audio.wav"} <= {p.name for p in out.iterdir()}
     assert json.loads((out / "metrics.json").read_text())["frames"] >= 150
@@ -173,12 +198,19 @@ def test_training_says_in_one_line_what_to_install(fresh):
     assert done.stderr.count("\n") == 1, done.stderr
     assert "needs PyTorch" in done.stderr and "pip install 'puppeteering-workbench[train]'" in done.stderr
     for call in ("wb.train(['deepmimic:dance_a'], 'x')", "TrainingProcess('x.bvh', 'x')"):
-        done = run(venv, tmp, str(venv / "bin" / "python"), "-c",
-                   f"import workbench as wb\nfrom workbench.core.training_process import TrainingProcess\n{call}")
+        done = run(
+            venv,
+            tmp,
+            str(venv / "bin" / "python"),
+            "-c",
+            f"import workbench as wb\nfrom workbench.core.training.process import TrainingProcess\n{call}",
+        )
         assert "NotInstalledError" in done.stderr and "[train]" in done.stderr.strip().splitlines()[-1], done.stderr
 
 
-@pytest.mark.skipif(not shutil.which(CHROMIUM) and not os.environ.get("WORKBENCH_REQUIRE_BROWSER"), reason=f"{CHROMIUM} is missing")
+@pytest.mark.skipif(
+    not shutil.which(CHROMIUM) and not os.environ.get("WORKBENCH_REQUIRE_BROWSER"), reason=f"{CHROMIUM} is missing"
+)
 def test_the_workbench_page_draws_without_torch(fresh):
     venv, tmp, _ = fresh
     home = tmp / "browser"

@@ -11,10 +11,20 @@ import pytest
 
 import workbench as wb
 from workbench.core.quat import quat_rotate
+from workbench.widgets import (
+    BrowserSound,
+    DancerView,
+    EulerSliders,
+    InstrumentControls,
+    IterationControls,
+    JointSelector,
+    PlayheadControls,
+    ReachControls,
+    SensorPanel,
+    Workbench,
+)
 from workbench.widgets.common import KernelThread
 from workbench.widgets.problem_line import ProblemLine
-from workbench.widgets import (BrowserSound, DancerView, EulerSliders, InstrumentControls, IterationControls, JointSelector,
-                               PlayheadControls, ReachControls, SensorPanel, Workbench)
 
 
 @pytest.fixture(autouse=True)
@@ -82,7 +92,10 @@ def test_a_struck_filter_lights_with_the_strike_and_fades_over_its_t60(engine, d
     foot, filters = dance_a.skeleton.index("left_foot"), instrument.bank.positions()
     for p in instrument.points:
         positions[p] = (0.0, 200.0, 0.0)  # far from every filter
-    frame = lambda: unpack(view.pack(0, rotations, positions), len(positions), len(filters), False, 0)
+
+    def frame():
+        return unpack(view.pack(0, rotations, positions), len(positions), len(filters), False, 0)
+
     assert frame()["levels"].max() == 0
     radius = instrument.exciter.config.radius_cm
     positions[foot] = filters[42] + (0.0, 0.0, radius / 2)  # half the strike radius away: half strength
@@ -164,7 +177,7 @@ def test_the_body_is_thick_where_a_body_is_and_the_head_largest(dance_a, cmu_dir
 
     for skeleton in (dance_a.skeleton, wb.load_motion(cmu_dir / "01_01.bvh").skeleton):
         radii, (head, a, b, t) = body_shape(skeleton, 170.0)
-        index = lambda name: skeleton.index(name)
+        index = skeleton.index
         assert head == index("head") and radii[head] == max(radii) and 0 < t <= 1
         assert radii[index("spine")] > radii[index("right_knee")] > radii[index("right_elbow")] > radii[index("right_hand")] > 0
         inside = [i for i, p in enumerate(skeleton.parents) if p == head]
@@ -179,7 +192,9 @@ def test_the_view_sends_frames_in_chunks_on_the_engine_clock(engine):
         view.on_frame(k, rot, pos)
     assert len(sent) == 2
     size = len(sent[0]) // 4
-    assert [np.frombuffer(chunk, np.float32)[0] for chunk in sent for chunk in [chunk[i * size:(i + 1) * size] for i in range(4)]] == list(range(8))
+    assert [
+        np.frombuffer(chunk, np.float32)[0] for chunk in sent for chunk in [chunk[i * size : (i + 1) * size] for i in range(4)]
+    ] == list(range(8))
     view.close()
     assert view.on_frame not in engine.listeners
 
@@ -254,7 +269,7 @@ def test_raising_enc_gives_back_the_int_that_lowering_it_cut(engine):
 
 
 def test_the_reach_panel_says_how_the_joint_reaches_and_sets_it(engine):
-    from workbench.core.controls import DEFAULT_PNG
+    from workbench.core.engine.controls import DEFAULT_PNG
 
     reach = ReachControls(engine, joint="left_hand")
     assert reach.method.value == "grip" and reach.png.value == DEFAULT_PNG["grip"]
@@ -274,7 +289,9 @@ def test_reach_controls_set_the_target_and_show_the_reachable_range(engine, danc
     reach = ReachControls(engine, joint="left_hand")
     hand = dance_a.positions()[:, dance_a.skeleton.index("left_hand")]
     cloud = np.asarray(reach.pad.cloud).reshape(-1, 2)
-    assert cloud[:, 0].min() == pytest.approx(hand[:, 0].min(), abs=0.1) and cloud[:, 1].max() == pytest.approx(hand[:, 1].max(), abs=0.1)
+    assert cloud[:, 0].min() == pytest.approx(hand[:, 0].min(), abs=0.1) and cloud[:, 1].max() == pytest.approx(
+        hand[:, 1].max(), abs=0.1
+    )
     reach.active.value = True
     reach.pad.x, reach.pad.y, reach.z.value, reach.png.value = 30, 40, -40, 10
     (r,) = engine.controls.reaches
@@ -401,8 +418,9 @@ def test_the_position_panel_shows_reaches_set_elsewhere(engine):
 def test_the_instrument_panel_follows_changes_made_elsewhere_and_resets(dance_a):
     instrument = wb.Instrument(dance_a.skeleton)
     controls = InstrumentControls(instrument)
-    worker = threading.Thread(target=lambda: (instrument.set_parameter("t60", 4.0), instrument.set_kind("noise"),
-                                              instrument.set_joints(["head"])))
+    worker = threading.Thread(
+        target=lambda: (instrument.set_parameter("t60", 4.0), instrument.set_kind("noise"), instrument.set_joints(["head"]))
+    )
     worker.start()
     worker.join()
     assert controls.sliders["t60"].value == pytest.approx(4.0, rel=0.03) and controls.kind.value == "noise"
@@ -418,8 +436,9 @@ def test_calls_from_other_threads_run_on_the_kernels_thread_newest_only():
     async def kernel():
         here = KernelThread()
         ran = []
-        worker = threading.Thread(target=lambda: [here.call_latest("show", lambda v: ran.append((v, threading.get_ident())), v)
-                                                  for v in range(100)])
+        worker = threading.Thread(
+            target=lambda: [here.call_latest("show", lambda v: ran.append((v, threading.get_ident())), v) for v in range(100)]
+        )
         worker.start()
         worker.join()
         for _ in range(5):

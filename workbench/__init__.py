@@ -6,56 +6,56 @@
 
 from .core import (
     COMMON_NAMES,
+    FPS,
     ROLES,
-    Roles,
-    find_roles,
     BankConfig,
-    Event,
-    Exciter,
-    ExciterConfig,
-    Instrument,
-    ModalBank,
-    Orient,
-    ReachTarget,
-    perform,
-    play,
     ClockError,
     ConfigError,
     ControlError,
-    ExportError,
-    TrainingError,
-    NotInstalledError,
-    StillRunningError,
     Engine,
+    Event,
+    Exciter,
+    ExciterConfig,
+    ExportError,
     Frames,
+    HopNotch,
+    Instrument,
     LatentIndex,
+    ModalBank,
     Model,
     ModelConfig,
     ModelFileError,
-    TrainConfig,
-    check_motion_fits,
-    evaluate,
-    load_model,
-    save_model,
-    train,
-    windows,
-    FPS,
     Motion,
     MotionFileError,
+    NotInstalledError,
+    Orient,
+    ReachTarget,
+    Roles,
     Skeleton,
     SkeletonError,
-    HopNotch,
+    StillRunningError,
     StreamBlender,
+    TrainConfig,
+    TrainingError,
     WorkbenchError,
     blend_sequences,
+    check_motion_fits,
+    evaluate,
+    find_roles,
     forward_kinematics,
     forward_kinematics_with_rotations,
     hann_window,
+    load_model,
     load_motion,
+    perform,
+    play,
+    quat,
     resample_by_time,
     save_bvh,
+    save_model,
+    train,
+    windows,
 )
-from .core import quat
 
 __version__ = "0.1.0"
 
@@ -118,8 +118,10 @@ def __getattr__(name):
     # the widgets load ipywidgets and anywidget: only when asked for, so the core and the command stay light
     if name == "Workbench":
         from .widgets import Workbench
+
         return Workbench
     if name == "AdversarialAutoencoder":  # the torch network, for training: PyTorch only when asked for
         from .core import AdversarialAutoencoder
+
         return AdversarialAutoencoder
     raise AttributeError(f"module 'workbench' has no attribute {name!r}")

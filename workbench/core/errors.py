@@ -5,6 +5,7 @@ Every class is here, one for each kind of failure, so that a caller can catch ex
 one place; the modules that raise them re-export their own. `require_torch` is the one check for the
 optional training install, so that every part that trains says the same one line without it."""
 
+import dataclasses
 import importlib.util
 import math
 
@@ -71,17 +72,32 @@ class ConfigError(WorkbenchError, ValueError):
                 raise cls(type(config).__name__, field, value, need)
 
 
+def setting(default, help: str, **kwargs):
+    """A field of a config dataclass with its reason in words, the one place that reason is written: the
+    command line's ``--help`` shows it (``field(metadata={"help": ...})``)."""
+    return dataclasses.field(default=default, metadata={"help": help}, **kwargs)
+
+
 def whole(least: int):
     """A rule of `ConfigError.check`: a whole number of at least ``least``."""
-    return (lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= least), f"must be a whole number of at least {least}"
+    return (
+        lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= least
+    ), f"must be a whole number of at least {least}"
 
 
 def number(least: float = 0.0, above: bool = False, most: float | None = None):
     """A rule of `ConfigError.check`: a finite number of at least (or, with ``above``, more than) ``least``,
     and at most ``most``."""
+
     def ok(v):
-        return (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and (v > least if above else v >= least)
-                and (most is None or v <= most))
+        return (
+            isinstance(v, (int, float))
+            and not isinstance(v, bool)
+            and math.isfinite(v)
+            and (v > least if above else v >= least)
+            and (most is None or v <= most)
+        )
+
     words = f"more than {least:g}" if above else f"at least {least:g}"
     return ok, f"must be a number {words}" + (f" and at most {most:g}" if most is not None else "")
 
@@ -131,8 +147,10 @@ class NotInstalledError(WorkbenchError, ImportError):
 
     def __init__(self, what: str, module: str, extra: str):
         self.module, self.extra = module, extra
-        super().__init__(f"{what} needs {module}, which is not installed here: pip install 'puppeteering-workbench[{extra}]' "
-                         f"(in a clone of the repository: pip install -e '.[{extra}]')")
+        super().__init__(
+            f"{what} needs {module}, which is not installed here: pip install 'puppeteering-workbench[{extra}]' "
+            f"(in a clone of the repository: pip install -e '.[{extra}]')"
+        )
 
 
 def require_torch(what: str, load: bool = True):

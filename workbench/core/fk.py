@@ -56,8 +56,12 @@ def forward_kinematics_with_rotations(rotations, offsets, parents):
     level = planes[..., :1]
     levels = [level]
     for joints, parents_in_level_above in plan.levels:
-        level = xp.stack(hamilton(xp.unstack(xp.take(level, index(parents_in_level_above), axis=-1)),
-                                  xp.unstack(xp.take(planes, index(joints), axis=-1))))
+        level = xp.stack(
+            hamilton(
+                xp.unstack(xp.take(level, index(parents_in_level_above), axis=-1)),
+                xp.unstack(xp.take(planes, index(joints), axis=-1)),
+            )
+        )
         levels.append(level)
     glob = xp.take(xp.concat(levels, axis=-1), index(plan.joint_order), axis=-1)
     steps = xp.stack(rotated(xp.unstack(xp.take(glob, index(plan.point_parents), axis=-1)), xp.unstack(offsets[1:].T)))
@@ -77,7 +81,9 @@ class _Plan:
         self.levels, above, order = [], [0], [0]
         for d in range(1, max(depth[:n_joints]) + 1):
             joints = [i for i in range(n_joints) if depth[i] == d]
-            self.levels.append((np.array(joints, dtype=np.int64), np.array([above.index(parents[i]) for i in joints], dtype=np.int64)))
+            self.levels.append(
+                (np.array(joints, dtype=np.int64), np.array([above.index(parents[i]) for i in joints], dtype=np.int64))
+            )
             above, order = joints, order + joints
         self.joint_order = np.array(sorted(range(n_joints), key=order.__getitem__), dtype=np.int64)
         self.point_parents = np.array(parents[1:], dtype=np.int64)

@@ -3,7 +3,8 @@
 The engine's clock and stepper call listeners that belong to other parts (the view, the sound, a
 recorder). When one raises, the dancer goes on; the failure is logged once (not 50 times a second),
 counted, and kept as the latest `Problem` of its place, so that a page can say what went wrong and
-when it stopped going wrong.
+when it stopped going wrong. `Callbacks` is how those listeners are held: each one's failure
+becomes a problem here instead of reaching the caller.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import threading
 import time
 from dataclasses import dataclass, replace
 
-__all__ = ["Problem", "Problems", "what"]
+__all__ = ["Callbacks", "Problem", "Problems", "what"]
 
 log = logging.getLogger("workbench")
 
@@ -65,3 +66,34 @@ class Problems:
         """Problems seen within the last ``seconds``: those still going on."""
         now = time.monotonic()
         return [p for p in self.latest() if now - p.last <= seconds]
+
+
+class Callbacks:
+    """An ordered set of callbacks; ``add`` and ``remove`` swap the whole tuple under a lock, so a call made
+    on another thread at the same moment sees the old set or the new one, never half of it."""
+
+    def __init__(self, problems: Problems):
+        self.problems = problems
+        self._lock = threading.Lock()
+        self._callbacks: tuple = ()
+
+    def add(self, callback) -> None:
+        with self._lock:
+            self._callbacks = self._callbacks + (callback,)
+
+    def remove(self, callback) -> None:
+        with self._lock:
+            self._callbacks = tuple(c for c in self._callbacks if c != callback)
+
+    def __contains__(self, callback) -> bool:
+        return callback in self._callbacks
+
+    def __len__(self) -> int:
+        return len(self._callbacks)
+
+    def __call__(self, *args) -> None:
+        for callback in self._callbacks:
+            try:
+                callback(*args)
+            except Exception as exc:
+                self.problems.report(what(callback), exc)

@@ -112,8 +112,9 @@ def quat_power(q, t: float):
     q = xp.where(q[..., :1] < 0, -q, q)
     sin_half = xp.linalg.vector_norm(q[..., 1:], axis=-1, keepdims=True)
     half = xp.atan2(sin_half, q[..., :1])
-    scale = xp.where(sin_half > 1e-12, xp.sin(t * half) / xp.where(sin_half > 1e-12, sin_half, xp.ones_like(sin_half)),
-                     _constant(xp, t, q))
+    scale = xp.where(
+        sin_half > 1e-12, xp.sin(t * half) / xp.where(sin_half > 1e-12, sin_half, xp.ones_like(sin_half)), _constant(xp, t, q)
+    )
     return xp.concat((xp.cos(t * half), scale * q[..., 1:]), axis=-1)
 
 

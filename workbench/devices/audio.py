@@ -123,8 +123,14 @@ class LiveSound:
         except OSError as exc:  # the library is there but PortAudio is not
             raise AudioError(f"PortAudio is missing ({exc}); on Debian/Ubuntu: sudo apt-get install libportaudio2") from None
         try:
-            return sd.OutputStream(samplerate=self.sample_rate, blocksize=self.block, channels=2, dtype="float32",
-                                   latency=self.latency, device=self.device)
+            return sd.OutputStream(
+                samplerate=self.sample_rate,
+                blocksize=self.block,
+                channels=2,
+                dtype="float32",
+                latency=self.latency,
+                device=self.device,
+            )
         except Exception as exc:  # PortAudioError and friends: no device, busy device, bad settings
             raise AudioError(f"cannot open the sound output ({exc})") from None
 

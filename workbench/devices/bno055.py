@@ -28,18 +28,45 @@ import numpy as np
 from ..core.errors import BusError, NotABno055Error, SensorError
 from ..core.quat import quat_from_euler, quat_to_euler
 
-__all__ = ["Bno055Uart", "BusError", "NotABno055Error", "Reading", "SensorError", "euler_to_quat", "quat_to_heading_roll_pitch",
-           "parse_text_line", "CHIP_ID", "REGISTERS", "STATUS"]
+__all__ = [
+    "Bno055Uart",
+    "BusError",
+    "NotABno055Error",
+    "Reading",
+    "SensorError",
+    "euler_to_quat",
+    "quat_to_heading_roll_pitch",
+    "parse_text_line",
+    "CHIP_ID",
+    "REGISTERS",
+    "STATUS",
+]
 
 CHIP_ID = 0xA0
-REGISTERS = {"CHIP_ID": 0x00, "PAGE_ID": 0x07, "QUA_DATA": 0x20, "CALIB_STAT": 0x35, "OPR_MODE": 0x3D,
-             "SYS_TRIGGER": 0x3F, "OFFSETS": 0x55}
+REGISTERS = {
+    "CHIP_ID": 0x00,
+    "PAGE_ID": 0x07,
+    "QUA_DATA": 0x20,
+    "CALIB_STAT": 0x35,
+    "OPR_MODE": 0x3D,
+    "SYS_TRIGGER": 0x3F,
+    "OFFSETS": 0x55,
+}
 MODES = {"CONFIG": 0x00, "NDOF": 0x0C}
 OFFSETS_LENGTH = 22  # 0x55 … 0x6A: accelerometer, magnetometer and gyroscope offsets, radii
 QUAT_SCALE = 1 << 14
-STATUS = {0x01: "write success", 0x02: "read fail", 0x03: "write fail", 0x04: "invalid register address",
-          0x05: "register write disabled", 0x06: "wrong start byte", 0x07: "bus over-run", 0x08: "length too long",
-          0x09: "length too short", 0x0A: "receive character timeout"}
+STATUS = {
+    0x01: "write success",
+    0x02: "read fail",
+    0x03: "write fail",
+    0x04: "invalid register address",
+    0x05: "register write disabled",
+    0x06: "wrong start byte",
+    0x07: "bus over-run",
+    0x08: "length too long",
+    0x09: "length too short",
+    0x0A: "receive character timeout",
+}
 
 
 def _bus_error(status: int, request: str) -> BusError:
@@ -81,8 +108,10 @@ _TEXT_FORMS = {
     "orientation": re.compile(rf"Orientation:\s*({_NUMBER})[\s,]+({_NUMBER})[\s,]+({_NUMBER})"),
     "quaternion": re.compile(rf"Quaternion:\s*({_NUMBER})[\s,]+({_NUMBER})[\s,]+({_NUMBER})[\s,]+({_NUMBER})"),
 }
-_CALIBRATION = [re.compile(r"Sys:\s*(\d)\s+G:\s*(\d)\s+A:\s*(\d)\s+M:\s*(\d)"),
-                re.compile(r"Calibration:\s*(\d)[\s,]+(\d)[\s,]+(\d)[\s,]+(\d)")]
+_CALIBRATION = [
+    re.compile(r"Sys:\s*(\d)\s+G:\s*(\d)\s+A:\s*(\d)\s+M:\s*(\d)"),
+    re.compile(r"Calibration:\s*(\d)[\s,]+(\d)[\s,]+(\d)[\s,]+(\d)"),
+]
 
 
 def parse_text_line(line: str) -> tuple[np.ndarray | None, tuple[int, int, int, int] | None]:

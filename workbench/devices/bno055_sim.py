@@ -16,25 +16,29 @@ import time
 
 import numpy as np
 
-from ..core.background import Background
+from ..core.engine.background import Background
 from ..core.errors import SensorError
-from .pty_port import PtyPort
 from .bno055 import CHIP_ID, MODES, OFFSETS_LENGTH, QUAT_SCALE, REGISTERS, euler_to_quat, quat_to_heading_roll_pitch
+from .pty_port import PtyPort
 
 __all__ = ["Bno055Simulator", "replay", "sweep"]
 
 TEXT_FORMATS = ("xyz", "orientation", "quaternion")
 #: the simulator answers on a pseudo-terminal, which macOS and Linux have and Windows does not
 AVAILABLE = os.name == "posix"
-NOT_AVAILABLE = ("the simulated sensor answers on a pseudo-terminal, which Windows does not have (macOS and Linux do): "
-                 "plug in a sensor and choose its port (COM3, say)")
+NOT_AVAILABLE = (
+    "the simulated sensor answers on a pseudo-terminal, which Windows does not have (macOS and Linux do): "
+    "plug in a sensor and choose its port (COM3, say)"
+)
 
 
 def sweep(period: float = 8.0, elevation: float = 30.0):
     """A path: the wearer turns once around every ``period`` seconds while the sensor's pointing axis (+X)
     rocks ±``elevation``° up and down (a tilt about its Y axis, which the chip calls roll)."""
+
     def orientation(t: float) -> np.ndarray:
         return euler_to_quat(360.0 * t / period % 360.0, -elevation * np.sin(2 * np.pi * t / period), 0.0)
+
     return orientation
 
 
@@ -47,6 +51,7 @@ def replay(readings):
     def orientation(t: float) -> np.ndarray:
         i = np.searchsorted(times, times[0] + t % span, side="right") - 1
         return quats[max(i, 0)]
+
     return orientation
 
 
@@ -59,8 +64,16 @@ class Bno055Simulator(Background):
 
     thread_name = "bno055-sim"
 
-    def __init__(self, orientation=None, protocol: str = "uart", text_format: str = "xyz", baud: int = 115200,
-                 text_rate: float = 100.0, calibration_seconds: float = 2.0, seed: int = 0):
+    def __init__(
+        self,
+        orientation=None,
+        protocol: str = "uart",
+        text_format: str = "xyz",
+        baud: int = 115200,
+        text_rate: float = 100.0,
+        calibration_seconds: float = 2.0,
+        seed: int = 0,
+    ):
         if not AVAILABLE:
             raise SensorError(NOT_AVAILABLE)
         if protocol not in ("uart", "text"):

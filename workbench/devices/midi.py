@@ -21,10 +21,10 @@ import threading
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from ..core.engine.background import Background, DeviceStatus
 from ..core.errors import MidiError
-from ..core.excitation import KINDS
 from ..core.instrument import PARAMETERS
-from ..core.background import Background, DeviceStatus
+from ..core.instrument.excitation import KINDS
 
 __all__ = ["MidiError", "PARAMETERS", "Binding", "MidiMapping", "MidiInput"]
 
@@ -151,7 +151,7 @@ class MidiInput(Background):
         self.mapping, self.instrument, self.port, self.retry = mapping, instrument, port, retry
         self.serial_path, self.baud = None, 115200
         if port is not None and port.startswith("serial:"):
-            path, _, baud = port[len("serial:"):].partition("@")
+            path, _, baud = port[len("serial:") :].partition("@")
             if not path or (baud and not baud.isdigit()):
                 raise MidiError(f"a serial MIDI port is serial:PATH or serial:PATH@BAUD, got {port!r}")
             self.serial_path, self.baud = path, int(baud or self.baud)
@@ -217,7 +217,9 @@ class MidiInput(Background):
         mido, names = _mido(), input_names()
         name = self.port if self.port is not None else (names[0] if names else None)
         if name is None or name not in names:
-            raise MidiError(f"no MIDI input port {name!r}; ports: {', '.join(names) or 'none'}" if name else "no MIDI input ports")
+            raise MidiError(
+                f"no MIDI input port {name!r}; ports: {', '.join(names) or 'none'}" if name else "no MIDI input ports"
+            )
         with mido.open_input(name, callback=self._apply):
             self._connected(name)
             while not self._stop.wait(self.retry):

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.background import Background
+from ..core.engine.background import Background
 from ..core.errors import OscError, WorkbenchError
 from ..core.fk import forward_kinematics_with_rotations
 from ..core.instrument import PARAMETERS
@@ -66,40 +66,105 @@ def _orientation_joint(bridge):
 
 
 ADDRESSES = [
-    Address("/workbench/playhead/clip", "s", "play this recording: a bundled name (deepmimic:dance_b) or a file",
-            lambda b, source: b.engine.set_motion(load_motion(source))),
-    Address("/workbench/playhead/range", "ii", "read frames [start, stop) of the recording",
-            lambda b, start, stop: b.engine.set_playhead(start=start, stop=stop)),
-    Address("/workbench/playhead/increment", "i", "frames the playhead moves per step (0 holds it)",
-            lambda b, n: b.engine.set_playhead(increment=n)),
-    Address("/workbench/playhead/loop", "i", "1 loops the frame range, 0 stops at its end",
-            lambda b, on: b.engine.set_playhead(loop=bool(on))),
-    Address("/workbench/orientation", "sfff", "hold a joint at Euler angles (degrees, intrinsic XYZ)",
-            lambda b, joint, x, y, z: b.engine.set_orientation(joint, euler=(x, y, z))),
-    Address("/workbench/orientation/euler", "fff", "new Euler angles for the held joint (degrees, XYZ)",
-            lambda b, x, y, z: b.engine.set_orientation(_orientation_joint(b), euler=(x, y, z))),
-    Address("/workbench/orientation/iterations", "ii", "enc and int: autoencoding passes, and how many set the joint again",
-            lambda b, enc, overwrite: b.engine.set_iterations(enc, overwrite)),
+    Address(
+        "/workbench/playhead/clip",
+        "s",
+        "play this recording: a bundled name (deepmimic:dance_b) or a file",
+        lambda b, source: b.engine.set_motion(load_motion(source)),
+    ),
+    Address(
+        "/workbench/playhead/range",
+        "ii",
+        "read frames [start, stop) of the recording",
+        lambda b, start, stop: b.engine.set_playhead(start=start, stop=stop),
+    ),
+    Address(
+        "/workbench/playhead/increment",
+        "i",
+        "frames the playhead moves per step (0 holds it)",
+        lambda b, n: b.engine.set_playhead(increment=n),
+    ),
+    Address(
+        "/workbench/playhead/loop",
+        "i",
+        "1 loops the frame range, 0 stops at its end",
+        lambda b, on: b.engine.set_playhead(loop=bool(on)),
+    ),
+    Address(
+        "/workbench/orientation",
+        "sfff",
+        "hold a joint at Euler angles (degrees, intrinsic XYZ)",
+        lambda b, joint, x, y, z: b.engine.set_orientation(joint, euler=(x, y, z)),
+    ),
+    Address(
+        "/workbench/orientation/euler",
+        "fff",
+        "new Euler angles for the held joint (degrees, XYZ)",
+        lambda b, x, y, z: b.engine.set_orientation(_orientation_joint(b), euler=(x, y, z)),
+    ),
+    Address(
+        "/workbench/orientation/iterations",
+        "ii",
+        "enc and int: autoencoding passes, and how many set the joint again",
+        lambda b, enc, overwrite: b.engine.set_iterations(enc, overwrite),
+    ),
     Address("/workbench/orientation/off", "", "let the held joint go", lambda b: b.engine.clear_orientation()),
-    Address("/workbench/reach", "sfffif", "pull a joint toward x y z (cm from the root) with png neighbours and scale sca",
-            lambda b, joint, x, y, z, png, sca: b.engine.set_reach(joint, (x, y, z), png=png, sca=sca)),
-    Address("/workbench/reach/target", "sfff", "a new target for a joint (its png, sca and method kept; new: the grip, png 1, sca 1)",
-            lambda b, joint, x, y, z: b.engine.set_reach(joint, (x, y, z))),
-    Address("/workbench/reach/method", "ss", "how a reaching joint gets there: grip (it takes hold: the default) or paper (the paper's method)",
-            lambda b, joint, method: b.engine.set_reach(joint, method=method)),
+    Address(
+        "/workbench/reach",
+        "sfffif",
+        "pull a joint toward x y z (cm from the root) with png neighbours and scale sca",
+        lambda b, joint, x, y, z, png, sca: b.engine.set_reach(joint, (x, y, z), png=png, sca=sca),
+    ),
+    Address(
+        "/workbench/reach/target",
+        "sfff",
+        "a new target for a joint (its png, sca and method kept; new: the grip, png 1, sca 1)",
+        lambda b, joint, x, y, z: b.engine.set_reach(joint, (x, y, z)),
+    ),
+    Address(
+        "/workbench/reach/method",
+        "ss",
+        "how a reaching joint gets there: grip (it takes hold: the default) or paper (the paper's method)",
+        lambda b, joint, method: b.engine.set_reach(joint, method=method),
+    ),
     Address("/workbench/reach/off", "s", "let one joint go", lambda b, joint: b.engine.clear_reach(joint)),
     Address("/workbench/reach/all_off", "", "let every reaching joint go", lambda b: b.engine.clear_reach()),
-    Address("/workbench/latent/offset", "f*", "add this vector to every encoding (as many floats as latent dimensions; none: off)",
-            lambda b, *v: b.engine.set_latent_offset(list(v) if v else None)),
-    Address("/workbench/latent/walk", "f", "latent random walk step size (0: off)", lambda b, step: b.engine.set_random_walk(step)),
-    *[Address(f"/workbench/instrument/{p.name}", "f", f"instrument {p.name}, {p.low:g} to {p.high:g}",
-              lambda b, v, name=p.name: b.require_instrument().set_parameter(name, v))
-      for p in PARAMETERS.values()],
-    Address("/workbench/instrument/kind", "s", "excitation: impulse, chain or noise", lambda b, kind: b.require_instrument().set_kind(kind)),
-    Address("/workbench/instrument/joints", "s*", "the joints that excite the filters, by name",
-            lambda b, *names: b.require_instrument().set_joints(names)),
-    Address("/workbench/sensor/drive", "i", "1: the live sensor drives its joint's target; 0: it does not",
-            lambda b, on: b.set_sensor_drive(bool(on))),
+    Address(
+        "/workbench/latent/offset",
+        "f*",
+        "add this vector to every encoding (as many floats as latent dimensions; none: off)",
+        lambda b, *v: b.engine.set_latent_offset(list(v) if v else None),
+    ),
+    Address(
+        "/workbench/latent/walk", "f", "latent random walk step size (0: off)", lambda b, step: b.engine.set_random_walk(step)
+    ),
+    *[
+        Address(
+            f"/workbench/instrument/{p.name}",
+            "f",
+            f"instrument {p.name}, {p.low:g} to {p.high:g}",
+            lambda b, v, name=p.name: b.require_instrument().set_parameter(name, v),
+        )
+        for p in PARAMETERS.values()
+    ],
+    Address(
+        "/workbench/instrument/kind",
+        "s",
+        "excitation: impulse, chain or noise",
+        lambda b, kind: b.require_instrument().set_kind(kind),
+    ),
+    Address(
+        "/workbench/instrument/joints",
+        "s*",
+        "the joints that excite the filters, by name",
+        lambda b, *names: b.require_instrument().set_joints(names),
+    ),
+    Address(
+        "/workbench/sensor/drive",
+        "i",
+        "1: the live sensor drives its joint's target; 0: it does not",
+        lambda b, on: b.set_sensor_drive(bool(on)),
+    ),
 ]
 _BY_PATH = {a.path: a for a in ADDRESSES}
 
@@ -107,8 +172,10 @@ _BY_PATH = {a.path: a for a in ADDRESSES}
 def address_table() -> str:
     """The inbound addresses as a Markdown table (docs/osc.md is this, written by ``python -m workbench.devices.osc``)."""
     rows = ["| address | arguments | what it does |", "|---|---|---|"]
-    rows += [f"| `{a.path}` | {' '.join(a.args.rstrip('*')) + (' …' if a.args.endswith('*') else '') or '—'} | {a.doc} |"
-             for a in ADDRESSES]
+    rows += [
+        f"| `{a.path}` | {' '.join(a.args.rstrip('*')) + (' …' if a.args.endswith('*') else '') or '—'} | {a.doc} |"
+        for a in ADDRESSES
+    ]
     return "\n".join(rows)
 
 
@@ -163,7 +230,7 @@ def world_rotations(rotations: np.ndarray, skeleton) -> np.ndarray:
     _, world = forward_kinematics_with_rotations(rotations[None], skeleton.offsets, skeleton.parents)
     world = np.asarray(world)[0]
     if world.shape[-2] < len(skeleton.parents):  # the sites ride on their parents
-        world = np.concatenate([world, world[..., list(skeleton.parents[world.shape[-2]:]), :]], axis=-2)
+        world = np.concatenate([world, world[..., list(skeleton.parents[world.shape[-2] :]), :]], axis=-2)
     return world
 
 
@@ -201,8 +268,15 @@ class OscBridge(Background):
 
     thread_name = "workbench-osc-in"
 
-    def __init__(self, engine, instrument=None, sensor_driver=None, send=DEFAULT_SEND, listen=DEFAULT_LISTEN,
-                 orientation_joint: str = "right_shoulder"):
+    def __init__(
+        self,
+        engine,
+        instrument=None,
+        sensor_driver=None,
+        send=DEFAULT_SEND,
+        listen=DEFAULT_LISTEN,
+        orientation_joint: str = "right_shoulder",
+    ):
         _osc()
         self.engine, self.instrument, self.sensor_driver = engine, instrument, sensor_driver
         self.send_to, self.listen_on, self.orientation_joint = send, listen, orientation_joint
@@ -252,8 +326,9 @@ class OscBridge(Background):
     def on_step(self, frames, motion) -> None:
         """Engine step listener, on the stepping thread: the world rotations of a step's frames at once. One
         frame at a time they took the live clock's thread a third of a millisecond each (benchmarks/osc_rate.py)."""
-        self._steps = self._steps[-1:] + ((frames.first, frames.rotations, world_rotations(frames.rotations, motion.skeleton),
-                                           motion.skeleton),)
+        self._steps = self._steps[-1:] + (
+            (frames.first, frames.rotations, world_rotations(frames.rotations, motion.skeleton), motion.skeleton),
+        )
 
     def _world(self, index, rotations, skeleton):
         """The frame's world rotations: from its step where one gave this very pose, else worked out now (a held

@@ -16,15 +16,13 @@ from __future__ import annotations
 import threading
 import time
 
-from ..core.background import Background, DeviceStatus
-from ..core.callbacks import Callbacks
+from ..core.engine.background import Background, DeviceStatus
 from ..core.errors import NotABno055Error, SensorError
-from ..core.problems import Problems
-from ..core.sensor_mapping import Aim, SensorMapping
+from ..core.instrument.sensor_mapping import Aim, SensorMapping
+from ..core.problems import Callbacks, Problems
 from .bno055 import Bno055Uart, Reading, parse_text_line
 
 __all__ = ["Sensor", "SensorDriver", "list_ports"]
-
 
 
 def _serial():
@@ -53,8 +51,16 @@ class Sensor(Background):
 
     thread_name = "workbench-sensor"
 
-    def __init__(self, port: str, protocol: str = "auto", baud: int = 115200, rate: float = 100.0,
-                 silence: float = 0.5, offsets: str | None = None, problems: Problems | None = None):
+    def __init__(
+        self,
+        port: str,
+        protocol: str = "auto",
+        baud: int = 115200,
+        rate: float = 100.0,
+        silence: float = 0.5,
+        offsets: str | None = None,
+        problems: Problems | None = None,
+    ):
         if protocol not in ("auto", "uart", "text"):
             raise SensorError(f"protocol must be uart, text or auto, got {protocol!r}")
         self.port, self.protocol, self.baud, self.rate, self.silence, self.offsets = port, protocol, baud, rate, silence, offsets
@@ -190,8 +196,16 @@ class SensorDriver:
     ``sensor.silence`` seconds, ``"hold"`` keeps the last target, ``"release"`` lets the joint go.
     """
 
-    def __init__(self, sensor: Sensor, engine, joint: str = "right_hand", mapping: SensorMapping | None = None,
-                 png: int | None = None, sca: float = 1.0, on_loss: str = "hold"):
+    def __init__(
+        self,
+        sensor: Sensor,
+        engine,
+        joint: str = "right_hand",
+        mapping: SensorMapping | None = None,
+        png: int | None = None,
+        sca: float = 1.0,
+        on_loss: str = "hold",
+    ):
         if on_loss not in ("hold", "release"):
             raise SensorError(f"on_loss must be 'hold' or 'release', got {on_loss!r}")
         self.sensor, self.engine, self.joint = sensor, engine, joint

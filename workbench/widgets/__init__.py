@@ -1,5 +1,6 @@
 """Jupyter widgets over the engine and the instrument: thin views that observe the core and call it."""
 
+from .app import Workbench
 from .euler_sliders import EulerSliders
 from .instrument_controls import InstrumentControls
 from .iterations import IterationControls
@@ -12,7 +13,20 @@ from .sensor_panel import SensorPanel
 from .sound import BrowserSound, rendered_audio
 from .target_pad import TargetPad
 from .view import DancerView
-from .app import Workbench
 
-__all__ = ["BrowserSound", "DancerView", "EulerSliders", "InstrumentControls", "IterationControls", "JointSelector",
-           "OwnDancerPanel", "PlayheadControls", "ReachControls", "RecordPanel", "SensorPanel", "TargetPad", "Workbench", "rendered_audio"]
+__all__ = [
+    "BrowserSound",
+    "DancerView",
+    "EulerSliders",
+    "InstrumentControls",
+    "IterationControls",
+    "JointSelector",
+    "OwnDancerPanel",
+    "PlayheadControls",
+    "ReachControls",
+    "RecordPanel",
+    "SensorPanel",
+    "TargetPad",
+    "Workbench",
+    "rendered_audio",
+]

@@ -6,9 +6,9 @@ import ipywidgets as widgets
 
 from ..core.engine import Engine
 from ..core.instrument import Instrument
-from ..core.model_file import load_model
+from ..core.instrument.sensor_mapping import SensorMapping
+from ..core.model.trained import load_model
 from ..core.motion import load_motion
-from ..core.sensor_mapping import SensorMapping
 from .common import Line, close_tree
 from .euler_sliders import EulerSliders
 from .instrument_controls import InstrumentControls
@@ -50,7 +50,7 @@ ball; or open <i>hold a joint</i>, tick the box and drag the ring in the view or
 
 
 class LoadingLine(Line):
-    """"Loading the model…": shown on its own while the workbench is built (a kernel shows each change
+    """ "Loading the model…": shown on its own while the workbench is built (a kernel shows each change
     at once, so the page has something to say before the dancer appears). `puppeteer app` makes one in
     a cell of its own, before the cell that builds the workbench, so that Voila shows it at once."""
 
@@ -89,8 +89,15 @@ class Workbench(widgets.VBox):
     >>> bench.engine.set_orientation("right_shoulder", euler=(0, 0, -120))
     """
 
-    def __init__(self, motion="deepmimic:dance_a", model=None, ghost: bool = True, start: bool = True,
-                 loading: LoadingLine | None = None, **kwargs):
+    def __init__(
+        self,
+        motion="deepmimic:dance_a",
+        model=None,
+        ghost: bool = True,
+        start: bool = True,
+        loading: LoadingLine | None = None,
+        **kwargs,
+    ):
         loading = loading or LoadingLine()
         loading.say("loading the model…")
         model = load_model() if model is None else load_model(model) if isinstance(model, str) else model
@@ -132,16 +139,36 @@ class Workbench(widgets.VBox):
         self.record = RecordPanel(self.engine, self.instrument)
         self.problems = ProblemLine(self.engine)
         self._panels = widgets.Accordion(
-            children=[self.playhead, widgets.VBox([self.orientation, self.iterations]), self.reach,
-                      self.instrument_controls, self.sensor, self.record, self.own_dancer],
-            titles=("the recording (playhead)", "hold a joint (orientation control)", "reach for a target (position control)",
-                    "the instrument", "live sensor", "record and download", "your own dancer"),
-            selected_index=opened, layout=widgets.Layout(flex="1 1 340px", min_width="240px", max_width="560px"))
+            children=[
+                self.playhead,
+                widgets.VBox([self.orientation, self.iterations]),
+                self.reach,
+                self.instrument_controls,
+                self.sensor,
+                self.record,
+                self.own_dancer,
+            ],
+            titles=(
+                "the recording (playhead)",
+                "hold a joint (orientation control)",
+                "reach for a target (position control)",
+                "the instrument",
+                "live sensor",
+                "record and download",
+                "your own dancer",
+            ),
+            selected_index=opened,
+            layout=widgets.Layout(flex="1 1 340px", min_width="240px", max_width="560px"),
+        )
         self._panels.add_class("workbench-panels")
-        stage = widgets.VBox([self.view, self.sound, self._stage_strip()], layout=widgets.Layout(flex="3 1 420px", min_width="240px"))
+        stage = widgets.VBox(
+            [self.view, self.sound, self._stage_strip()], layout=widgets.Layout(flex="3 1 420px", min_width="240px")
+        )
         stage.add_class("workbench-stage")  # what the view's stage mode shows full screen
-        body = widgets.Box([stage, self._panels], layout=widgets.Layout(display="flex", flex_flow="row wrap", align_items="flex-start",
-                                                                       width="100%", grid_gap="12px"))
+        body = widgets.Box(
+            [stage, self._panels],
+            layout=widgets.Layout(display="flex", flex_flow="row wrap", align_items="flex-start", width="100%", grid_gap="12px"),
+        )
         self.children = [Line(HEADER), self.problems, body]
         if start:
             say("starting the dancer…")
@@ -152,17 +179,32 @@ class Workbench(widgets.VBox):
         """The main controls in one line, shown only in the view's stage mode (full screen): hold a joint,
         reach with one, each linked to its panel's own control."""
         skeleton = self.engine.motion.skeleton
-        hold = widgets.Checkbox(description="hold", indent=False, layout=widgets.Layout(width="auto"),
-                                tooltip="Take hold of the joint beside: drag the ring at the red box's end to turn it.")
-        held = JointSelector(skeleton, self.orientation.joint.value, joints_only=True, description="", layout=widgets.Layout(width="150px"))
-        reach = widgets.Checkbox(description="reach", indent=False, layout=widgets.Layout(width="auto"),
-                                 tooltip="Pull the joint beside toward the red ball: drag the ball to move the target.")
+        hold = widgets.Checkbox(
+            description="hold",
+            indent=False,
+            layout=widgets.Layout(width="auto"),
+            tooltip="Take hold of the joint beside: drag the ring at the red box's end to turn it.",
+        )
+        held = JointSelector(
+            skeleton, self.orientation.joint.value, joints_only=True, description="", layout=widgets.Layout(width="150px")
+        )
+        reach = widgets.Checkbox(
+            description="reach",
+            indent=False,
+            layout=widgets.Layout(width="auto"),
+            tooltip="Pull the joint beside toward the red ball: drag the ball to move the target.",
+        )
         reaching = JointSelector(skeleton, self.reach.joint.value, description="", layout=widgets.Layout(width="150px"))
-        for mine, theirs in ((hold, self.orientation.active), (held, self.orientation.joint),
-                             (reach, self.reach.active), (reaching, self.reach.joint)):
+        for mine, theirs in (
+            (hold, self.orientation.active),
+            (held, self.orientation.joint),
+            (reach, self.reach.active),
+            (reaching, self.reach.joint),
+        ):
             widgets.link((theirs, "value"), (mine, "value"))
-        strip = widgets.HBox([hold, held, reach, reaching],
-                             layout=widgets.Layout(align_items="center", grid_gap="8px", flex_flow="row wrap"))
+        strip = widgets.HBox(
+            [hold, held, reach, reaching], layout=widgets.Layout(align_items="center", grid_gap="8px", flex_flow="row wrap")
+        )
         strip.add_class("workbench-stage-strip")
         return strip
 

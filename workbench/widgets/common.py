@@ -23,8 +23,10 @@ def bundle(name: str) -> str:
     them (nor the engine each shows) could be collected."""
     path = STATIC / name
     if not path.is_file():
-        raise FileNotFoundError(f"{path} is missing: the widgets' browser code is built when the package is "
-                                "installed (pip install -e .) or by `npm run build`")
+        raise FileNotFoundError(
+            f"{path} is missing: the widgets' browser code is built when the package is "
+            "installed (pip install -e .) or by `npm run build`"
+        )
     return path.read_text(encoding="utf-8")
 
 

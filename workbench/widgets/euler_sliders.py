@@ -21,20 +21,42 @@ class EulerSliders(widgets.VBox):
 
     def __init__(self, engine, order: str = "XYZ", joint: str = "right_shoulder", **kwargs):
         self.engine, self.order = engine, order
-        self.active = widgets.Checkbox(value=False, description="hold this joint", indent=False,
-                                       tooltip="Tick to take hold of the joint: the model moves the rest of the body around the orientation you set.")
+        self.active = widgets.Checkbox(
+            value=False,
+            description="hold this joint",
+            indent=False,
+            tooltip="Tick to take hold of the joint: the model moves the rest of the body around the orientation you set.",
+        )
         self.joint = JointSelector(engine.motion.skeleton, joint, joints_only=True, tooltip="Which joint to hold.")
-        self.sliders = [widgets.FloatSlider(value=0.0, min=-180.0, max=180.0, step=1.0, description=f"turn {axis} °",
-                                            continuous_update=True, readout_format=".0f",
-                                            tooltip=f"Turn of the joint about its {axis} axis, degrees (−180 … 180), relative to its parent.")
-                        for axis in order]
-        self.reset = widgets.Button(description="reset angles", tooltip="All three angles back to 0°.", layout=widgets.Layout(width="110px"))
+        self.sliders = [
+            widgets.FloatSlider(
+                value=0.0,
+                min=-180.0,
+                max=180.0,
+                step=1.0,
+                description=f"turn {axis} °",
+                continuous_update=True,
+                readout_format=".0f",
+                tooltip=f"Turn of the joint about its {axis} axis, degrees (−180 … 180), relative to its parent.",
+            )
+            for axis in order
+        ]
+        self.reset = widgets.Button(
+            description="reset angles", tooltip="All three angles back to 0°.", layout=widgets.Layout(width="110px")
+        )
         self.status = Status()
         self.echo = Echo()
         turns = ", then ".join(order)
-        super().__init__([widgets.HBox([self.active, self.joint], layout=widgets.Layout(flex_flow="row wrap")),
-                          Line(f"degrees, turned about {turns} in that order (Euler {order}, intrinsic)"),
-                          *self.sliders, self.reset, self.status], **kwargs)
+        super().__init__(
+            [
+                widgets.HBox([self.active, self.joint], layout=widgets.Layout(flex_flow="row wrap")),
+                Line(f"degrees, turned about {turns} in that order (Euler {order}, intrinsic)"),
+                *self.sliders,
+                self.reset,
+                self.status,
+            ],
+            **kwargs,
+        )
         for w in (self.active, self.joint, *self.sliders):
             w.observe(self._apply, "value")
         self.reset.on_click(self._reset)

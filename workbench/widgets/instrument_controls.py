@@ -31,11 +31,21 @@ class JointChecks(widgets.GridBox):
 
     def __init__(self, skeleton, **kwargs):
         self.options = playing_options(skeleton)
-        self.boxes = {name: widgets.Checkbox(value=False, description=label, indent=False, layout=widgets.Layout(width="auto"),
-                                             tooltip=f"Tick: the dancer's {label} strikes the filters it comes near.")
-                      for label, name in self.options}
-        super().__init__(list(self.boxes.values()), layout=widgets.Layout(grid_template_columns="repeat(auto-fill, minmax(120px, 1fr))",
-                                                                          grid_gap="0 8px"), **kwargs)
+        self.boxes = {
+            name: widgets.Checkbox(
+                value=False,
+                description=label,
+                indent=False,
+                layout=widgets.Layout(width="auto"),
+                tooltip=f"Tick: the dancer's {label} strikes the filters it comes near.",
+            )
+            for label, name in self.options
+        }
+        super().__init__(
+            list(self.boxes.values()),
+            layout=widgets.Layout(grid_template_columns="repeat(auto-fill, minmax(120px, 1fr))", grid_gap="0 8px"),
+            **kwargs,
+        )
         self._echo = Echo()
         for box in self.boxes.values():
             box.observe(self._ticked, "value")
@@ -64,28 +74,63 @@ class InstrumentControls(widgets.VBox):
         for name, p in PARAMETERS.items():
             value = instrument.parameter(name)
             if p.curve == "exp":
-                slider = widgets.FloatLogSlider(value=value, base=10, min=math.log10(p.low), max=math.log10(p.high), step=0.01,
-                                                description=p.label, tooltip=p.tooltip, **common)
+                slider = widgets.FloatLogSlider(
+                    value=value,
+                    base=10,
+                    min=math.log10(p.low),
+                    max=math.log10(p.high),
+                    step=0.01,
+                    description=p.label,
+                    tooltip=p.tooltip,
+                    **common,
+                )
             else:
-                slider = widgets.FloatSlider(value=value, min=p.low, max=p.high, step=(p.high - p.low) / 200, description=p.label,
-                                             tooltip=p.tooltip, **common)
+                slider = widgets.FloatSlider(
+                    value=value,
+                    min=p.low,
+                    max=p.high,
+                    step=(p.high - p.low) / 200,
+                    description=p.label,
+                    tooltip=p.tooltip,
+                    **common,
+                )
             slider.observe(lambda change, name=name: self._set(instrument.set_parameter, name, change["new"]), "value")
             self.sliders[name] = slider
-        self.kind = widgets.ToggleButtons(options=KIND_LABELS, value=instrument.exciter.config.kind, description="strike with",
-                                          tooltips=["One impulse when a joint comes near a filter.",
-                                                    "A few impulses in a row when a joint comes near.",
-                                                    "Pink noise that swells while a joint stays near and fades after."],
-                                          tooltip="How a joint that comes near a filter excites it.")
+        self.kind = widgets.ToggleButtons(
+            options=KIND_LABELS,
+            value=instrument.exciter.config.kind,
+            description="strike with",
+            tooltips=[
+                "One impulse when a joint comes near a filter.",
+                "A few impulses in a row when a joint comes near.",
+                "Pink noise that swells while a joint stays near and fades after.",
+            ],
+            tooltip="How a joint that comes near a filter excites it.",
+        )
         self.kind.observe(lambda change: self._set(instrument.set_kind, change["new"]), "value")
         self.joints = JointChecks(instrument.skeleton)
         self.joints.observe(lambda change: self._set(instrument.set_joints, change["new"]), "value")
-        self.reset = widgets.Button(description="reset instrument", icon="undo", layout=widgets.Layout(width="160px"),
-                                    tooltip="Every parameter, the excitation and the playing joints back to their start, the filters silenced.")
+        self.reset = widgets.Button(
+            description="reset instrument",
+            icon="undo",
+            layout=widgets.Layout(width="160px"),
+            tooltip="Every parameter, the excitation and the playing joints back to their start, the filters silenced.",
+        )
         self.reset.on_click(lambda button: self._set(instrument.reset))
         self.note = Line()
         self.echo = Echo()
-        super().__init__([*self.sliders.values(), self.kind, Line("joints that play (none: the filters only ring out):"), self.joints, self.note, self.reset, self.status],
-                         **kwargs)
+        super().__init__(
+            [
+                *self.sliders.values(),
+                self.kind,
+                Line("joints that play (none: the filters only ring out):"),
+                self.joints,
+                self.note,
+                self.reset,
+                self.status,
+            ],
+            **kwargs,
+        )
         self._show(instrument)
         kernel = KernelThread()
         instrument.watch(lambda inst: kernel.call_latest(self._show, self._show, inst))

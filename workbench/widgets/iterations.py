@@ -17,10 +17,22 @@ class IterationControls(widgets.VBox):
         self.engine = engine
         c = engine.controls
         wide = {"description_width": "45%"}
-        self.enc = widgets.IntSlider(value=c.enc, min=1, max=max(most, c.enc), description="passes through the model (enc)", style=wide,
-                                     tooltip="How many times each step's window goes through the model: more passes, more of the body follows the held joint.")
-        self.int = widgets.IntSlider(value=c.int, min=0, max=c.enc, description="passes with the joint held (int)", style=wide,
-                                     tooltip="In how many of those passes your orientation is set again (0 … enc): at int = enc it shows fully.")
+        self.enc = widgets.IntSlider(
+            value=c.enc,
+            min=1,
+            max=max(most, c.enc),
+            description="passes through the model (enc)",
+            style=wide,
+            tooltip="How many times each step's window goes through the model: more passes, more of the body follows the held joint.",
+        )
+        self.int = widgets.IntSlider(
+            value=c.int,
+            min=0,
+            max=c.enc,
+            description="passes with the joint held (int)",
+            style=wide,
+            tooltip="In how many of those passes your orientation is set again (0 … enc): at int = enc it shows fully.",
+        )
         self.status = Status()
         self.echo = Echo()
         self._wanted = c.int  # the int chosen: what raising enc gives back

@@ -22,12 +22,20 @@ class JointSelector(widgets.Dropdown):
     ``joints_only`` leaves out fixed sites (orientation control needs a rotating joint).
     """
 
-    def __init__(self, skeleton, value: str | None = None, joints_only: bool = False, description: str = "joint",
-                 tooltip: str = "Which joint of the dancer this control takes hold of.", **kwargs):
+    def __init__(
+        self,
+        skeleton,
+        value: str | None = None,
+        joints_only: bool = False,
+        description: str = "joint",
+        tooltip: str = "Which joint of the dancer this control takes hold of.",
+        **kwargs,
+    ):
         options = joint_options(skeleton, joints_only)
         values = [v for _, v in options]
-        super().__init__(options=options, value=value if value in values else values[0], description=description,
-                         tooltip=tooltip, **kwargs)
+        super().__init__(
+            options=options, value=value if value in values else values[0], description=description, tooltip=tooltip, **kwargs
+        )
         self.skeleton = skeleton
 
     def pick(self, point: int) -> None:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import ipywidgets as widgets
 
-from ..core.deepmimic import bundled_clips
 from ..core.motion import load_motion
+from ..core.motion.deepmimic import bundled_clips
 from .common import Echo, KernelThread, Status
 
 __all__ = ["PlayheadControls"]
@@ -30,15 +30,33 @@ class PlayheadControls(widgets.VBox):
         self.engine = engine
         p = engine.controls.playhead
         wide = {"description_width": "110px"}
-        self.clip = widgets.Dropdown(options=clips or default_clips(engine.motion), value=engine.motion.source, description="recording",
-                                     style=wide, tooltip="The motion capture the model reads from: another clip changes the dance.")
-        self.range = widgets.IntRangeSlider(value=(p.start, p.stop), min=0, max=engine.motion.n_frames, description="part (frames)", style=wide,
-                                            tooltip="Which frames of the recording the playhead moves through (50 frames a second).")
-        self.increment = widgets.IntSlider(value=p.increment, min=-8, max=8, description="speed (frames/step)", style=wide,
-                                           tooltip="Frames the playhead moves each step: 4 plays at the recording's speed, 0 holds one moment, negative plays backwards.")
+        self.clip = widgets.Dropdown(
+            options=clips or default_clips(engine.motion),
+            value=engine.motion.source,
+            description="recording",
+            style=wide,
+            tooltip="The motion capture the model reads from: another clip changes the dance.",
+        )
+        self.range = widgets.IntRangeSlider(
+            value=(p.start, p.stop),
+            min=0,
+            max=engine.motion.n_frames,
+            description="part (frames)",
+            style=wide,
+            tooltip="Which frames of the recording the playhead moves through (50 frames a second).",
+        )
+        self.increment = widgets.IntSlider(
+            value=p.increment,
+            min=-8,
+            max=8,
+            description="speed (frames/step)",
+            style=wide,
+            tooltip="Frames the playhead moves each step: 4 plays at the recording's speed, 0 holds one moment, negative plays backwards.",
+        )
         self.loop = widgets.Checkbox(value=p.loop, description="loop", indent=False, tooltip="Start the part again when it ends.")
-        self.play = widgets.ToggleButton(value=engine.running, description="play", icon="play",
-                                         tooltip="Pause or play the dancer (motion, view and sound).")
+        self.play = widgets.ToggleButton(
+            value=engine.running, description="play", icon="play", tooltip="Pause or play the dancer (motion, view and sound)."
+        )
         self.status = Status()
         self.echo = Echo()
         super().__init__([self.clip, self.range, self.increment, widgets.HBox([self.play, self.loop]), self.status], **kwargs)

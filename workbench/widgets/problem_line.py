@@ -24,7 +24,8 @@ class ProblemLine(Line):
         text = "".join(
             f"<div style='color:#b00020'>⚠ {html.escape(p.where)} failed ({p.count}×): {html.escape(p.message)}. "
             "The dancer goes on; undo the last change you made (or press a panel's reset) to clear this.</div>"
-            for p in problems)
+            for p in problems
+        )
         if text != self.value:
             self.value = text
 

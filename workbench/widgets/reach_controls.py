@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import ipywidgets as widgets
 
-from ..core.controls import DEFAULT_PNG, MAX_SCA, REACH_METHODS
+from ..core.engine.controls import DEFAULT_PNG, MAX_SCA, REACH_METHODS
 from .common import Echo, KernelThread, Line, Status
 from .joint_selector import JointSelector
 from .target_pad import TargetPad
@@ -27,26 +27,68 @@ class ReachControls(widgets.VBox):
         self.engine = engine
         skeleton = engine.motion.skeleton
         wide = {"description_width": "45%"}
-        self.active = widgets.Checkbox(value=False, description="reach for a target", indent=False,
-                                       tooltip="Tick to pull the joint toward the target: the model changes the motion so that it goes there.")
+        self.active = widgets.Checkbox(
+            value=False,
+            description="reach for a target",
+            indent=False,
+            tooltip="Tick to pull the joint toward the target: the model changes the motion so that it goes there.",
+        )
         self.joint = JointSelector(skeleton, joint, tooltip="Which joint reaches for the target.")
         self.pad = TargetPad()
-        self.z = widgets.FloatSlider(value=0.0, min=-120, max=120, step=1, description="sideways z (cm)", style=wide,
-                                     tooltip="The target's sideways place, cm from the hips: + the dancer's right, − its left.")
+        self.z = widgets.FloatSlider(
+            value=0.0,
+            min=-120,
+            max=120,
+            step=1,
+            description="sideways z (cm)",
+            style=wide,
+            tooltip="The target's sideways place, cm from the hips: + the dancer's right, − its left.",
+        )
         self.method = widgets.ToggleButtons(
-            options=[("take hold", "grip"), ("the paper's method", "paper")], value="grip", description="how it reaches", style=wide,
-            tooltip="How the joint gets to the target.", tooltips=[f"The workbench's reach: {REACH_METHODS['grip']}.",
-                                                                    f"As the paper does it: {REACH_METHODS['paper'].split(': ', 1)[1]}; it often stops short."])
-        self.png = widgets.IntSlider(value=png, min=1, max=50, description="neighbours averaged (png)", style=wide,
-                                     tooltip="How many recorded moments near each position are averaged: few reach closer but change the whole body, many change only the limb.")
-        self.sca = widgets.FloatSlider(value=sca, min=-MAX_SCA, max=MAX_SCA, step=0.05, description="strength (sca)", style=wide,
-                                       tooltip="How strongly the joint is pulled: 1 toward the target, 0 not at all, negative away from it; beyond ±1 the motion may stop looking real.")
+            options=[("take hold", "grip"), ("the paper's method", "paper")],
+            value="grip",
+            description="how it reaches",
+            style=wide,
+            tooltip="How the joint gets to the target.",
+            tooltips=[
+                f"The workbench's reach: {REACH_METHODS['grip']}.",
+                f"As the paper does it: {REACH_METHODS['paper'].split(': ', 1)[1]}; it often stops short.",
+            ],
+        )
+        self.png = widgets.IntSlider(
+            value=png,
+            min=1,
+            max=50,
+            description="neighbours averaged (png)",
+            style=wide,
+            tooltip="How many recorded moments near each position are averaged: few reach closer but change the whole body, many change only the limb.",
+        )
+        self.sca = widgets.FloatSlider(
+            value=sca,
+            min=-MAX_SCA,
+            max=MAX_SCA,
+            step=0.05,
+            description="strength (sca)",
+            style=wide,
+            tooltip="How strongly the joint is pulled: 1 toward the target, 0 not at all, negative away from it; beyond ±1 the motion may stop looking real.",
+        )
         self.reaching = Line("", tooltip="Every joint reaching now, whoever set it (this panel, code, OSC, the sensor).")
         self.status = Status()
         self.echo = Echo()
-        super().__init__([widgets.HBox([self.active, self.joint], layout=widgets.Layout(flex_flow="row wrap")),
-                          Line("target in cm from the hips: drag in the pad (x forward, y up); z below"),
-                          self.pad, self.z, self.method, self.png, self.sca, self.reaching, self.status], **kwargs)
+        super().__init__(
+            [
+                widgets.HBox([self.active, self.joint], layout=widgets.Layout(flex_flow="row wrap")),
+                Line("target in cm from the hips: drag in the pad (x forward, y up); z below"),
+                self.pad,
+                self.z,
+                self.method,
+                self.png,
+                self.sca,
+                self.reaching,
+                self.status,
+            ],
+            **kwargs,
+        )
         self._show_recording()
         self.joint.observe(self._on_joint, "value")
         for w in (self.active, self.z, self.method, self.png, self.sca):
@@ -87,17 +129,28 @@ class ReachControls(widgets.VBox):
                     self.status.value = f"<i>building the index of where the {self.joint.label} goes in the recording…</i>"
                 # png or sca alone leave the target as it is (a sensor may be moving it)
                 moved = change is None or change["owner"] not in (self.png, self.sca, self.method)
-                self.status.run(self.engine.set_reach, self.joint.value, self.target if moved else None,
-                                png=self.png.value, sca=self.sca.value, method=self.method.value)
+                self.status.run(
+                    self.engine.set_reach,
+                    self.joint.value,
+                    self.target if moved else None,
+                    png=self.png.value,
+                    sca=self.sca.value,
+                    method=self.method.value,
+                )
             else:
                 self.engine.clear_reach(self.joint.value)
         self._show(self.engine.controls)
 
     def _show(self, controls) -> None:
         """Engine watcher (on the kernel's thread): list every reach, and show this joint's."""
-        self.reaching.value = "reaching now: " + (", ".join(
-            f"<b>{r.name.replace('_', ' ')}</b> → ({r.target[0]:.0f}, {r.target[1]:.0f}, {r.target[2]:.0f}) cm"
-            f"{'' if r.method == 'grip' else PAPERS}" for r in controls.reaches) or "none")
+        self.reaching.value = "reaching now: " + (
+            ", ".join(
+                f"<b>{r.name.replace('_', ' ')}</b> → ({r.target[0]:.0f}, {r.target[1]:.0f}, {r.target[2]:.0f}) cm"
+                f"{'' if r.method == 'grip' else PAPERS}"
+                for r in controls.reaches
+            )
+            or "none"
+        )
         if self.echo:
             return
         point = self.engine.motion.skeleton.index(self.joint.value)

@@ -21,11 +21,11 @@ from pathlib import Path
 import anywidget
 import ipywidgets as widgets
 
-from ..core.animation import save_animation
 from ..core.errors import ExportError
 from ..core.instrument import Instrument
 from ..core.motion import load_motion
-from ..core.recording import LiveRecorder
+from ..core.motion.animation import save_animation
+from ..core.performance.recording import LiveRecorder
 from ..devices.audio import LiveSound
 from .common import KernelThread, Line, Status, bundle
 
@@ -79,8 +79,9 @@ class RecordPanel(widgets.VBox):
             button.on_click(lambda _, kind=kind: self.save(kind))
             self.buttons[kind] = button
         extra = [] if gif else [Line("animation (GIF): <code>pip install matplotlib</code>")]
-        self.downloads = widgets.HBox([*self.buttons.values(), *extra],
-                                      layout=widgets.Layout(display="none", flex_flow="row wrap"))
+        self.downloads = widgets.HBox(
+            [*self.buttons.values(), *extra], layout=widgets.Layout(display="none", flex_flow="row wrap")
+        )
         self._show_toggle()
         self.toggle.observe(lambda change: self.record() if change["new"] else self.stop(), "value")
         super().__init__([self.toggle, self.line, self.downloads, self.status, self.download], **kwargs)
@@ -136,12 +137,15 @@ class RecordPanel(widgets.VBox):
         if not self._run(recorder.stop, "finishing the recording"):
             self.line.value = f"Take {self.take} failed; nothing to download."
         elif recorder.bvh.frames == 0:
-            self.line.value = (f"Nothing was recorded in take {self.take}: the dancer was not moving. "
-                               "Press Record while it dances.")
+            self.line.value = (
+                f"Nothing was recorded in take {self.take}: the dancer was not moving. Press Record while it dances."
+            )
         else:
             frames = self.frames = recorder.bvh.frames  # the frames the files hold
-            self.line.value = (f"Take {self.take}: {frames / self.engine.motion.fps:.1f} s, {frames} frames of motion, "
-                               "sound and controls. Save them:")
+            self.line.value = (
+                f"Take {self.take}: {frames / self.engine.motion.fps:.1f} s, {frames} frames of motion, "
+                "sound and controls. Save them:"
+            )
             self.downloads.layout.display = "flex"
 
     def save(self, kind: str) -> None:
@@ -161,11 +165,13 @@ class RecordPanel(widgets.VBox):
 
     def _run(self, action, doing: str) -> bool:
         """Run ``action``; a failure shows in the status line (never in the kernel's log). Whether it ran."""
+
         def checked():
             try:
                 action()
             except OSError as exc:  # a full disk, a folder gone
                 raise ExportError(f"{doing} failed: {exc}") from None
+
         return self.status.run(checked)
 
     def _show_toggle(self) -> None:
@@ -180,8 +186,9 @@ class RecordPanel(widgets.VBox):
         seconds = int(time.monotonic() - self._began)
         replaced = f" (take {self.take - 1}'s downloads are replaced)" if self.take > 1 else ""
         idle = "" if self.engine.running else " The dancer is not moving: start it to record."
-        self.line.value = (f"● Recording take {self.take}{replaced}: motion, sound and controls, "
-                           f"{seconds} s, {self.frames} frames.{idle}")
+        self.line.value = (
+            f"● Recording take {self.take}{replaced}: motion, sound and controls, {seconds} s, {self.frames} frames.{idle}"
+        )
 
     def close(self):
         self.stop()

@@ -15,6 +15,7 @@ import anywidget
 import ipywidgets as widgets
 import numpy as np
 import traitlets
+
 from ..core.instrument import pcm16, save_wav
 from .common import bundle
 

@@ -18,8 +18,8 @@ import traitlets
 
 from ..core.errors import WorkbenchError
 from ..core.instrument import ModalBank
+from ..core.motion.roles import body_height
 from ..core.quat import quat_conj, quat_mul, quat_rotate
-from ..core.roles import body_height
 from .common import bundle
 
 __all__ = ["DancerView"]
@@ -29,9 +29,22 @@ NO_BOX = np.full(8, np.nan, dtype=np.float32)
 REGION_POINTS = 600
 
 #: a body part's radius as a share of the dancer's height, by role (side left out); others take their parent's
-RADIUS = {"root": 0.062, "pelvis": 0.062, "spine": 0.062, "chest": 0.064, "neck": 0.028, "head": 0.068,
-          "clavicle": 0.034, "shoulder": 0.032, "elbow": 0.026, "hand": 0.022, "hip": 0.046, "knee": 0.034,
-          "foot": 0.026, "toes": 0.02}
+RADIUS = {
+    "root": 0.062,
+    "pelvis": 0.062,
+    "spine": 0.062,
+    "chest": 0.064,
+    "neck": 0.028,
+    "head": 0.068,
+    "clavicle": 0.034,
+    "shoulder": 0.032,
+    "elbow": 0.026,
+    "hand": 0.022,
+    "hip": 0.046,
+    "knee": 0.034,
+    "foot": 0.026,
+    "toes": 0.02,
+}
 
 
 def _arc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -103,7 +116,9 @@ class DancerView(anywidget.AnyWidget):
     floor_y = traitlets.Float(-90.0).tag(sync=True)
     ghost_offset = traitlets.List(traitlets.Float(), [0.0, 0.0, -110.0]).tag(sync=True)
     box_thickness = traitlets.Float(7.0).tag(sync=True)  # cm at least: the box encloses the held limb
-    camera = traitlets.List(traitlets.Float(), [250.0, 60.0, 120.0]).tag(sync=True)  # where the camera starts, seen from the centre
+    camera = traitlets.List(traitlets.Float(), [250.0, 60.0, 120.0]).tag(
+        sync=True
+    )  # where the camera starts, seen from the centre
     simple = traitlets.Bool(False).tag(sync=True)  # the plain stick figure: lines and dots, no lights
     trail = traitlets.Bool(True).tag(sync=True)  # the controlled joint's path over the last second
     # where the reaching joint was recorded (float32: its point, then N×3 positions, cm; at most `REGION_POINTS`),
@@ -129,8 +144,16 @@ class DancerView(anywidget.AnyWidget):
         self._names = [common.get(own, own) for own in skeleton.names]  # what the engine and the panels call them
         holds = [i if i < skeleton.n_joints and self._children[i] else max(parents[i], 0) for i in range(len(parents))]
         kwargs.setdefault("layout", widgets.Layout(flex="3 1 420px", min_width="240px"))  # grows; never pushes the panels off
-        super().__init__(bones=bones, n_points=len(parents), filters=filters.reshape(-1).tolist(), radii=radii, head=head,
-                         labels=[n.replace("_", " ") for n in self._names], holds=holds, **kwargs)
+        super().__init__(
+            bones=bones,
+            n_points=len(parents),
+            filters=filters.reshape(-1).tolist(),
+            radii=radii,
+            head=head,
+            labels=[n.replace("_", " ") for n in self._names],
+            holds=holds,
+            **kwargs,
+        )
         self.add_class("workbench-view-host")
         self.engine, self.instrument, self.ghost, self.chunk_frames = engine, instrument, ghost, chunk_frames
         self._pending: list[bytes] = []
@@ -192,7 +215,9 @@ class DancerView(anywidget.AnyWidget):
         """One frame as the browser reads it (layout in ``js/view.js``)."""
         self._latest = (rotations, positions)
         controls = self.engine.controls
-        ghost = self._recording_positions()[min(self.engine.playhead_frame, self.engine.motion.n_frames - 1)] if self.ghost else None
+        ghost = (
+            self._recording_positions()[min(self.engine.playhead_frame, self.engine.motion.n_frames - 1)] if self.ghost else None
+        )
         o, reaches = controls.orientation, controls.reaches
         targets = np.array([[r.point, *r.target] for r in reaches], dtype=np.float32).reshape(-1)
         strikes = self._light(positions)
@@ -264,9 +289,11 @@ class DancerView(anywidget.AnyWidget):
 
     def _on_msg(self, _, content, buffers) -> None:
         """A drag or click from the page; a value the engine refuses is said in the view's bar."""
-        act = {"reach": lambda: self.move_target(int(content["point"]), content["target"]),
-               "turn": lambda: self.turn(int(content["joint"]), content["direction"]),
-               "select": lambda: self.select(int(content["point"]))}.get(content.get("kind") if isinstance(content, dict) else None)
+        act = {
+            "reach": lambda: self.move_target(int(content["point"]), content["target"]),
+            "turn": lambda: self.turn(int(content["joint"]), content["direction"]),
+            "select": lambda: self.select(int(content["point"])),
+        }.get(content.get("kind") if isinstance(content, dict) else None)
         if act is None:
             return
         try:

@@ -1,0 +1,10 @@
+"""The engine that keeps the dancer moving: its controls (`controls`), each step's maths on a window (`step`,
+the limb correction of the grip reach in `limb`), the latent index of the reach (`index`), the live clock
+that steps it fifty times a second (`live_clock`) and the device threads' life cycle (`background`).
+
+Above the model; nothing here knows of widgets, devices or the instrument.
+"""
+
+from .engine import Engine, Frames
+
+__all__ = ["Engine", "Frames"]

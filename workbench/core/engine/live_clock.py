@@ -1,0 +1,145 @@
+"""The engine's live clock: one frame every 20 ms on a thread of its own, fed by a stepper thread.
+
+The stepper computes the next step while the last frame of the current one is still to go, so a slow
+step (the machine busy elsewhere) has three frame slots before a frame leaves late, and the listeners
+never wait for the model. A step that fails holds the last pose (`Engine.held`), so the view and the
+sound go on; after a stall shorter than ``CATCH_UP_S`` the clock catches up (sound buffers downstream
+stay whole), after a longer one it starts again from now.
+"""
+
+from __future__ import annotations
+
+import gc
+import threading
+import time
+from collections import deque
+
+from ..errors import StillRunningError
+from ..motion.motion import FPS
+
+__all__ = ["LiveClock"]
+
+
+class _Run:
+    """One start's own state: its stop event, its queue of frames and the condition over both. A thread
+    of an earlier start that outlived its stop (a step longer than the join) can only touch its own."""
+
+    def __init__(self):
+        self.stop = threading.Event()
+        self.ready: deque = deque()  # frames computed, not yet sent: (index, rotations, positions)
+        self.fed = threading.Condition()
+
+    def wake(self) -> None:
+        with self.fed:
+            self.fed.notify_all()
+
+
+class LiveClock:
+    """Start / stop / running for one engine's two live threads; `stop` joins them."""
+
+    CATCH_UP_S = 0.5
+    #: how long `start` waits for the threads of a stop whose join gave up (a step still under way)
+    STILL_RUNNING_S = 10.0
+    _frozen = 0  # clocks running with the loaded objects out of the collector's sight (gc.freeze)
+    _frozen_lock = threading.Lock()
+
+    def __init__(self, engine):
+        self.engine = engine
+        self._threads: list[threading.Thread] = []
+        self._run: _Run | None = None
+
+    @property
+    def running(self) -> bool:
+        return self._run is not None and not self._run.stop.is_set() and all(t.is_alive() for t in self._threads)
+
+    def stepping_elsewhere(self) -> bool:
+        """A thread of the clock's steps the engine (it runs, or a stopped one is still in its step), and the
+        caller is not that thread: then an offline step would share the engine's state with it."""
+        alive = [t for t in self._threads if t.is_alive()]
+        return bool(alive) and threading.current_thread() not in alive
+
+    def start(self) -> None:
+        """Start both threads; returns at once. Everything loaded so far (the model, the libraries, the notebook's
+        objects) is moved out of the garbage collector's sight (`gc.freeze`, until the last clock stops): a
+        full collection over it takes about 0.2 s, long enough to make frames late and sound stutter.
+
+        A stop whose join gave up leaves its threads to end by themselves; a start waits for them (at most
+        ``STILL_RUNNING_S``), so that two steppers never feed one dancer, and refuses if they live on."""
+        if self.running:
+            return
+        self.stop()
+        for thread in self._threads:
+            thread.join(timeout=self.STILL_RUNNING_S)
+            if thread.is_alive():
+                raise StillRunningError(
+                    f"the dancer's last step ({thread.name}) has not ended after "
+                    f"{self.STILL_RUNNING_S:.0f} s; start it again once it has"
+                )
+        with LiveClock._frozen_lock:
+            gc.collect()
+            gc.freeze()
+            LiveClock._frozen += 1
+        run = self._run = _Run()
+        self._threads = [
+            threading.Thread(target=self._run_stepper, args=(run,), name="workbench-stepper", daemon=True),
+            threading.Thread(target=self._run_clock, args=(run,), name="workbench-engine", daemon=True),
+        ]
+        for thread in self._threads:
+            thread.start()
+
+    def stop(self) -> None:
+        """Stop this start's threads and join them (2 s each); threads that outlive the join are kept, for
+        `start` to wait on."""
+        run = self._run
+        if run is None or run.stop.is_set():
+            return
+        run.stop.set()
+        run.wake()
+        for thread in self._threads:
+            thread.join(timeout=2.0)
+        self._threads = [t for t in self._threads if t.is_alive()]
+        with LiveClock._frozen_lock:
+            LiveClock._frozen -= 1
+            if LiveClock._frozen == 0:
+                gc.unfreeze()  # engines let go of since (Workbench.play) can be collected again
+
+    def _run_stepper(self, run: _Run) -> None:
+        """Keep the queue fed: the next step as soon as no more than one frame is left in it."""
+        engine, pose = self.engine, None  # the last frame computed: held if a step fails
+        while not run.stop.is_set():
+            with run.fed:
+                while len(run.ready) > 1 and not run.stop.is_set():
+                    run.fed.wait()
+            if run.stop.is_set():
+                return
+            try:
+                frames = engine.step()
+                pose = frames.rotations[-1], frames.positions[-1]
+            except Exception as exc:
+                engine.problems.report("the dancer's step", exc)
+                frames = engine.held(pose)
+                run.stop.wait(len(frames) / FPS / 2)  # a step that keeps failing must not spin
+            with run.fed:
+                run.ready.extend((frames.first + k, frames.rotations[k], frames.positions[k]) for k in range(len(frames)))
+                run.fed.notify_all()
+
+    def _run_clock(self, run: _Run) -> None:
+        engine, period = self.engine, 1.0 / FPS
+        deadline = time.perf_counter()
+        while not run.stop.is_set():
+            with run.fed:
+                while not run.ready and not run.stop.is_set():
+                    run.fed.wait()
+                if run.stop.is_set():
+                    return
+                index, rotations, positions = run.ready.popleft()
+                run.fed.notify_all()
+            if time.perf_counter() - deadline > period:  # this frame missed its 20 ms slot
+                engine.late_frames += 1
+            engine.listeners(index, rotations, positions)
+            deadline += period
+            late = time.perf_counter() - deadline
+            if late > self.CATCH_UP_S:  # fell far behind (a long stall): start again from now
+                deadline = time.perf_counter()
+            else:
+                run.stop.wait(max(0.0, -late))

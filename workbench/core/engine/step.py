@@ -1,0 +1,106 @@
+"""One engine step's maths (docs/design.md §3–5): the window at the playhead, under the controls, to the
+decoded sequence that the blender takes.
+
+Functions of the codec, the controls and the window (and, for `align`, the streams it is blended into):
+the engine reads its controls, recording and indices once under its lock and hands them here, and keeps
+what lasts from step to step (the playhead, the blenders, the random walk, the controls' glide) itself,
+so that this part can be read, tested and timed on its own.
+
+Examples
+--------
+>>> import workbench as wb
+>>> model, motion = wb.load_model(), wb.load_motion("deepmimic:dance_a")
+>>> engine = wb.Engine(model, motion)
+>>> engine.set_orientation("right_shoulder", euler=(0, 0, -120), enc=5, int=5)
+>>> z = encode(model.codec, engine.controls, motion.rotations[:8])
+>>> decode(model.codec, engine.controls, z).shape
+(8, 13, 4)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..fk import forward_kinematics
+from ..quat import quat_conj, quat_mul, quat_power
+from .controls import Controls
+from .index import window_positions
+
+__all__ = ["encode", "plain_encoding", "glide", "align", "reach_shift", "decode"]
+
+
+def encode(codec, controls: Controls, window: np.ndarray) -> np.ndarray:
+    """The encoding of the last of ``controls.enc`` passes of ``window (L, J, 4)``: iterative autoencoding,
+    with the held joint overwritten in the input of each of the first int passes (a pass's input is the
+    previous pass's output; int = 0: never, which is iterative autoencoding alone)."""
+    x = window.astype(np.float32)
+    o = controls.orientation
+    for i in range(controls.enc):
+        if o is not None and i < controls.int:
+            x[:, o.joint] = o.quat
+        z = codec.encode(x)
+        if i < controls.enc - 1:
+            x = codec.decode(z)
+    return z.astype(np.float64)
+
+
+def plain_encoding(codec, controls: Controls, window: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """One plain pass's encoding of ``window``: ``z`` (`encode`'s) itself where that was one pass with
+    nothing written in."""
+    if controls.enc > 1 or (controls.orientation is not None and controls.int > 0):
+        return codec.encode(window.astype(np.float32)).astype(np.float64)
+    return z
+
+
+def glide(plain: np.ndarray, z: np.ndarray, shift, added: np.ndarray, pole: float) -> tuple:
+    """``(z, added)``: the step's encoding with what the controls add to the window's plain encoding
+    ``plain`` low-passed from step to step, and that new low-passed ``added`` (``added``: the last step's;
+    pole ``pole``). ``z`` is `encode`'s, ``shift`` what position control and navigation add to it.
+
+    Each window's passes settle on a fixed point of their own, and consecutive windows' points lie apart
+    as if at random; the reach's nearest encodings change by jumps: blended, both tremble the body at
+    4–11 Hz (docs/design.md §4, docs/results.md). The dance that the plain encoding carries passes
+    unfiltered; a held pose or a reach shows in full after a few steps."""
+    added = pole * added + (1 - pole) * (z + shift - plain)
+    return plain + added, added
+
+
+def align(sequence: np.ndarray, plain_sequence: np.ndarray, stream, plain_stream, share: float, controls: Controls) -> np.ndarray:
+    """``sequence`` (decoded under the controls) turned, joint by joint, toward the ``stream`` it is blended
+    into by ``share`` of what the controls add to its disagreement with it: its own disagreement
+    (`StreamBlender.disagreement`) less the plain pass's ``plain_sequence``'s with the ``plain_stream``.
+
+    Under a control, consecutive decoded windows disagree where they overlap about twice as much as plain
+    ones, while each window moves no more than the recording, and the blend turns the disagreement into the
+    body's tremor (docs/results.md). What the plain windows disagree about passes as the paper blends it;
+    what the controls add to it is carried over from window to window, ``share`` of it kept a step, and the
+    dance under the control is damped with it (measured there). The held joint, set in every frame at
+    int = enc, stays as set."""
+    excess = quat_mul(stream.disagreement(sequence), quat_conj(plain_stream.disagreement(plain_sequence)))
+    if controls.held_throughout:
+        excess[controls.orientation.joint] = (1.0, 0.0, 0.0, 0.0)
+    return quat_mul(quat_power(excess, share)[None], sequence)
+
+
+def reach_shift(controls: Controls, indices: dict, window: np.ndarray, skeleton) -> np.ndarray | float:
+    """The latent difference that joint position control adds (§5): for each reaching joint, ``sca`` times
+    the mean encoding of the ``png`` windows whose joint lies nearest the target less that of the ``png``
+    nearest where the joint is now; 0 when nothing reaches."""
+    if not controls.reaches:
+        return 0.0
+    here = forward_kinematics(window, skeleton.offsets, skeleton.parents)
+    shift = 0.0
+    for r in controls.reaches:
+        index = indices[r.point]
+        current = window_positions(here[:, r.point], len(window))[0]
+        shift = shift + r.sca * (index.mean_encoding(r.target, r.png) - index.mean_encoding(current, r.png))
+    return shift
+
+
+def decode(codec, controls: Controls, z: np.ndarray) -> np.ndarray:
+    """The sequence ``(L, J, 4)`` of encoding ``z``, with the held joint set in it when int = enc, so that
+    the set orientation shows fully (the last pass is one of those that overwrite it)."""
+    sequence = codec.decode(z).astype(np.float64)
+    if controls.held_throughout:
+        sequence[:, controls.orientation.joint] = controls.orientation.quat
+    return sequence

@@ -1,0 +1,138 @@
+"""How to train (`TrainConfig`) and how long that takes, in words: torch-free, so that the command line,
+the panel and the torch loop (`fitting`) all read the same settings."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+from ..errors import ConfigError, number, setting, whole
+
+__all__ = ["TrainConfig", "duration_in_words"]
+
+
+@dataclass
+class TrainConfig:
+    """How to train; saved in the model card next to the model's own config.
+
+    The defaults are sized for "record in the morning, puppeteer after lunch": five minutes of mocap,
+    mirrored, train in about 13 minutes on a 2-core CPU and validate as well as 200 full epochs
+    (benchmarks/train_speed.py measures both; models/README.md has the figures for each default).
+
+    Parameters
+    ----------
+    epochs : int or None
+        At most this many epochs; None sizes them by the data (`max_epochs`).
+    passes, windows_seen : int
+        With ``epochs`` None: at most this many passes over every training window, and this many windows
+        in all.
+    patience : float
+        Stop when the validation error has not improved for this share of the epochs (0: never).
+    window_stride : int
+        An epoch trains on one window in this many, drawn anew each epoch.
+    batch_size : int
+        Windows a batch.
+    lr, lr_final, lr_discriminator : float
+        The autoencoder's learning rate, decaying to ``lr_final`` by a cosine; the discriminator's.
+    discriminator_steps : int
+        Discriminator updates per autoencoder update.
+    val_fraction : float
+        The end of every clip held out for validation, this share of its frames.
+    mirror, yaw_augment : bool
+        Add every clip mirrored left/right; turn each window about the vertical by a random angle.
+    joint_swap : float
+        Share of windows in which one joint's rotations come from another window.
+    seed : int
+        Of the initialisation, the windows drawn and the augmentations.
+    checkpoint_every : int
+        Epochs between checkpoints (a stopped run resumes from the last).
+    threads : int
+        Torch threads.
+    device : str
+        ``"cpu"``, ``"cuda"`` (or ``"cuda:N"``), ``"mps"`` or ``"auto"`` (CUDA when present).
+    measure_alignment : bool
+        After training, measure whether the body trembles under controls and write the alignment share that
+        steadies it in the card (`performance.perform.alignment_for`); off (a quick test run), the card names
+        none.
+    sources : list of str
+        What was trained on: filled in by `train`.
+    """
+
+    epochs: int | None = setting(None, "at most this many epochs; None: sized by the data (--passes, --windows-seen)")
+    passes: int = setting(200, "with no --epochs: at most this many passes over every training window")
+    windows_seen: int = setting(
+        1_600_000,
+        "with no --epochs: at most this many windows in all (about 13 minutes of training on 2 CPU cores: models/README.md)",
+    )
+    patience: float = setting(
+        0.5,
+        "stop when the validation error has not improved for this share of the epochs (0: "
+        "never); a run still learning can go a quarter of its epochs without a new best",
+    )
+    window_stride: int = setting(
+        4, "an epoch trains on one window in this many, drawn anew each epoch (consecutive windows share all frames but one)"
+    )
+    batch_size: int = setting(32, "windows a batch: larger batches learned no more per batch and cost more each")
+    lr: float = setting(2e-3, "the autoencoder's learning rate, at the start (models/README.md: the rates tried)")
+    lr_final: float = setting(2e-5, "the learning rate decays from --lr to this over the epochs (cosine)")
+    lr_discriminator: float = setting(
+        5e-4, "the discriminator's learning rate: higher made the game unstable, except with --w-penalty"
+    )
+    discriminator_steps: int = setting(1, "discriminator updates per autoencoder update")
+    val_fraction: float = setting(0.15, "the end of every clip held out for validation, this share of its frames")
+    mirror: bool = setting(True, "add every clip mirrored left/right")
+    yaw_augment: bool = setting(False, "turn each training window about the vertical by a random angle")
+    joint_swap: float = setting(0.5, "share of windows in which one joint's rotations come from another window")
+    seed: int = setting(0, "of the weights' initialisation, the windows drawn and the augmentations")
+    checkpoint_every: int = setting(10, "epochs between checkpoints (a stopped run resumes from the last)")
+    threads: int = setting(1, "torch threads: a batch's tensors are too small to share out, and the other cores stay free")
+    device: str = setting("auto", "cpu, cuda (or cuda:N), mps, or auto (CUDA when present)")
+    measure_alignment: bool = setting(
+        True,
+        "after training, play the model under controls and write in its card the "
+        "alignment share that steadies it (about half a minute); off: it plays unaligned",
+    )
+    sources: list[str] = field(default_factory=list)
+
+    def __post_init__(self):
+        ConfigError.check(
+            self,
+            {
+                "epochs": (
+                    lambda v: v is None or whole(1)[0](v),
+                    "must be None (sized by the data) or a whole number of at least 1",
+                ),
+                **{
+                    name: whole(1)
+                    for name in ("passes", "windows_seen", "window_stride", "batch_size", "checkpoint_every", "threads")
+                },
+                "discriminator_steps": whole(0),
+                "patience": number(0.0),
+                **{name: number(0.0, above=True) for name in ("lr", "lr_final", "lr_discriminator")},
+                "val_fraction": number(0.0, most=0.9),
+                "joint_swap": number(0.0, most=1.0),
+                "device": (
+                    lambda v: isinstance(v, str) and re.fullmatch(r"auto|cpu|mps|cuda(:\d+)?", v) is not None,
+                    "must be auto, cpu, cuda (or cuda:N) or mps",
+                ),
+            },
+        )
+
+    def steps_per_epoch(self, n_windows: int) -> int:
+        return max(1, n_windows // (self.window_stride * self.batch_size))
+
+    def max_epochs(self, n_windows: int) -> int:
+        """``epochs``, or as many as pass ``passes`` times over ``n_windows`` but see at most ``windows_seen``."""
+        if self.epochs is not None:
+            return self.epochs
+        seen = min(self.passes * n_windows, self.windows_seen)
+        return max(1, round(seen / (self.steps_per_epoch(n_windows) * self.batch_size)))
+
+    def patience_epochs(self, n_windows: int) -> int | None:
+        """Epochs without a better validation error after which training stops; None: it never stops early."""
+        return max(1, round(self.patience * self.max_epochs(n_windows))) if self.patience > 0 else None
+
+
+def duration_in_words(seconds: float) -> str:
+    """ "about 40 seconds", "about 11 minutes"."""
+    return f"about {max(2, round(seconds))} seconds" if seconds < 90 else f"about {round(seconds / 60)} minutes"
