@@ -104,6 +104,7 @@ def test_without_a_wobble_frequency_or_a_pole_the_notch_passes_and_a_bad_pole_is
         wb.HopNotch(4, 1.0)
 
 
+@pytest.mark.slow
 def test_the_engine_plays_through_the_notch(dance_a):
     model = wb.load_model()
     plain, notched = (wb.Engine(model, dance_a, notch=n) for n in (None, wb.Engine.NOTCH))

@@ -13,6 +13,8 @@ import numpy as np
 import pytest
 from browser import CHROMIUM, app_server, chromium_page
 
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
 if not shutil.which(CHROMIUM):
     if os.environ.get("WORKBENCH_REQUIRE_BROWSER"):
         pytest.fail(f"{CHROMIUM} is missing and WORKBENCH_REQUIRE_BROWSER is set", pytrace=False)

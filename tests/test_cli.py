@@ -53,6 +53,8 @@ def test_errors_are_one_clear_line(args, message):
     assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr
 
 
+@pytest.mark.slow
+@pytest.mark.train
 def test_train_then_eval_from_the_command_line(tmp_path):
     out = tmp_path / "model"
     trained = puppeteer("train", "deepmimic:dance_a", "--out", str(out), "--epochs", "2", "--hidden", "16", "--seed", "5")
@@ -71,11 +73,25 @@ def test_train_then_eval_from_the_command_line(tmp_path):
     assert "rotation error" in evaluated.stdout and "latent std" in evaluated.stdout
 
 
+@pytest.mark.slow
+@pytest.mark.train
 def test_train_writes_its_progress_for_a_program_to_follow_and_resumes(tmp_path):
     import json
 
     out, progress = tmp_path / "model", tmp_path / "progress.jsonl"
-    args = ("train", "deepmimic:dance_a", "--out", str(out), "--hidden", "16", "--progress", str(progress), "--patience", "0")
+    args = (
+        "train",
+        "deepmimic:dance_a",
+        "--out",
+        str(out),
+        "--hidden",
+        "16",
+        "--progress",
+        str(progress),
+        "--patience",
+        "0",
+        "--no-measure-alignment",
+    )
     assert puppeteer(*args, "--epochs", "2", "--checkpoint-every", "1").returncode == 0
     rows = [json.loads(line) for line in progress.read_text().splitlines()]
     assert rows[0]["plan"]["max_epochs"] == 2 and rows[0]["plan"]["epoch"] == 0 and rows[0]["plan"]["estimated_s"] >= 0
@@ -87,9 +103,16 @@ def test_train_writes_its_progress_for_a_program_to_follow_and_resumes(tmp_path)
     assert rows[0]["plan"]["epoch"] == 2 and len(rows[0]["plan"]["history"]) == 2 and rows[1]["epoch"]["epoch"] == 3
 
 
+@pytest.mark.slow
+@pytest.mark.train
 def test_eval_refuses_a_motion_of_another_skeleton(tmp_path, cmu_dir):
     out = tmp_path / "model"
-    assert puppeteer("train", "deepmimic:dance_a", "--out", str(out), "--epochs", "1", "--hidden", "8").returncode == 0
+    assert (
+        puppeteer(
+            "train", "deepmimic:dance_a", "--out", str(out), "--epochs", "1", "--hidden", "8", "--no-measure-alignment"
+        ).returncode
+        == 0
+    )
     refused = puppeteer("eval", str(out), str(cmu_dir / "01_01.bvh"))
     assert refused.returncode == 2 and "does not match the model's" in refused.stderr
     missing = puppeteer("eval", str(tmp_path / "nothing"), "deepmimic:dance_a")

@@ -203,6 +203,7 @@ def test_bad_input_is_refused_and_the_engine_keeps_its_controls(model, dance_b, 
     assert len(engine.step()) == 4
 
 
+@pytest.mark.slow
 def test_changes_from_another_thread_are_applied_whole(model, dance_b):
     engine = wb.Engine(model, dance_b)
     settings = [("right_shoulder", 3, 3), ("left_shoulder", 7, 0)]

@@ -49,6 +49,7 @@ def drain(sock, seconds):
     return got
 
 
+@pytest.mark.slow
 def test_exports_open_with_independent_readers(tmp_path):
     import bvhio
     from PIL import Image
@@ -75,6 +76,7 @@ def test_mp4_needs_ffmpeg_and_says_so(tmp_path):
         assert run.returncode == 2 and "ffmpeg" in run.stderr and "Traceback" not in run.stderr
 
 
+@pytest.mark.slow
 def test_perform_plays_the_performance_out_over_osc_in_real_time(tmp_path):
     listener = udp_listener()
     host, port = listener.getsockname()
@@ -147,6 +149,7 @@ def test_serve_stops_the_sensor_and_the_midi_input_it_started_when_the_osc_port_
     assert left == [], left
 
 
+@pytest.mark.slow
 def test_serve_runs_live_with_osc_in_and_out_and_a_midi_controller():
     controller = PtyPort("ttyMIDI")
     controller.plug()

@@ -57,6 +57,7 @@ def test_sensor_unplugged_and_plugged_in_again(chain):
     assert chain.sensor.reconnects == reconnects + 1
 
 
+@pytest.mark.slow
 def test_midi_controller_vanishing_and_coming_back(chain):
     """The controller's cable pulled mid-show: the instrument keeps what was played, the status says so,
     and the faders play again once it is back."""
@@ -89,6 +90,7 @@ def test_garbage_and_over_run_storms_on_the_serial_line(chain):
     assert wait_for(lambda: chain.sensor.status == "connected" and chain.sensor.fresh)
 
 
+@pytest.mark.slow
 def test_a_flood_of_malformed_osc_packets(chain):
     malformed, port = chain.bridge.malformed, chain.bridge.listen_on
     rng = np.random.default_rng(0)
@@ -139,6 +141,7 @@ def test_parameter_changes_from_three_threads_at_once(chain):
     engine.set_playhead(increment=4)
 
 
+@pytest.mark.slow
 def test_every_parameter_at_its_limit_at_once(chain):
     engine, instrument = chain.engine, chain.instrument
     for name, p in PARAMETERS.items():

@@ -8,6 +8,8 @@ from pathlib import Path
 import pytest
 from browser import CHROMIUM, chromium_page, lab_server
 
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
 if not shutil.which(CHROMIUM):
     if os.environ.get("WORKBENCH_REQUIRE_BROWSER"):
         pytest.fail(f"{CHROMIUM} is missing and WORKBENCH_REQUIRE_BROWSER is set", pytrace=False)

@@ -83,6 +83,7 @@ def tiny(tmp_path_factory, dance_a):
     return model, out
 
 
+@pytest.mark.train
 def test_training_lowers_the_loss_and_writes_a_full_card(tiny):
     model, out = tiny
     history = model.card["history"]
@@ -127,6 +128,7 @@ def test_training_lowers_the_loss_and_writes_a_full_card(tiny):
     assert metrics["position_error_cm"] > 0 and metrics["rotation_error_deg"] > 0
 
 
+@pytest.mark.train
 def test_save_and_load_give_identical_outputs(tiny, dance_windows):
     model, out = tiny
     again = wb.load_model(out)
@@ -135,6 +137,8 @@ def test_save_and_load_give_identical_outputs(tiny, dance_windows):
     assert np.array_equal(again.decode(model.encode(x)), model.decode(model.encode(x)))
 
 
+@pytest.mark.slow
+@pytest.mark.train
 def test_training_is_deterministic_and_resumes_exactly_after_a_crash(tiny, tmp_path, dance_a):
     model, _ = tiny
 
@@ -146,7 +150,9 @@ def test_training_is_deterministic_and_resumes_exactly_after_a_crash(tiny, tmp_p
         [dance_a],
         tmp_path,
         ModelConfig(hidden=32, dense=32, disc_hidden=32),
-        wb.TrainConfig(epochs=6, checkpoint_every=3, mirror=False, seed=3, batch_size=8, window_stride=1, patience=0),
+        wb.TrainConfig(
+            epochs=6, checkpoint_every=3, mirror=False, seed=3, batch_size=8, window_stride=1, patience=0, measure_alignment=False
+        ),
     )
     with pytest.raises(KeyboardInterrupt):
         wb.train(*args, progress=False, on_epoch=crash)
@@ -156,6 +162,7 @@ def test_training_is_deterministic_and_resumes_exactly_after_a_crash(tiny, tmp_p
         assert np.array_equal(value, resumed.weights[key]), key
 
 
+@pytest.mark.train
 def test_the_weights_named_for_playing_are_the_networks(tiny):
     config = ModelConfig(hidden=40, lstm_layers=2, dense=24, latent_dim=12, disc_hidden=16)
     assert {k: tuple(v.shape) for k, v in AdversarialAutoencoder(config).state_dict().items()} == weight_shapes(config)
@@ -168,6 +175,7 @@ def test_validation_windows_never_overlap_training_frames(dance_a):
     assert b == c and d == dance_a.n_frames and d - c >= 8
 
 
+@pytest.mark.train
 def test_motion_of_another_skeleton_is_refused(tiny, cmu_dir):
     model, _ = tiny
     with pytest.raises(wb.SkeletonError, match="does not match the model's.*lacks root, chest"):
@@ -247,6 +255,8 @@ def old_format(folder, model):
     edit_card(folder, lambda c: c.update(weights={"file": "model.pt"}))
 
 
+@pytest.mark.slow
+@pytest.mark.train
 def test_an_old_model_pt_plays_where_torch_is_and_converts_once(tiny, model_copy, dance_windows):
     model, _ = tiny
     old_format(model_copy, model)
@@ -260,6 +270,7 @@ def test_an_old_model_pt_plays_where_torch_is_and_converts_once(tiny, model_copy
     assert np.array_equal(wb.load_model(model_copy).encode(x), model.encode(x))
 
 
+@pytest.mark.train
 def test_without_torch_an_old_model_says_how_to_convert_it(tiny, model_copy):
     old_format(model_copy, tiny[0])
     code = f"import sys; sys.modules['torch'] = None\nimport workbench as wb\nwb.load_model({str(model_copy)!r})"
@@ -268,6 +279,7 @@ def test_without_torch_an_old_model_says_how_to_convert_it(tiny, model_copy):
     assert "ModelFileError" in last and "needs PyTorch" in last and f"puppeteer convert-model {model_copy}" in last
 
 
+@pytest.mark.slow
 def test_the_shipped_model_meets_its_cards_numbers():
     model = wb.load_model()
     card = model.card
@@ -321,16 +333,18 @@ def test_the_blend_loss_sees_overlapping_windows_that_disagree(dance_a):
     assert blend_loss(config, late, sequences[:, :16], offsets, parents) > 0.05
 
 
+@pytest.mark.train
 def test_training_with_the_blend_loss_trains_on_sequences_of_three_windows(dance_a, tmp_path):
     model = wb.train(
         [dance_a],
         tmp_path,
         ModelConfig(hidden=32, dense=32, disc_hidden=32, w_blend=1.0),
-        wb.TrainConfig(epochs=2, mirror=False, batch_size=8, window_stride=1, patience=0),
+        wb.TrainConfig(epochs=2, mirror=False, batch_size=8, window_stride=1, patience=0, measure_alignment=False),
         progress=False,
     )
     assert model.card["training_windows"] == 69 - 16 + 1  # the training frames [0, 69) in sequences of 16
     assert all(row["blend"] > 0 for row in model.card["history"])
+    assert "engine" not in model.card and model.align is None, "measure_alignment=False: the card names no alignment"
 
 
 def test_the_second_pass_loss_is_the_first_pass_loss_of_the_decoded_windows(dance_a):

@@ -121,6 +121,7 @@ def test_the_alignments_measure_leaves_out_the_poses_of_joints_the_skeleton_lack
     assert perform.alignment_for(model, [dance_b])["align"] is None
 
 
+@pytest.mark.slow
 def test_a_body_that_trembles_gets_the_least_share_that_steadies_it(monkeypatch):
     """`perform.alignment_for` on the shipped body, judged by a stricter goal: where no share brings it
     within, every share is tried and the last given; where the first does, only the first."""

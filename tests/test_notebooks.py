@@ -9,6 +9,8 @@ import pytest
 from browser import isolated_env
 from nbclient import NotebookClient
 
+pytestmark = [pytest.mark.slow]
+
 NOTEBOOKS = sorted((Path(__file__).parents[1] / "notebooks").glob("*.ipynb"))
 #: what a reader without pybullet's wheel (macOS, Windows, Python 3.12 and newer) can run
 WITHOUT_PYBULLET = ("01", "02", "03", "04", "05", "07")

@@ -159,6 +159,8 @@ def test_without_pytorch_train_says_so_before_the_upload_and_beside_itself(unity
         panel.close()
 
 
+@pytest.mark.slow
+@pytest.mark.train
 def test_quick_training_runs_in_its_own_process_and_play_swaps_the_workbenchs_skeleton(unity_file):
     path, cmu, names = unity_file
     bench = wb.Workbench()
@@ -200,6 +202,8 @@ def test_quick_training_runs_in_its_own_process_and_play_swaps_the_workbenchs_sk
     assert not bench.engine.running
 
 
+@pytest.mark.slow
+@pytest.mark.train
 def test_cancel_keeps_the_checkpoint_and_train_resumes_from_it(unity_file):
     path, _, _ = unity_file
     panel = OwnDancerPanel()
@@ -223,6 +227,8 @@ def test_cancel_keeps_the_checkpoint_and_train_resumes_from_it(unity_file):
         panel.close()
 
 
+@pytest.mark.slow
+@pytest.mark.train
 def test_a_file_too_short_and_a_process_that_dies_are_said_and_nothing_is_lost(tmp_path, unity_file):
     path, _, _ = unity_file
     short = tmp_path / "short.bvh"

@@ -12,6 +12,8 @@ from test_roles import renamed
 
 import workbench as wb
 
+pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.train]
+
 if not shutil.which(CHROMIUM):
     if os.environ.get("WORKBENCH_REQUIRE_BROWSER"):
         pytest.fail(f"{CHROMIUM} is missing and WORKBENCH_REQUIRE_BROWSER is set", pytrace=False)

@@ -14,6 +14,8 @@ from workbench.core.training import TrainConfig, split_by_time
 sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
 import paper_experiments  # noqa: E402
 
+pytestmark = [pytest.mark.slow]
+
 
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):

@@ -15,6 +15,8 @@ from workbench.core.errors import SensorError
 from workbench.core.training import process as training_process
 from workbench.devices import bno055_sim
 
+pytestmark = [pytest.mark.slow]
+
 ROOT = Path(__file__).parents[1]
 
 

@@ -10,6 +10,8 @@ from browser import CHROMIUM, chromium_page, voila_server
 
 import workbench as wb
 
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
 if not shutil.which(CHROMIUM):
     if os.environ.get("WORKBENCH_REQUIRE_BROWSER"):
         pytest.fail(f"{CHROMIUM} is missing and WORKBENCH_REQUIRE_BROWSER is set", pytrace=False)

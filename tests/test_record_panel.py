@@ -52,6 +52,7 @@ def download(panel, kind, tmp_path):
     return tmp_path / name, mime
 
 
+@pytest.mark.slow
 def test_a_take_downloads_as_motion_sound_session_and_animation(engine, tmp_path):
     panel = panel_over(engine)
     assert panel.toggle.description == "● Record" and "Stop" in panel.toggle.tooltip

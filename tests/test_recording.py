@@ -31,6 +31,7 @@ def test_streams_are_valid_after_every_flush(tmp_path, dance_a):
     wav.close()
 
 
+@pytest.mark.slow
 def test_a_killed_show_leaves_readable_files(tmp_path):
     pytest.importorskip("pythonosc")
     out = tmp_path / "show"

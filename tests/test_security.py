@@ -12,6 +12,7 @@ import urllib.parse
 import urllib.request
 from pathlib import Path
 
+import pytest
 from browser import _server, free_port, isolated_env
 
 from workbench.cli import build_parser
@@ -24,6 +25,7 @@ def test_servers_listen_on_loopback_by_default():
     assert serve.osc_listen.startswith("127.0.0.1:") and serve.osc_send.startswith("127.0.0.1:")
 
 
+@pytest.mark.slow
 def test_a_performance_writes_only_into_its_folder_and_the_caches(tmp_path):
     home, work, caches = tmp_path / "home", tmp_path / "work", tmp_path / "caches"
     for d in (home, work):
@@ -65,6 +67,7 @@ def test_a_performance_writes_only_into_its_folder_and_the_caches(tmp_path):
     assert "work/show/motion.bvh" in written and any(p.startswith("caches/index/") for p in written)
 
 
+@pytest.mark.slow
 def test_the_app_refuses_anyone_without_its_random_token(tmp_path):
     port = free_port()
     command = [sys.executable, "-m", "workbench.cli", "app", "--no-browser", f"--port={port}"]
@@ -87,6 +90,7 @@ def test_the_app_refuses_anyone_without_its_random_token(tmp_path):
         assert "Kernel started" in log.read_text()
 
 
+@pytest.mark.slow
 def test_the_browser_it_opens_gets_the_token(tmp_path):
     opened = tmp_path / "opened.txt"
     browser = tmp_path / "browser.py"  # a stand-in browser: writes down what it was asked to open
@@ -104,6 +108,7 @@ def test_the_browser_it_opens_gets_the_token(tmp_path):
         forward.unlink()
 
 
+@pytest.mark.slow
 def test_the_app_says_when_its_port_is_taken_or_its_token_empty():
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))

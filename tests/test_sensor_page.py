@@ -19,6 +19,8 @@ if not shutil.which(CHROMIUM):
 
 from playwright.sync_api import expect  # noqa: E402
 
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
 
 def button(section, words):
     """The button that reads exactly ``words`` (its icon is drawn by CSS, not text)."""

@@ -14,6 +14,8 @@ sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
 
 from soak import soak  # noqa: E402
 
+pytestmark = [pytest.mark.slow]
+
 
 def test_two_minutes_of_the_live_chain(tmp_path, monkeypatch):
     monkeypatch.setenv("PUPPETEER_CACHE", str(tmp_path / "cache"))

@@ -13,10 +13,16 @@ from workbench.core.model import ModelConfig
 SMALL = ModelConfig(hidden=32, dense=32, disc_hidden=32)
 
 
+@pytest.mark.slow
+@pytest.mark.train
 def test_training_stops_when_validation_stops_improving_and_keeps_the_best_epoch(dance_a, tmp_path):
-    config = wb.TrainConfig(epochs=250, patience=0.02, window_stride=1, batch_size=16, mirror=False, seed=1)
+    config = wb.TrainConfig(
+        epochs=250, patience=0.02, window_stride=1, batch_size=16, mirror=False, seed=1, measure_alignment=False
+    )
     model = wb.train([dance_a], tmp_path, SMALL, config, progress=False)
-    assert config == wb.TrainConfig(epochs=250, patience=0.02, window_stride=1, batch_size=16, mirror=False, seed=1)
+    assert config == wb.TrainConfig(
+        epochs=250, patience=0.02, window_stride=1, batch_size=16, mirror=False, seed=1, measure_alignment=False
+    )
     assert SMALL == ModelConfig(hidden=32, dense=32, disc_hidden=32)  # the caller's configs are left as they were
     card, history = model.card, model.card["history"]
     assert card["stopped_early"] and len(history) < 250 and card["max_epochs"] == 250
@@ -31,9 +37,11 @@ def test_training_stops_when_validation_stops_improving_and_keeps_the_best_epoch
     assert resumed.card["weights"]["sha256"] == card["weights"]["sha256"]
 
 
+@pytest.mark.slow
+@pytest.mark.train
 def test_the_estimate_is_printed_before_training_and_holds(cmu_dir, tmp_path, capsys):
     clip = wb.load_motion(cmu_dir / "01_01.bvh")
-    model = wb.train([clip], tmp_path, train_config=wb.TrainConfig(epochs=15, patience=0), progress=True)
+    model = wb.train([clip], tmp_path, train_config=wb.TrainConfig(epochs=15, patience=0, measure_alignment=False), progress=True)
     printed = capsys.readouterr()
     line = next(line for line in printed.out.splitlines() if "about" in line)
     assert re.search(r"at most 15 epochs, about \d+ seconds$", line), line
@@ -42,6 +50,8 @@ def test_the_estimate_is_printed_before_training_and_holds(cmu_dir, tmp_path, ca
     assert "validation" in printed.err and " cm (best " in printed.err, "the progress bar shows the validation error"
 
 
+@pytest.mark.slow
+@pytest.mark.train
 @pytest.mark.parametrize(
     "frames, message",
     [
@@ -54,13 +64,14 @@ def test_a_recording_too_short_to_train_on_is_refused_and_nothing_is_lost(cmu_di
     clip = wb.load_motion(cmu_dir / "01_01.bvh")
     wb.save_bvh(replace(clip, rotations=clip.rotations[:frames], root_positions=clip.root_positions[:frames]), short)
     out = tmp_path / "model"
-    wb.train([clip], out, SMALL, wb.TrainConfig(epochs=1, mirror=False), progress=False)
+    wb.train([clip], out, SMALL, wb.TrainConfig(epochs=1, mirror=False, measure_alignment=False), progress=False)
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     with pytest.raises(wb.MotionFileError, match=r"short\.bvh: too short to train on: " + message):
         wb.train([short], out, SMALL, progress=False)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
+@pytest.mark.train
 def test_subnormal_floats_count_as_zero_while_training_and_only_then(dance_a, tmp_path):
     torch = pytest.importorskip("torch")
     tiny = 1e-39  # below float32's smallest normal number, 1.2e-38: the CPU's slow path
@@ -69,7 +80,7 @@ def test_subnormal_floats_count_as_zero_while_training_and_only_then(dance_a, tm
         [dance_a],
         tmp_path,
         SMALL,
-        wb.TrainConfig(epochs=2, mirror=False),
+        wb.TrainConfig(epochs=2, mirror=False, measure_alignment=False),
         progress=False,
         on_epoch=lambda row: seen.append((torch.tensor([tiny]) * 1.0).item()),
     )

@@ -16,6 +16,8 @@ import pytest
 from browser import CHROMIUM, app_server, chromium_page
 from page_checks import click_point, drag, on_page, playhead_speed, view_stats
 
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
 if not shutil.which(CHROMIUM):
     if os.environ.get("WORKBENCH_REQUIRE_BROWSER"):
         pytest.fail(f"{CHROMIUM} is missing and WORKBENCH_REQUIRE_BROWSER is set", pytrace=False)

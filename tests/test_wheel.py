@@ -17,6 +17,8 @@ from pathlib import Path
 import pytest
 from browser import CHROMIUM, app_server, chromium_page
 
+pytestmark = [pytest.mark.slow]
+
 ROOT = Path(__file__).parents[1]
 #: what a fresh install of the wheel must do without: PyTorch (training's extra) and what only it brings,
 #: and pybullet (the other clips' extra)

@@ -546,6 +546,7 @@ def test_only_the_views_frames_and_region_and_the_sounds_chunks_leave_on_the_clo
     assert len(on_kernel) > 3, on_kernel  # the panels did show the reach, there
 
 
+@pytest.mark.slow
 def test_play_lets_the_old_engine_and_its_widgets_go(model, dance_a):
     """`Workbench.play` ten times over, live: every engine it replaced is collected (the live clock gives back
     what it froze, the views hold nothing through anywidget's file watch), and no widget is left open

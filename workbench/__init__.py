@@ -8,6 +8,7 @@ from .core import (
     COMMON_NAMES,
     FPS,
     ROLES,
+    ArrayError,
     BankConfig,
     ClockError,
     ConfigError,
@@ -61,6 +62,7 @@ __version__ = "0.1.0"
 
 #: the public API: what `import workbench as wb` offers (docs/design.md)
 __all__ = [
+    "ArrayError",
     "BankConfig",
     "blend_sequences",
     "check_motion_fits",

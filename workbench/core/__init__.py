@@ -10,6 +10,7 @@ Nothing here imports torch: training imports it when it runs (`training.train`, 
 from .engine import Engine, Frames
 from .engine.index import LatentIndex
 from .errors import (
+    ArrayError,
     ClockError,
     ConfigError,
     ControlError,
@@ -46,6 +47,7 @@ from .performance import Orient, ReachTarget, perform
 from .training import TrainConfig, evaluate, train
 
 __all__ = [
+    "ArrayError",
     "BankConfig",
     "COMMON_NAMES",
     "ClockError",

@@ -15,7 +15,8 @@ class WorkbenchError(Exception):
 
 
 class MotionFileError(WorkbenchError, ValueError):
-    """A motion file (BVH, DeepMimic) that cannot be read; names the file and, where known, the line."""
+    """A motion file (BVH, DeepMimic) that cannot be read, or written as asked; names the file and, where
+    known, the line."""
 
     def __init__(self, path, message, line=None):
         self.path = str(path)
@@ -24,8 +25,9 @@ class MotionFileError(WorkbenchError, ValueError):
         super().__init__(f"{where}: {message}")
 
 
-class SkeletonError(WorkbenchError, KeyError):
-    """A joint name that the skeleton does not have, or a skeleton that cannot serve a request."""
+class SkeletonError(WorkbenchError, KeyError, ValueError):
+    """A joint name that the skeleton does not have, a joint tree that is not one (parents, offsets, names),
+    or a skeleton that cannot serve a request. A KeyError for the names, a ValueError for the tree."""
 
     def __str__(self):  # KeyError would quote the message
         return str(self.args[0])
@@ -37,6 +39,12 @@ class ModelFileError(WorkbenchError, ValueError):
     def __init__(self, path, message):
         self.path = str(path)
         super().__init__(f"{self.path}: {message}")
+
+
+class ArrayError(WorkbenchError, ValueError):
+    """An array that the maths cannot use: the wrong shape (quaternions, Euler angles, forward kinematics,
+    a model's windows and latents, the blender's sequences, the bank's excitation), values that are not
+    finite, or an Euler sequence not understood; names the argument, what it must be and what it got."""
 
 
 class ClockError(WorkbenchError, RuntimeError):

@@ -12,6 +12,7 @@ import functools
 import numpy as np
 from array_api_compat import device
 
+from .errors import ArrayError
 from .quat import hamilton, namespace, rotated
 
 __all__ = ["forward_kinematics", "forward_kinematics_with_rotations"]
@@ -41,7 +42,7 @@ def forward_kinematics_with_rotations(rotations, offsets, parents):
         offsets = np.asarray(offsets)
     offsets = xp.asarray(offsets, dtype=rotations.dtype, device=device(rotations))
     if offsets.ndim != 2 or offsets.shape[-1] != 3 or offsets.shape[0] < n_joints or len(parents) != offsets.shape[0]:
-        raise ValueError(
+        raise ArrayError(
             f"offsets must be (P, 3) with P >= {n_joints} joints and one parent each, "
             f"got offsets {tuple(offsets.shape)} and {len(parents)} parents"
         )

@@ -18,6 +18,8 @@ import numpy as np
 from array_api_compat import array_namespace, device, is_array_api_obj
 from scipy.spatial.transform import Rotation
 
+from .errors import ArrayError
+
 __all__ = [
     "quat_mul",
     "quat_conj",
@@ -41,7 +43,7 @@ def namespace(*arrays):
 
 def _check_last(x, size, name):
     if x.shape[-1:] != (size,):
-        raise ValueError(f"{name} must have shape (..., {size}), got {tuple(x.shape)}")
+        raise ArrayError(f"{name} must have shape (..., {size}), got {tuple(x.shape)}")
 
 
 def _constant(xp, values, like):
@@ -177,7 +179,7 @@ def _to_scipy(q):
 
 def _check_euler_order(order):
     if not (isinstance(order, str) and 1 <= len(order) <= 3 and (set(order) <= set("XYZ") or set(order) <= set("xyz"))):
-        raise ValueError(
+        raise ArrayError(
             f"Euler sequence {order!r} not understood: expected 1 to 3 axes, upper case 'XYZ' (intrinsic) "
             "or lower case 'xyz' (extrinsic), e.g. 'XYZ', 'ZXY', 'zyx'"
         )

@@ -77,9 +77,9 @@ class Bno055Simulator(Background):
         if not AVAILABLE:
             raise SensorError(NOT_AVAILABLE)
         if protocol not in ("uart", "text"):
-            raise ValueError(f"protocol must be 'uart' or 'text', got {protocol!r}")
+            raise SensorError(f"protocol must be 'uart' or 'text', got {protocol!r}")
         if text_format not in TEXT_FORMATS:
-            raise ValueError(f"text format must be one of {', '.join(TEXT_FORMATS)}, got {text_format!r}")
+            raise SensorError(f"text format must be one of {', '.join(TEXT_FORMATS)}, got {text_format!r}")
         self.orientation = orientation if callable(orientation) else replay(orientation) if orientation is not None else sweep()
         self.protocol, self.text_format, self.baud, self.text_rate = protocol, text_format, baud, text_rate
         self.calibration_seconds = calibration_seconds

@@ -72,14 +72,30 @@ class LoadingLine(Line):
 
 
 class Workbench(widgets.VBox):
-    """A heading with a first step, the 3D view with the sound's Start button, and the control panels:
-    beside the view where there is room, below it where there is not.
+    """The whole instrument in one cell: the dancer in 3D, its sound and the panels that control it.
 
-    One engine clock (a thread, 50 fps) drives the motion, the view and the sound, so the kernel stays
+    A heading with a first step, the 3D view with the sound's Start button, and the control panels:
+    beside the view where there is room, below it where there is not. One engine clock (a thread, 50 fps) drives the motion, the view and the sound, so the kernel stays
     free and the controls can be moved while the dancer moves. Every part is an attribute and can also
     be used on its own: ``engine``, ``instrument``, ``view``, ``sound``, ``playhead``, ``orientation``,
     ``iterations``, ``reach``, ``instrument_controls``, ``sensor``, ``record``, ``problems``, ``own_dancer``;
     `play` swaps in another model and recording (your own dancer's).
+
+    Parameters
+    ----------
+    motion : str, path or Motion
+        The recording to dance (`load_motion`'s sources); by default the bundled ``deepmimic:dance_a``.
+    model : str, path, Model or None
+        A model directory or a loaded `Model`; None: the shipped default.
+    ghost : bool
+        Show the recording beside the dancer, translucent, so that what the controls change can be seen.
+    start : bool
+        Start the engine's clock and the playhead at once; off, the dancer stands until started.
+    loading : LoadingLine or None
+        The line that says what is being loaded; `puppeteer app` shows one in a cell of its own first, so
+        that Voila has something to say at once. None: one is made (and shown in a kernel).
+    **kwargs
+        For the `ipywidgets.VBox` that holds it all (its ``layout``, say).
 
     Examples
     --------

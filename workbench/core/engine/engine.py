@@ -69,6 +69,34 @@ class Frames:
 class Engine(ControlStore):
     """The dancer: a model, a recording, controls, and the blended output stream.
 
+    Parameters
+    ----------
+    model : Model
+        The trained model that encodes and decodes the windows (`load_model`).
+    motion : Motion
+        The recording the playhead moves through (`load_motion`): on the model's skeleton (else a
+        `SkeletonError`), at least one window long (else a `ControlError`).
+    hop : int
+        Frames each step adds to the stream, between 1 and the model's window length: the windows start
+        this far apart, and the notch takes out the wobble at this period.
+    seed : int
+        Seed of the latent random walk, so that a run can be replayed.
+    cache : bool
+        Keep the reach's KD-tree index of the recording on disk, so that the next engine on the same
+        model and recording does not build it again.
+    notch : float or None
+        Pole of the notch at the hop frequency after the blender (`HopNotch`), in [0, 1); None blends as
+        the paper does.
+    glide : float or None
+        Pole by which what the controls add to each window's plain encoding is low-passed from step to
+        step (`step.glide`), in [0, 1); None applies the paper's controls alone.
+    align : float, None or "model"
+        The share in [0, 1) by which each sequence decoded while a joint is held or reaching is aligned
+        with the stream (`step.align`); None blends as the paper does; ``"model"``, the default, takes the
+        model card's (`puppeteer train` gives it to a model that trembles under its controls, and none to
+        one that does not: the alignment damps the dance's own motion under a control as well;
+        docs/results.md).
+
     Examples
     --------
     >>> import workbench as wb
@@ -103,10 +131,6 @@ class Engine(ControlStore):
         glide: float | None = GLIDE,
         align: float | None | str = "model",
     ):
-        # align: a share in [0, 1) by which each sequence decoded while a joint is held or reaching is aligned
-        # with the stream (`step.align`); None blends as the paper does; "model", the default, takes the
-        # model card's (`puppeteer train` gives it to a model that trembles under its controls, and none to
-        # one that does not: the alignment damps the dance's own motion under a control as well; docs/results.md)
         if isinstance(align, str):
             if align != "model":
                 raise ControlError(f"the alignment's share must be a number in [0, 1), None or 'model', got {align!r}")

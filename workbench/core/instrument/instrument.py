@@ -29,7 +29,7 @@ import numba
 import numpy as np
 from scipy.io import wavfile
 
-from ..errors import ControlError, SkeletonError
+from ..errors import ArrayError, ControlError, SkeletonError
 from ..motion.roles import body_height
 from ..problems import Callbacks, Problems
 from .excitation import Exciter, ExciterConfig
@@ -210,7 +210,7 @@ class BankConfig:
 
     def __post_init__(self):
         if self.rings < 1 or self.per_ring < 3:
-            raise ValueError(f"need at least 1 ring of 3 filters, got {self.rings} x {self.per_ring}")
+            raise ControlError(f"rings must be at least 1 and per_ring at least 3, got {self.rings!r} x {self.per_ring!r}")
 
     @classmethod
     def for_height(cls, height_cm: float) -> "BankConfig":
@@ -223,6 +223,15 @@ class BankConfig:
 
 class ModalBank:
     """The coupled filter bank with its state; `render` turns excitation blocks into stereo blocks.
+
+    The filters' state carries on from block to block, so that a strike rings on across them; `reset`
+    silences it.
+
+    Parameters
+    ----------
+    config : BankConfig or None
+        The bank's geometry and physics; None: the defaults. It may be replaced, or its fields changed,
+        between blocks: what depends on it is worked out again when it changes.
 
     Examples
     --------
@@ -255,7 +264,7 @@ class ModalBank:
         c = self.config
         freq = (default_tuning(c.rings, c.per_ring) if c.frequencies is None else np.asarray(c.frequencies, float)).reshape(-1)
         if freq.shape != (self.n_filters,):
-            raise ValueError(f"frequencies must be ({c.rings}, {c.per_ring}), got {np.shape(c.frequencies)}")
+            raise ControlError(f"frequencies must be ({c.rings}, {c.per_ring}), got {np.shape(c.frequencies)}")
         freq = np.clip(freq, 1.0, 0.45 * c.sample_rate)
         t60 = np.full(self.n_filters, c.t60) if c.t60s is None else np.asarray(c.t60s, float).reshape(-1)
         t60 = np.clip(t60, 1e-3, 60.0)
@@ -306,7 +315,7 @@ class ModalBank:
         c = self.config
         x = np.ascontiguousarray(excitation, dtype=np.float64)
         if x.ndim != 2 or x.shape[1] != self.n_filters:
-            raise ValueError(f"excitation must be (samples, {self.n_filters}), got {x.shape}")
+            raise ArrayError(f"excitation must be (samples, {self.n_filters}), got {x.shape}")
         if not np.isfinite(x.sum()):  # a bad sample is silence, never a NaN in the filters' state (one sum
             #                           is cheaper than a look at each sample; huge finite ones sum to inf, harmlessly)
             x = np.nan_to_num(x, nan=0.0, posinf=0.0, neginf=0.0)

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ControlError
 from ..quat import quat_conj, quat_from_axis_angle, quat_mul, quat_rotate, quat_slerp_shortest
 from .instrument import BankConfig
 
@@ -46,7 +47,7 @@ class SensorMapping:
 
     def __init__(self, bank: BankConfig | None = None, discrete: bool = True, smoothing: float = 0.0):
         if not 0.0 <= smoothing < 1.0:
-            raise ValueError(f"smoothing must be in [0, 1), got {smoothing}")
+            raise ControlError(f"smoothing must be in [0, 1), got {smoothing!r}")
         self.bank = bank or BankConfig()
         self.discrete, self.smoothing = discrete, smoothing
         self._smoothed: np.ndarray | None = None

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..errors import ConfigError, number, setting, whole
+from ..errors import ArrayError, ConfigError, number, setting, whole
 
 
 @dataclass
@@ -216,7 +216,7 @@ class WindowCodec:
         c = self.config
         x = np.asarray(windows, dtype=np.float32)
         if x.ndim != 4 or x.shape[1:] != (c.seq_len, c.n_joints, 4):
-            raise ValueError(f"pose sequences must be (N, {c.seq_len}, {c.n_joints}, 4), got {x.shape}")
+            raise ArrayError(f"pose sequences must be (N, {c.seq_len}, {c.n_joints}, 4), got {x.shape}")
         dots = np.concatenate((x[:, :1, :, :1], (x[:, 1:] * x[:, :-1]).sum(-1, keepdims=True)), axis=1)
         x = x * np.where(dots < 0, np.float32(-1), np.float32(1)).cumprod(1)  # network.canonical_signs
         h = self._lstm(self._encoder_lstm, x.reshape(len(x), c.seq_len, -1))[:, -1]
@@ -228,7 +228,7 @@ class WindowCodec:
         c = self.config
         z = np.asarray(z, dtype=np.float32)
         if z.ndim != 2 or z.shape[1] != c.latent_dim:
-            raise ValueError(f"latent vectors must be (N, {c.latent_dim}), got {z.shape}")
+            raise ArrayError(f"latent vectors must be (N, {c.latent_dim}), got {z.shape}")
         (w1, b1), (w2, b2) = self._decoder_dense, self._decoder_out
         d = np.maximum(z @ w1 + b1, 0)
         y = self._lstm(self._decoder_lstm, np.repeat(d[:, None], c.seq_len, axis=1))
@@ -240,12 +240,12 @@ class WindowCodec:
         c = self.config
         x = np.asarray(window, dtype=np.float32)
         if x.shape != (c.seq_len, c.n_joints, 4):
-            raise ValueError(f"a pose sequence must be ({c.seq_len}, {c.n_joints}, 4), got {x.shape}")
+            raise ArrayError(f"a pose sequence must be ({c.seq_len}, {c.n_joints}, 4), got {x.shape}")
         return self.encode_batch(x[None])[0]
 
     def decode(self, z: np.ndarray) -> np.ndarray:
         """Unit quaternions ``(L, J, 4)`` from one latent vector ``(D,)``."""
         z = np.asarray(z, dtype=np.float32)
         if z.shape != (self.config.latent_dim,):
-            raise ValueError(f"a latent vector must be ({self.config.latent_dim},), got {z.shape}")
+            raise ArrayError(f"a latent vector must be ({self.config.latent_dim},), got {z.shape}")
         return self.decode_batch(z[None])[0]

@@ -14,6 +14,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from ..errors import ArrayError
 from ..fk import forward_kinematics
 from ..motion.blend import hann_window
 from .codec import ModelConfig
@@ -52,7 +53,7 @@ class AdversarialAutoencoder(nn.Module):
     def _check(self, x):
         c = self.config
         if x.dim() != 4 or tuple(x.shape[1:]) != (c.seq_len, c.n_joints, 4):
-            raise ValueError(f"pose sequences must be (B, {c.seq_len}, {c.n_joints}, 4), got {tuple(x.shape)}")
+            raise ArrayError(f"pose sequences must be (B, {c.seq_len}, {c.n_joints}, 4), got {tuple(x.shape)}")
 
     def encode(self, x: torch.Tensor) -> torch.Tensor:
         """Latent vectors ``(B, D)`` of pose sequences ``(B, L, J, 4)``."""

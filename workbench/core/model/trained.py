@@ -207,6 +207,8 @@ def load_model(path=None) -> Model:
             rotation_orders=tuple(raw_skel["rotation_orders"]) if raw_skel.get("rotation_orders") else None,
             aliases=dict(raw_skel.get("aliases") or {}),
         )
+    except SkeletonError as exc:  # a KeyError too, but the tree is at fault, not a missing key
+        raise ModelFileError(card_path, f"card field 'skeleton': {exc}") from None
     except KeyError as exc:
         raise ModelFileError(card_path, f"card field 'skeleton' lacks {exc}") from None
     except (TypeError, ValueError) as exc:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ArrayError, ControlError
 from ..quat import quat_conj, quat_make_continuous, quat_mul, quat_slerp_shortest
 
 __all__ = ["hann_window", "StreamBlender", "HopNotch", "blend_sequences"]
@@ -38,7 +39,7 @@ class StreamBlender:
 
     def __init__(self, length: int = 8, hop: int = 4):
         if not 1 <= hop <= length:
-            raise ValueError(f"hop must be between 1 and the sequence length {length}, got {hop}")
+            raise ControlError(f"hop must be between 1 and the sequence length {length}, got {hop!r}")
         self.length, self.hop = length, hop
         self.window = hann_window(length)
         self.reset()
@@ -47,9 +48,9 @@ class StreamBlender:
         """Blend ``sequence (L, J, 4)`` in at the next hop; return the ``H`` frames that are now final."""
         seq = np.asarray(sequence, dtype=np.float64)
         if seq.ndim != 3 or seq.shape[0] != self.length or seq.shape[2] != 4:
-            raise ValueError(f"sequence must be ({self.length}, J, 4), got {seq.shape}")
+            raise ArrayError(f"sequence must be ({self.length}, J, 4), got {seq.shape}")
         if self._pending is not None and self._pending.shape[1] != seq.shape[1]:
-            raise ValueError(f"sequence has {seq.shape[1]} joints, the stream has {self._pending.shape[1]}")
+            raise ArrayError(f"sequence has {seq.shape[1]} joints, the stream has {self._pending.shape[1]}")
         seq = self._continued(seq)
         if self._pending is None:
             self._pending = seq.copy()
@@ -121,7 +122,7 @@ class HopNotch:
 
     def __init__(self, hop: int = 4, pole: float | None = 0.75):
         if pole is not None and not 0 <= pole < 1:
-            raise ValueError(f"the notch's pole must be in [0, 1) or None, got {pole}")
+            raise ControlError(f"the notch's pole must be in [0, 1) or None, got {pole!r}")
         c = np.cos(2 * np.pi / hop)
         self.hop, self.pole = hop, pole
         self.passes = hop == 1 or pole is None
@@ -155,6 +156,6 @@ def blend_sequences(sequences, hop: int = 4) -> np.ndarray:
     """Offline form: sequences ``(N, L, J, 4)`` → one stream ``((N - 1) H + L, J, 4)``."""
     sequences = np.asarray(sequences, dtype=np.float64)
     if sequences.ndim != 4 or len(sequences) == 0:
-        raise ValueError(f"sequences must be (N, L, J, 4) with N >= 1, got {sequences.shape}")
+        raise ArrayError(f"sequences must be (N, L, J, 4) with N >= 1, got {sequences.shape}")
     blender = StreamBlender(sequences.shape[1], hop)
     return np.concatenate([blender.push(s) for s in sequences] + [blender.flush()])

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MotionFileError
+from ..errors import MotionFileError, SkeletonError
 from ..quat import quat_conj, quat_from_euler, quat_mul, quat_rotate, quat_to_euler
 from .skeleton import Skeleton
 
@@ -264,7 +264,7 @@ def read_bvh(path):
             n_joints=n_joints,
             rotation_orders=tuple(orders),
         )
-    except ValueError as exc:  # e.g. two joints of one name
+    except ValueError as exc:  # a SkeletonError (e.g. two joints of one name), or offsets NumPy cannot read
         raise MotionFileError(path, f"not a usable skeleton: {exc}") from None
     return dict(skeleton=skeleton, rotations=rotations, root_positions=root_positions, fps=1.0 / frame_time)
 
@@ -280,7 +280,7 @@ def bvh_hierarchy(skeleton: Skeleton, positions_everywhere: bool = False) -> lis
     for i in range(n_joints, len(skeleton.names)):
         p = skeleton.parents[i]
         if any(c < n_joints for c in children[p]) or len(children[p]) > 1:
-            raise ValueError(f"site {skeleton.names[i]!r} can only be written as the single End Site of a leaf joint")
+            raise SkeletonError(f"site {skeleton.names[i]!r} can only be written as the single End Site of a leaf joint")
 
     out = ["HIERARCHY"]
 
@@ -345,7 +345,9 @@ def write_bvh(
     written up axis (`UP_AXES`). Reading it back with that unit and up axis gives the same positions.
     """
     if unit not in UNITS or up not in UP_AXES:
-        raise ValueError(f"unit must be one of {', '.join(UNITS)} and up one of {', '.join(UP_AXES)}; got {unit!r}, {up!r}")
+        raise MotionFileError(
+            path, f"unit must be one of {', '.join(UNITS)} and up one of {', '.join(UP_AXES)}; got {unit!r}, {up!r}"
+        )
     skeleton, rotations, root_positions = turned(skeleton, rotations, root_positions, quat_conj(np.array(UP_AXES[up])))
     skeleton = replace(
         skeleton,

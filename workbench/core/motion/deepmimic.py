@@ -252,7 +252,7 @@ def read_dance_file(path) -> tuple[tuple[Skeleton, dict[str, np.ndarray]], dict[
         with np.load(path, allow_pickle=False) as stored:
             arrays = {key: stored[key] for key in stored.files}
         if str(arrays.get("format")) != DANCE_FORMAT:
-            raise ValueError(f"not a file of {DANCE_FORMAT!r}")
+            raise ValueError(f"not a file of {DANCE_FORMAT!r}")  # internal: caught below, a MotionFileError naming the file
         skeleton = Skeleton(
             names=tuple(str(n) for n in arrays["names"]),
             parents=tuple(int(p) for p in arrays["parents"]),

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MotionFileError
+from ..errors import ArrayError, ControlError, MotionFileError
 from ..fk import forward_kinematics
 from ..quat import quat_make_continuous, quat_mirror, quat_slerp_shortest
 from . import bvh, deepmimic
@@ -42,16 +42,20 @@ class Motion:
         rot = np.asarray(self.rotations, dtype=np.float64)
         root = np.asarray(self.root_positions, dtype=np.float64)
         t, j = len(rot), self.skeleton.n_joints
+        which = f"motion {self.source!r}" if self.source else "a motion"
         if rot.shape != (t, j, 4) or root.shape != (t, 3) or t < 1:
-            raise ValueError(
-                f"a motion of {j} joints needs rotations (T, {j}, 4) and root_positions (T, 3) with T >= 1, "
+            raise ArrayError(
+                f"{which} of {j} joints needs rotations (T, {j}, 4) and root_positions (T, 3) with T >= 1, "
                 f"got {rot.shape} and {root.shape}"
             )
         if not (np.isfinite(rot).all() and np.isfinite(root).all()):
-            raise ValueError("rotations and root positions must be finite")
+            name, values = ("rotations", rot) if not np.isfinite(rot).all() else ("root_positions", root)
+            frame = int((~np.isfinite(values)).reshape(t, -1).any(1).argmax())
+            raise ArrayError(f"{which}: {name} must be finite, frame {frame} is not")
         norm = np.sqrt(np.einsum("...i,...i->...", rot, rot))[..., None]
         if (norm < 1e-6).any():
-            raise ValueError("rotations hold a zero-length quaternion")
+            frame, joint = np.argwhere(norm[..., 0] < 1e-6)[0]
+            raise ArrayError(f"{which}: rotations hold a zero-length quaternion (frame {frame}, joint {joint})")
         object.__setattr__(self, "rotations", quat_make_continuous(rot / norm))
         object.__setattr__(self, "root_positions", root)
         if self.source_fps is None:
@@ -103,7 +107,7 @@ def resample_by_time(times, rotations, root_positions, fps: float):
     """Sample frames given at ``times (T,)`` seconds every ``1/fps`` s: SLERP rotations, lerp positions."""
     times = np.asarray(times, dtype=np.float64)
     if not fps > 0:
-        raise ValueError(f"fps must be positive, got {fps}")
+        raise ControlError(f"fps must be positive, got {fps!r}")
     new_times = np.arange(0.0, times[-1] - times[0] + 1e-9, 1.0 / fps) + times[0]
     upper = np.clip(np.searchsorted(times, new_times, side="right"), 1, max(len(times) - 1, 1))
     lower = upper - 1
@@ -120,17 +124,33 @@ def load_motion(source, fps: float | None = FPS, unit: str = "auto", up: str = "
     """Load a motion from a ``.bvh`` file, a DeepMimic ``.txt`` file or a bundled name (``deepmimic:dance_a``).
 
     The skeleton's roles (which joint is the right hand, the left knee...) are found from the body
-    (`workbench.core.roles.find_roles`); a BVH file's unit comes from the body's size along its bones
-    and its up axis from its poses, and it is turned to +Y up.
+    (`find_roles`), the names only confirming; a BVH file's unit comes from the body's size along its
+    bones and its up axis from its poses, and it is turned to +Y up: whatever the file, the motion comes
+    out in the units and axes the rest of the workbench agrees on.
 
     Parameters
     ----------
-    fps : resample to this frame rate (by time); None keeps the source's frames
-    unit : length unit of a BVH file (one of `bvh.UNITS`: ``m``, ``cm``, ``mm``, ``inch``, ``ft``, ``cmu``),
-        or ``auto`` to find it
-    up : up axis of a BVH file (``+Y``, ``+Z``, ``-Z``, ``+X``, ``-X``, ``-Y``), or ``auto`` to find it
-    roles : role → own joint name (``{"right_hand": "Hand_R"}``) or the path of a JSON role file of
-        them, overriding what the body says
+    source : str or path
+        A ``.bvh`` file, a DeepMimic ``.txt`` (or ``.json``) clip, or a bundled clip's name
+        (``deepmimic:dance_a``, ``deepmimic:dance_b``).
+    fps : float or None
+        Resample to this frame rate, by time (SLERP), never by frame index; None keeps the source's frames.
+    unit : str
+        Length unit of a BVH file (one of `bvh.UNITS`: ``m``, ``cm``, ``mm``, ``inch``, ``ft``, ``cmu``),
+        or ``auto`` to find it from the body's size.
+    up : str
+        Up axis of a BVH file (``+Y``, ``+Z``, ``-Z``, ``+X``, ``-X``, ``-Y``), or ``auto`` to find it
+        from the poses.
+    roles : dict, str, path or None
+        Role → own joint name (``{"right_hand": "Hand_R"}``) or the path of a JSON role file of them,
+        overriding what the body says.
+
+    Returns
+    -------
+    Motion
+        Local unit quaternions, root positions in cm, +Y up, at ``fps``; the skeleton's aliases map the
+        common names onto its own, and ``source`` is ``source`` as given. A file that cannot be read is
+        a `MotionFileError` naming it (and the line, where there is one).
 
     Examples
     --------

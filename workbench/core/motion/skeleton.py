@@ -43,17 +43,20 @@ class Skeleton:
         p = len(self.names)
         offsets = np.asarray(self.offsets, dtype=np.float64)
         if offsets.shape != (p, 3) or len(self.parents) != p:
-            raise ValueError(
+            raise SkeletonError(
                 f"skeleton of {p} points needs {p} parents and offsets (P, 3), got {len(self.parents)} and {offsets.shape}"
             )
         if not 1 <= self.n_joints <= p or self.parents[0] != -1:
-            raise ValueError("point 0 must be the root joint")
+            raise SkeletonError(
+                f"point 0 must be the root joint (parent -1) and n_joints between 1 and {p}, "
+                f"got parent {self.parents[0] if self.parents else None!r} and n_joints {self.n_joints!r}"
+            )
         for i, parent in enumerate(self.parents[1:], start=1):
             if not 0 <= parent < min(i, self.n_joints):
-                raise ValueError(f"point {self.names[i]!r}: parent {parent} must be an earlier joint")
+                raise SkeletonError(f"point {self.names[i]!r}: parent {parent} must be an earlier joint")
         if len(set(self.names)) != p:
             twice = sorted({n for n in self.names if self.names.count(n) > 1})
-            raise ValueError(f"point names must be unique; more than one is called {', '.join(map(repr, twice))}")
+            raise SkeletonError(f"point names must be unique; more than one is called {', '.join(map(repr, twice))}")
         object.__setattr__(self, "offsets", offsets)
 
     @property

@@ -16,8 +16,8 @@ class TrainConfig:
     """How to train; saved in the model card next to the model's own config.
 
     The defaults are sized for "record in the morning, puppeteer after lunch": five minutes of mocap,
-    mirrored, train in about 13 minutes on a 2-core CPU and validate as well as 200 full epochs
-    (benchmarks/train_speed.py measures both; models/README.md has the figures for each default).
+    mirrored, train within the goal's quarter of an hour on a 2-core CPU and validate as well as 200 full
+    epochs (benchmarks/train_speed.py measures both; models/README.md has the figures for each default).
 
     Parameters
     ----------
@@ -62,7 +62,8 @@ class TrainConfig:
     passes: int = setting(200, "with no --epochs: at most this many passes over every training window")
     windows_seen: int = setting(
         1_600_000,
-        "with no --epochs: at most this many windows in all (about 13 minutes of training on 2 CPU cores: models/README.md)",
+        "with no --epochs: at most this many windows in all (five minutes of motion train within a quarter of an hour "
+        "on 2 CPU cores: models/README.md)",
     )
     patience: float = setting(
         0.5,

@@ -36,17 +36,39 @@ def train(
     on_epoch=None,
     on_plan=None,
 ) -> Model:
-    """Train on motions (paths, bundled names, ``deepmimic:all``, or `Motion`\\s of one skeleton); write ``out_dir``.
+    """Train the autoencoder on motions of one skeleton and write it, with its card, to ``out_dir``.
 
-    ``out_dir`` gets the weights of the epoch that validated best, the model card and a checkpoint; with
-    ``resume`` the run continues from that checkpoint. Training stops at the epoch cap or when the
-    validation error has not improved for a ``train_config.patience`` share of them. With ``progress``, the
-    expected time is printed first and a bar shows the validation error. ``on_epoch(row)``, if given,
-    receives each epoch's losses and validation figures after its checkpoint is written, with the
-    training time so far (``wall_s``) and the best epoch (a notebook can plot learning curves live);
-    ``on_plan(plan)``, if given, receives the plan before the first epoch: ``max_epochs``, the ``epoch``
-    it starts from, ``estimated_s`` for the rest and, when resuming, the ``history`` so far (what a
-    panel following another process needs to show the time left). Returns the trained `Model`.
+    Training stops at the epoch cap or when the validation error has not improved for a
+    ``train_config.patience`` share of the epochs; the weights kept are the best epoch's.
+
+    Parameters
+    ----------
+    sources : str, path, Motion or a list of them
+        Files, bundled names, ``deepmimic:all`` or `Motion`\\s, all of one skeleton.
+    out_dir : str or path
+        Gets the weights of the epoch that validated best, the model card and a checkpoint.
+    model_config, train_config : ModelConfig, TrainConfig or None
+        The model's shape and losses, and how to train; None: the defaults. The caller's are left as they
+        were: ``n_joints`` is taken from the motion, ``sources`` filled in, in copies.
+    resume : bool
+        Continue from the checkpoint in ``out_dir``.
+    progress : bool
+        Print the expected time first, then a bar that shows the validation error.
+    command : str or None
+        The command line the card records; None: this process's own.
+    on_epoch : callable or None
+        ``on_epoch(row)`` gets each epoch's losses and validation figures after its checkpoint is written,
+        with the training time so far (``wall_s``) and the best epoch: a notebook can plot learning
+        curves live.
+    on_plan : callable or None
+        ``on_plan(plan)`` gets the plan before the first epoch: ``max_epochs``, the ``epoch`` it starts
+        from, ``estimated_s`` for the rest and, when resuming, the ``history`` so far: what a panel
+        following another process needs to show the time left.
+
+    Returns
+    -------
+    Model
+        The trained model, as saved in ``out_dir``.
 
     Examples
     --------
