@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 #: JavaScript: the 3D view's canvas is on top at every point of a grid over its drawn box (nothing lies
 #: over it), and nothing around or in the workbench scrolls sideways. Returns a list of what is wrong.
 LAYOUT_PROBLEMS = """() => {
@@ -34,6 +36,20 @@ LAYOUT_PROBLEMS = """() => {
 }"""
 
 
+def until(page, check, timeout: float = 10.0, what: str = ""):
+    """Wait until ``check()`` returns a true value, looking every 50 ms, and return it: a wait on the
+    condition itself rather than a fixed time (quick where the page is quick, patient where it is slow).
+    After ``timeout`` seconds the last value is said in the failure, with ``what`` was awaited."""
+    end = time.monotonic() + timeout
+    while True:
+        value = check()
+        if value or time.monotonic() > end:
+            break
+        page.wait_for_timeout(50)
+    assert value, f"waited {timeout:g} s for {what or 'a condition'}: {value!r}"
+    return value
+
+
 def layout_problems(page) -> list[str]:
     return page.evaluate(LAYOUT_PROBLEMS)
 
@@ -60,9 +76,11 @@ def click_point(page, point: int, tries: int = 4) -> None:
     """Click where the view draws ``point`` now (again if the dancer moved and the view picked another)."""
     for _ in range(tries):
         page.mouse.click(*on_page(page, view_stats(page)["screen"]["points"][point]))
-        if view_stats(page).get("selected") == point:
+        try:
+            until(page, lambda: view_stats(page).get("selected") == point, timeout=0.5)
             return
-        page.wait_for_timeout(200)
+        except AssertionError:
+            pass
     raise AssertionError(f"the view never picked point {point}: {view_stats(page).get('selected')}")
 
 
@@ -86,4 +104,4 @@ def playhead_speed(page, speed: int) -> None:
         page.keyboard.press("ArrowLeft" if now > speed else "ArrowRight")
     assert slider.locator(".widget-readout").inner_text().replace("\u2212", "-") == str(speed)
     page.get_by_text("hold a joint (orientation control)").click()  # the panel open as the page opened
-    page.wait_for_timeout(1000)
+    page.wait_for_timeout(1000)  # the kernel's next steps take the speed: nothing on the page says when

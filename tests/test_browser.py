@@ -72,11 +72,11 @@ def test_canvas_shows_the_dancer(page):
 def test_a_minute_of_sound_without_underruns_while_the_view_keeps_up(page):
     page.locator(".workbench-sound-start").click()  # a real click: the gesture the autoplay rule wants
     page.wait_for_function("window.__workbench_sounds[0].playing === true", timeout=20_000)
-    page.wait_for_timeout(1000)
+    page.wait_for_timeout(1000)  # the first second of sound, measured
     first_second = sound_stats(page)
     heap_start = page.evaluate("performance.memory.usedJSHeapSize")
     view_start, started = view_stats(page), time.monotonic()
-    page.wait_for_timeout(59_000)
+    page.wait_for_timeout(59_000)  # the minute measured
     view_end, seconds = view_stats(page), time.monotonic() - started
     # over the whole minute, so that a few slow seconds of a shared machine do not decide it; the frames all
     # arrive, and the view keeps drawing (how many a second a machine draws is benchmarks/browser_rate.py's
@@ -103,14 +103,14 @@ def elbow_direction(page, seconds=4.5):
         p = np.asarray(view_stats(page)["pose"]).reshape(-1, 3)
         d = p[4] - p[3]
         directions.append(d / np.linalg.norm(d))
-        page.wait_for_timeout(100)
+        page.wait_for_timeout(100)  # ten samples a second
     mean = np.mean(directions, axis=0)
     return mean / np.linalg.norm(mean)
 
 
 def test_moving_a_slider_changes_the_pose_drawn(page):
     page.get_by_text("hold this joint").click()
-    page.wait_for_timeout(1000)
+    page.wait_for_function("window.__workbench_views[0].held >= 0", timeout=10_000)  # the view draws the joint held
     before = elbow_direction(page)
     slider = page.locator(".widget-hslider", has=page.locator(".widget-label", has_text="turn Z °"))
     track, handle = slider.locator(".noUi-target").bounding_box(), slider.locator(".noUi-handle").bounding_box()
@@ -120,9 +120,11 @@ def test_moving_a_slider_changes_the_pose_drawn(page):
     page.mouse.up()
     readout = slider.locator(".widget-readout").inner_text().replace("\u2212", "-")  # a typographic minus
     assert -135 <= float(readout) <= -105, readout
-    page.wait_for_timeout(1000)
-    after = elbow_direction(page)
-    turned = np.degrees(np.arccos(np.clip(before @ after, -1, 1)))
+    turned = 0.0
+    for _ in range(5):  # the held orientation reaches the dancer within a few steps; each look averages 3 s
+        turned = np.degrees(np.arccos(np.clip(before @ elbow_direction(page), -1, 1)))
+        if turned > 30:
+            break
     assert turned > 30, f"the upper arm turned only {turned:.1f}° on average"
 
 
@@ -137,10 +139,10 @@ def test_the_page_asks_nothing_of_another_host(page):
 
 @pytest.mark.parametrize("width", [700, 1000, 1400, 1920])
 def test_the_view_and_the_panels_never_overlap(page, width):
-    from page_checks import canvas_aspect, layout_problems
+    from page_checks import canvas_aspect, layout_problems, until
 
     page.set_viewport_size({"width": width, "height": 1080 if width >= 1920 else 800})
-    page.wait_for_timeout(1000)
+    until(page, lambda: layout_problems(page) == [] and abs(canvas_aspect(page) - 4 / 3) < 0.02, timeout=5)
     assert layout_problems(page) == []
     assert abs(canvas_aspect(page) - 4 / 3) < 0.02  # the view keeps its aspect at every width
     page.set_viewport_size({"width": 1400, "height": 900})
@@ -152,9 +154,7 @@ def test_the_dancer_stays_in_sight_while_a_panel_far_down_is_used(page, size):
     it: the panel column scrolls on its own (and the view sticks), so at least half the view stays on screen."""
     page.set_viewport_size({"width": size[0], "height": size[1]})
     page.get_by_text("your own dancer").click()
-    page.wait_for_timeout(500)
-    page.locator(".workbench-own-train").scroll_into_view_if_needed()
-    page.wait_for_timeout(300)
+    page.locator(".workbench-own-train").scroll_into_view_if_needed()  # waits until it is visible and stable
     train = page.locator(".workbench-own-train").bounding_box()
     view = page.locator(".workbench-view canvas").bounding_box()
     assert 0 <= train["y"] and train["y"] + train["height"] <= size[1], train
@@ -223,9 +223,9 @@ def test_no_control_freezes_the_dancer_or_the_sound(page):
     sound keeps flowing (the sound started in the test above)."""
     moved = page.evaluate(EXTREMES)
     assert moved > 20, moved
-    page.wait_for_timeout(1500)
+    page.wait_for_timeout(1500)  # the kernel takes the controls' messages (no one state says all are taken)
     view, sound = view_stats(page), sound_stats(page)
-    page.wait_for_timeout(3000)
+    page.wait_for_timeout(3000)  # three seconds measured
     view2, sound2 = view_stats(page), sound_stats(page)
     # frames keep coming and the view keeps drawing them (the rate a machine draws is benchmarks/browser_rate.py's;
     # a frozen view draws none, and a 2 GHz Xeon's software WebGL drew 27 a second with every control at its extreme)

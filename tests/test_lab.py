@@ -10,6 +10,13 @@ from browser import CHROMIUM, chromium_page, lab_server
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
+#: JavaScript: the notebook open in front has a kernel, started and idle (ready for Run All)
+KERNEL_IDLE = """() => {
+  const panel = window.jupyterapp.shell.currentWidget;
+  const kernel = panel && panel.sessionContext && panel.sessionContext.session && panel.sessionContext.session.kernel;
+  return Boolean(kernel) && kernel.status === "idle";
+}"""
+
 if not shutil.which(CHROMIUM):
     if os.environ.get("WORKBENCH_REQUIRE_BROWSER"):
         pytest.fail(f"{CHROMIUM} is missing and WORKBENCH_REQUIRE_BROWSER is set", pytrace=False)
@@ -29,11 +36,11 @@ def test_a_tab_closed_and_reopened_on_a_running_workbench_catches_up(tmp_path):
         with chromium_page(tmp_path) as page:
             page.goto(url("show.ipynb"))
             page.wait_for_function("window.jupyterapp && document.querySelector('.jp-Notebook')", timeout=120_000)
-            page.wait_for_timeout(3000)
+            page.wait_for_function(KERNEL_IDLE, timeout=120_000)
             page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
             page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 100", timeout=120_000)
             page.evaluate("window.jupyterapp.commands.execute('docmanager:save')")
-            page.wait_for_timeout(2000)
+            page.wait_for_function("!window.jupyterapp.shell.currentWidget.context.model.dirty", timeout=20_000)
             left_at = page.evaluate("window.__workbench_views[0].last")
             problems = list(page.problems)
         time.sleep(5)  # no tab open: the dancer goes on in the kernel
@@ -71,7 +78,7 @@ def run_all(page, url, notebook):
     page.goto(url(notebook) + "&reset")  # a fresh workspace: only this notebook open
     page.wait_for_function("window.jupyterapp && document.querySelector('.jp-Notebook .jp-CodeCell')", timeout=120_000)
     page.evaluate("window.jupyterapp.commands.execute('filebrowser:activate')")  # the default layout: files open
-    page.wait_for_timeout(3000)  # the kernel starts
+    page.wait_for_function(KERNEL_IDLE, timeout=120_000)
     page.evaluate("window.jupyterapp.commands.execute('notebook:run-all-cells')")
     page.wait_for_function(DONE, timeout=600_000, polling=1000)
 
@@ -85,7 +92,7 @@ def test_run_all_leaves_the_dancer_on_screen(lab, notebook):
         assert page.locator("[data-mime-type='application/vnd.jupyter.error']").count() == 0
         views = page.evaluate("(window.__workbench_views || []).map(v => v.drawn)")
         assert views, "no view on screen"
-        page.wait_for_timeout(3000)
+        page.wait_for_timeout(3000)  # three seconds watched
         later = page.evaluate("window.__workbench_views.map(v => v.drawn)")
         assert all(b - a > 90 for a, b in zip(views, later)), (views, later)  # every view still dances
         assert page.problems == []
@@ -94,14 +101,14 @@ def test_run_all_leaves_the_dancer_on_screen(lab, notebook):
 
 @pytest.mark.parametrize("width", [700, 1000, 1400, 1920])
 def test_the_workbench_fits_jupyterlab_with_the_file_browser_open(lab, width):
-    from page_checks import canvas_aspect, layout_problems
+    from page_checks import canvas_aspect, layout_problems, until
 
     home, url = lab
     with chromium_page(home) as page:
         page.set_viewport_size({"width": width, "height": 1000})
         run_all(page, url, NOTEBOOKS[0].name)
         page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 20", timeout=60_000)
-        page.wait_for_timeout(1000)
+        until(page, lambda: layout_problems(page) == [] and abs(canvas_aspect(page) - 4 / 3) < 0.02, timeout=5)
         assert layout_problems(page) == []
         assert abs(canvas_aspect(page) - 4 / 3) < 0.02
         page.evaluate("window.jupyterapp.commands.execute('kernelmenu:shutdown')")

@@ -49,7 +49,6 @@ def test_upload_train_quickly_and_play_a_dancer_of_another_skeleton(tmp_path, cm
         play.click()
         page.wait_for_function(f"{VIEW}.pose && {VIEW}.pose.length === {points * 3} && {VIEW}.drawn > 20", timeout=60_000)
         drawn, last = page.evaluate(f"[{VIEW}.drawn, {VIEW}.last]")
-        page.wait_for_timeout(1500)
-        assert page.evaluate(f"{VIEW}.drawn") > drawn + 30 and page.evaluate(f"{VIEW}.last") > last + 30
+        page.wait_for_function(f"{VIEW}.drawn > {drawn + 30} && {VIEW}.last > {last + 30}", timeout=10_000)  # it dances on
         assert "Playing it now" in page.inner_text(".workbench-panels")
         assert page.problems == [], page.problems

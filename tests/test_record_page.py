@@ -40,7 +40,7 @@ def test_record_stop_and_download_the_motion(tmp_path):
         assert "Record" in record.inner_text() and record.get_attribute("title")
         record.click()
         page.wait_for_function("document.body.innerText.includes('Recording take 1')", timeout=20_000)
-        page.wait_for_timeout(2000)
+        page.wait_for_timeout(2000)  # a take of two seconds
         assert "Stop" in record.inner_text()
         record.click()
         button = page.locator(".workbench-download-bvh")

@@ -14,7 +14,7 @@ import shutil
 import numpy as np
 import pytest
 from browser import CHROMIUM, app_server, chromium_page
-from page_checks import click_point, drag, on_page, playhead_speed, view_stats
+from page_checks import click_point, drag, on_page, playhead_speed, until, view_stats
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -57,11 +57,9 @@ def test_the_body_has_volume_where_the_stick_figure_has_lines(page):
 
     assert thick_body(canvas_pixels(page)) > 0.003
     page.locator(".workbench-simple input").check()
-    page.wait_for_timeout(500)
-    assert thick_body(canvas_pixels(page)) == 0  # lines and dots: nothing 5 px across
+    until(page, lambda: thick_body(canvas_pixels(page)) == 0, what="lines and dots: nothing 5 px across")
     page.locator(".workbench-simple input").uncheck()
-    page.wait_for_timeout(500)
-    assert thick_body(canvas_pixels(page)) > 0.003
+    until(page, lambda: thick_body(canvas_pixels(page)) > 0.003, what="the body with volume again")
 
 
 def test_a_strike_lights_its_filter_and_the_joint_that_struck_glows(page):
@@ -109,12 +107,20 @@ def test_dragging_the_red_ball_moves_the_reach_target_within_200_ms(page, dance_
     page.mouse.move(x + 80, y - 60, steps=12)
     page.mouse.up()
     assert reaching_line(page) != before
-    page.wait_for_timeout(1500)
-    s = view_stats(page)
-    ((point, *target),) = np.reshape(s["targetsReceived"], (-1, 4))  # the engine's, as the kernel sends it
-    assert point == hand and np.linalg.norm(np.subtract(target, start[1:])) > 10
-    assert f"({target[0]:.0f}, {target[1]:.0f}, {target[2]:.0f})" in reaching_line(page).replace("\u2212", "-")
-    np.testing.assert_allclose(s["targets"], s["targetsReceived"], atol=0.01)  # the ball is drawn where the engine has it
+
+    def moved():  # the engine's target, as the kernel sends it, away from where the drag began and no longer moving
+        ((point, *target),) = np.reshape(last_target(page)["targetsReceived"], (-1, 4))
+        return np.linalg.norm(np.subtract(target, start[1:])) > 10 and (point, target)
+
+    point, target = until(page, moved, what="the engine's target to follow the drag")
+    assert point == hand
+    said = f"({target[0]:.0f}, {target[1]:.0f}, {target[2]:.0f})"
+    until(page, lambda: said in reaching_line(page).replace("\u2212", "-"), what=f"the reach line to say {said}")
+    until(  # the ball is drawn where the engine has it
+        page,
+        lambda: (lambda s: np.allclose(s["targets"], s["targetsReceived"], atol=0.01))(view_stats(page)),
+        what="the ball drawn at the engine's target",
+    )
 
 
 def test_a_finger_drags_the_red_ball_as_the_mouse_does(page):
@@ -132,9 +138,11 @@ def test_a_finger_drags_the_red_ball_as_the_mouse_does(page):
         touch("touchMove", [(x - 6 * k, y + 4 * k)])
         page.wait_for_timeout(30)
     touch("touchEnd")
-    page.wait_for_timeout(1500)
-    after = np.reshape(view_stats(page)["targetsReceived"], (-1, 4))[0, 1:]
-    assert np.linalg.norm(after - before) > 10, (before, after)
+    until(
+        page,
+        lambda: np.linalg.norm(np.reshape(view_stats(page)["targetsReceived"], (-1, 4))[0, 1:] - before) > 10,
+        what="the engine's target to follow the finger",
+    )
 
 
 def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_hand_gets_there(page, dance_a):
@@ -147,8 +155,8 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     camera, (_, x, y) = s["camera"], s["screen"]["targets"][0]
     ((_, *before),) = np.reshape(s["targetsReceived"], (-1, 4))
     depth = lambda target: float(np.dot(np.subtract(target, camera["position"]), camera["direction"]))  # noqa: E731
-    # toward the spot nearest the ball, 8 cm from it or more and on the canvas, at the ball's depth and within 5 cm
-    # of a recorded place of the hand (the view's dots): each dot's line of sight met at the ball's depth
+    # toward the spot nearest the ball, 8 cm from it or more and on the canvas, at the ball's depth and within 10 cm
+    # of a recorded place of the hand (the view's dots; #36's "inside the reach"): each dot's line of sight met at the ball's depth
     assert s["region"]["point"] == hand
     recorded = np.reshape(s["region"]["points"], (-1, 3))
     eye = np.asarray(camera["position"])
@@ -159,7 +167,7 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     away = np.linalg.norm(spots - before, axis=1)
     usable = (
         (away >= 8)
-        & (off < 5)
+        & (off < 10)
         & (screen[:, 0] > 20)
         & (screen[:, 0] < box["width"] - 20)
         & (screen[:, 1] > 20)
@@ -170,11 +178,15 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     goal = screen[k]
     start = on_page(page, (x + 20, y + 15))  # 25 px off the ball's centre
     drag(page, start, (start[0] + goal[0] - x, start[1] + goal[1] - y))
-    page.wait_for_timeout(300)
-    s = view_stats(page)
-    ((point, *after),) = np.reshape(s["targetsReceived"], (-1, 4))
+
+    def received():  # the engine's target, back from the kernel, moved by the drag (and the view's stats with it)
+        s = last_target(page)
+        ((point, *after),) = np.reshape(s["targetsReceived"], (-1, 4))
+        return np.linalg.norm(np.subtract(after, before)) > 5 and (s, point, after)
+
+    s, point, after = until(page, received, what="the engine's target to follow the drag")
     assert s["camera"] == camera, "the drag turned the camera"
-    assert point == hand and np.linalg.norm(np.subtract(after, before)) > 5
+    assert point == hand
     assert abs(depth(after) - depth(before)) < 5, (depth(before), depth(after))
     assert s["outside"] is not None and s["outside"] < 15, f"the target left where the hand was recorded: {s['outside']:.1f} cm"
     gap = f"""(() => {{ const s = window.__workbench_views[0], [px, py] = s.screen.points[{hand}], [, tx, ty] = s.screen.targets[0];
@@ -193,20 +205,34 @@ def test_with_shift_a_drag_moves_the_ball_nearer_or_farther_where_it_is_on_the_s
     page.keyboard.down("Shift")
     drag(page, start, (start[0], start[1] - 40))  # up: farther
     page.keyboard.up("Shift")
-    page.wait_for_timeout(500)
-    s = view_stats(page)
-    ((_, *after),) = np.reshape(s["targetsReceived"], (-1, 4))
-    farther = np.linalg.norm(np.subtract(after, camera["position"])) - np.linalg.norm(np.subtract(before, camera["position"]))
-    assert farther > 5, farther
+
+    def farther():  # how much farther from the camera the engine's target is than before the drag
+        s = last_target(page)
+        ((_, *after),) = np.reshape(s["targetsReceived"], (-1, 4))
+        away = np.linalg.norm(np.subtract(after, camera["position"])) - np.linalg.norm(np.subtract(before, camera["position"]))
+        return away > 5 and s
+
+    s = until(page, farther, what="the target to go farther from the camera")
     _, x2, y2 = s["screen"]["targets"][0]
     assert np.hypot(x2 - x, y2 - y) < 3  # the ball stayed under the pointer's start
+
+
+def last_target(page) -> dict:
+    """The view's stats once the target the kernel sends back has stopped changing (a drag's last move
+    arrives after the ones before it): two looks 150 ms apart that agree (the last look after 6 s)."""
+    again = view_stats(page)
+    for _ in range(40):
+        s, _ = again, page.wait_for_timeout(150)
+        again = view_stats(page)
+        if again["targetsReceived"] == s["targetsReceived"]:
+            break
+    return again
 
 
 def test_the_ball_says_under_the_pointer_how_to_move_it_in_depth(page):
     _, x, y = view_stats(page)["screen"]["targets"][0]
     page.mouse.move(*on_page(page, (x + 10, y)))
-    page.wait_for_timeout(200)
-    hint = page.locator(".workbench-view-hint").inner_text()
+    hint = until(page, lambda: page.locator(".workbench-view-hint").inner_text(), what="the hint under the pointer")
     assert "drag the red ball" in hint and "shift" in hint
     assert page.evaluate("getComputedStyle(document.querySelector('.workbench-view canvas')).cursor") == "grab"
 
@@ -233,12 +259,18 @@ def test_dragging_the_ring_turns_the_held_joint(page, dance_a):
         f"window.__workbench_views[0].held === {shoulder} && window.__workbench_views[0].screen.ring", timeout=10_000
     )
     assert slider_angles(page) == [0, 0, 0]
-    page.wait_for_timeout(1000)  # the arm settles where it is held
-    pointed = np.asarray(view_stats(page)["boxDirection"])
+    angle = lambda a, b: np.degrees(np.arccos(np.clip(np.dot(a, b) / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))  # noqa: E731
+
+    def settled():  # the arm still where it is held: its bone turns less than a degree in 0.2 s
+        before = view_stats(page)["boxDirection"]
+        page.wait_for_timeout(200)
+        now = view_stats(page)["boxDirection"]
+        return angle(before, now) < 1 and list(now)
+
+    pointed = np.asarray(until(page, settled, what="the held arm to settle"))
     x, y = on_page(page, view_stats(page)["screen"]["ring"])
     drag(page, (x, y), (x - 40, y - 50))
     aimed = np.asarray(page.evaluate("window.__workbench_views[0].aim"))
-    angle = lambda a, b: np.degrees(np.arccos(np.clip(np.dot(a, b) / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))  # noqa: E731
     turned = angle(pointed, aimed)
     assert turned > 30, "the drag turns the arm by a good deal"
     nearest = 180.0
@@ -268,9 +300,8 @@ def test_clicking_a_joint_while_one_is_held_moves_the_hold(page, dance_a):
 @pytest.mark.parametrize("preset", ["front", "side", "top", "orbit", "reset"])
 def test_every_camera_preset_frames_the_dancer_ghost_filters_and_targets(page, preset):
     page.locator(f".workbench-camera-{preset}").click()
-    page.wait_for_timeout(300)
-    s = view_stats(page)
-    assert s["mode"] == ("home" if preset == "reset" else preset)
+    mode = "home" if preset == "reset" else preset
+    s = until(page, lambda: (lambda s: s["mode"] == mode and s)(view_stats(page)), what=f"the camera's {mode} mode")
     assert s["inView"]
 
 
@@ -281,17 +312,20 @@ def test_the_stage_mode_fills_the_screen(page):
     page.wait_for_function(
         "document.fullscreenElement && document.fullscreenElement.classList.contains('workbench-stage')", timeout=5_000
     )
-    page.wait_for_timeout(500)
     screen = page.evaluate("({width: window.innerWidth, height: window.innerHeight})")
-    box = page.locator(".workbench-view canvas").bounding_box()
-    assert box["width"] >= 0.95 * screen["width"] - 20 and box["height"] >= 0.7 * screen["height"], (box, screen)
+
+    def filled():
+        box = page.locator(".workbench-view canvas").bounding_box()
+        return box["width"] >= 0.95 * screen["width"] - 20 and box["height"] >= 0.7 * screen["height"]
+
+    until(page, filled, what="the view to fill the screen")
     assert page.locator(".workbench-stage-strip").get_by_text("hold").is_visible()  # the main controls in a strip
     assert page.locator(".workbench-sound-start, .workbench-sound-stop").first.is_visible()
     page.locator(".workbench-stage-button").click()  # "leave stage"
     page.wait_for_function("document.fullscreenElement === null", timeout=5_000)
-    page.wait_for_timeout(500)
-    assert not page.locator(".workbench-stage-strip").is_visible()
-    assert abs(canvas_aspect(page) - 4 / 3) < 0.02 and layout_problems(page) == []
+    until(page, lambda: not page.locator(".workbench-stage-strip").is_visible(), what="the strip to go")
+    until(page, lambda: abs(canvas_aspect(page) - 4 / 3) < 0.02, what="the view's own shape again")
+    assert layout_problems(page) == []
 
 
 def test_the_page_logged_no_errors_of_ours(page):

@@ -98,6 +98,18 @@ class Orientation:
     quat: np.ndarray
 
 
+@dataclass(frozen=True)
+class LookAt:
+    """A look-at: ``joint`` (the neck, say) turned in every frame so that the way the body faces at rest
+    (``forward``, a unit vector in the joint's own frame) points from it at ``target`` (cm, relative to the
+    root, world axes)."""
+
+    joint: int
+    name: str
+    target: np.ndarray
+    forward: np.ndarray
+
+
 #: how a joint reaches (`Reach.method`), in the words the panel shows: the workbench's grip, which puts the
 #: joint there, and the paper's latent difference alone, which the paper's experiments run
 REACH_METHODS = {
@@ -143,6 +155,7 @@ class Controls:
     reaches: tuple[Reach, ...] = ()
     latent_offset: np.ndarray | None = None
     random_walk: float = 0.0  # step size of the latent random walk, 0: off
+    look_at: LookAt | None = None
 
     @property
     def int(self) -> int:
@@ -174,6 +187,7 @@ class Controls:
             ],
             "latent_offset": None if self.latent_offset is None else [float(v) for v in self.latent_offset],
             "random_walk": self.random_walk,
+            "look_at": None if self.look_at is None else {"joint": self.look_at.name, "target": self.look_at.target.tolist()},
         }
 
 
@@ -208,6 +222,10 @@ def checked_reach(target, png, sca, windows: int, method=None) -> tuple:
         None if sca is None else check_number("sca", sca, -MAX_SCA, MAX_SCA),
         method,
     )
+
+
+def checked_look_at(target) -> np.ndarray:
+    return check_vector("look-at target (x, y, z) cm", target, 3)
 
 
 def checked_walk(step) -> float:

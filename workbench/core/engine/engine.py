@@ -186,7 +186,7 @@ class Engine(ControlStore):
             z = z + shift
         else:
             z, self._added = maths.glide(plain, z, shift, self._added, self.glide)
-        sequence = maths.decode(self._codec, c, z)
+        sequence = maths.decode(self._codec, c, z, motion.skeleton)
         if self.align is not None:
             sequence = self._aligned(c, sequence, plain)
         rotations = self._gripped(c, self._notch(self._blender.push(sequence)), motion.skeleton)

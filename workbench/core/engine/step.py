@@ -21,12 +21,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..fk import forward_kinematics
-from ..quat import quat_conj, quat_mul, quat_power
+from ..fk import forward_kinematics, forward_kinematics_with_rotations
+from ..quat import quat_conj, quat_from_axis_angle, quat_mul, quat_power, quat_rotate
 from .controls import Controls
 from .index import window_positions
 
-__all__ = ["encode", "plain_encoding", "glide", "align", "reach_shift", "decode"]
+__all__ = ["encode", "plain_encoding", "glide", "align", "reach_shift", "decode", "rest_facing", "look"]
 
 
 def encode(codec, controls: Controls, window: np.ndarray) -> np.ndarray:
@@ -97,10 +97,39 @@ def reach_shift(controls: Controls, indices: dict, window: np.ndarray, skeleton)
     return shift
 
 
-def decode(codec, controls: Controls, z: np.ndarray) -> np.ndarray:
+def decode(codec, controls: Controls, z: np.ndarray, skeleton) -> np.ndarray:
     """The sequence ``(L, J, 4)`` of encoding ``z``, with the held joint set in it when int = enc, so that
-    the set orientation shows fully (the last pass is one of those that overwrite it)."""
+    the set orientation shows fully (the last pass is one of those that overwrite it), and the controls
+    that act on the decoded pose applied (`look`)."""
     sequence = codec.decode(z).astype(np.float64)
     if controls.held_throughout:
         sequence[:, controls.orientation.joint] = controls.orientation.quat
+    if controls.look_at is not None:
+        sequence = look(sequence, skeleton, controls.look_at)
     return sequence
+
+
+def rest_facing(skeleton) -> np.ndarray:
+    """The way the body faces in the rest pose, a unit vector: level, across the line from its right hip
+    to its left (world axes are every joint's own at rest, where every rotation is the identity)."""
+    rest = forward_kinematics(np.tile([1.0, 0.0, 0.0, 0.0], (skeleton.n_joints, 1)), skeleton.offsets, skeleton.parents)
+    left, right = (rest[skeleton.index(f"{side}_hip")] for side in ("left", "right"))
+    forward = np.cross(left - right, (0.0, 1.0, 0.0))
+    return forward / np.linalg.norm(forward)
+
+
+def look(sequence: np.ndarray, skeleton, look_at) -> np.ndarray:
+    """``sequence`` with the look-at's joint turned in each frame, the least way, so that its facing
+    (`LookAt.forward` in its own frame) points from it at the target."""
+    positions, world = forward_kinematics_with_rotations(sequence, skeleton.offsets, skeleton.parents)
+    joint, parent = look_at.joint, skeleton.parents[look_at.joint]
+    facing = quat_rotate(world[:, joint], look_at.forward)
+    wanted = look_at.target - positions[:, joint]
+    axis = np.cross(facing, wanted)
+    size = np.linalg.norm(axis, axis=-1, keepdims=True)
+    angle = np.arctan2(size[:, 0], (facing * wanted).sum(-1))
+    axis = np.where(size > 1e-9, axis / np.maximum(size, 1e-12), (0.0, 1.0, 0.0))  # straight behind: about the vertical
+    turn = quat_from_axis_angle(axis, angle)
+    out = sequence.copy()
+    out[:, joint] = quat_mul(quat_conj(world[:, parent]), quat_mul(turn, world[:, joint]))
+    return out

@@ -13,13 +13,16 @@ from ..errors import ControlError, SkeletonError
 from ..model.trained import Model, check_motion_fits
 from ..motion.motion import Motion
 from ..problems import Callbacks, Problems
+from . import step as maths
 from .controls import (
     DEFAULT_PNG,
     Controls,
+    LookAt,
     Orientation,
     Playhead,
     Reach,
     checked_iterations,
+    checked_look_at,
     checked_offset,
     checked_playhead,
     checked_reach,
@@ -180,6 +183,19 @@ class ControlStore:
         offset = checked_offset(offset, self.model.config.latent_dim)
         self._swap(lambda c: {"latent_offset": offset})
 
+    def set_look_at(self, target, joint: str = "neck") -> None:
+        """Turn ``joint`` (the neck, and the head with it) toward ``target`` (x, y, z) cm relative to the root,
+        in every frame; the rest of the body dances on."""
+        look_at = self._look_at(joint, target)
+        self._swap(lambda c: {"look_at": look_at})
+
+    def clear_look_at(self) -> None:
+        self._swap(lambda c: {"look_at": None})
+
+    def _look_at(self, joint: str, target) -> LookAt:
+        point = self._joint(joint, joint_only=True)
+        return LookAt(point, joint, checked_look_at(target), maths.rest_facing(self.motion.skeleton))
+
     def set_random_walk(self, step: float) -> None:
         """A latent random walk of this step size per engine step (0: off, and the walk returns home)."""
         step = checked_walk(step)
@@ -207,6 +223,8 @@ class ControlStore:
                 ),
                 "random_walk": checked_walk(state["random_walk"]),
                 "latent_offset": checked_offset(state["latent_offset"], self.model.config.latent_dim),
+                # a record of before the look-at has none
+                "look_at": None if state.get("look_at") is None else self._look_at(**state["look_at"]),
             }
         except (KeyError, TypeError) as exc:
             raise ControlError(f"not a controls record: {exc!r} missing or of the wrong type") from None
