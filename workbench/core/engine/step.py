@@ -13,7 +13,7 @@ Examples
 >>> engine = wb.Engine(model, motion)
 >>> engine.set_orientation("right_shoulder", euler=(0, 0, -120), enc=5, int=5)
 >>> z = encode(model.codec, engine.controls, motion.rotations[:8])
->>> decode(model.codec, engine.controls, z).shape
+>>> decode(model.codec, engine.controls, z, motion.skeleton).shape
 (8, 13, 4)
 """
 
