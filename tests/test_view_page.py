@@ -220,12 +220,13 @@ def test_with_shift_a_drag_moves_the_ball_nearer_or_farther_where_it_is_on_the_s
 def last_target(page) -> dict:
     """The view's stats once the target the kernel sends back has stopped changing (a drag's last move
     arrives after the ones before it): two looks 150 ms apart that agree (the last look after 6 s)."""
-    again = view_stats(page)
+    s = view_stats(page)
     for _ in range(40):
-        s, _ = again, page.wait_for_timeout(150)
+        page.wait_for_timeout(150)
         again = view_stats(page)
         if again["targetsReceived"] == s["targetsReceived"]:
             break
+        s = again
     return again
 
 

@@ -112,7 +112,7 @@ def decode(codec, controls: Controls, z: np.ndarray, skeleton) -> np.ndarray:
 def rest_facing(skeleton) -> np.ndarray:
     """The way the body faces in the rest pose, a unit vector: level, across the line from its right hip
     to its left (world axes are every joint's own at rest, where every rotation is the identity)."""
-    rest = forward_kinematics(np.tile([1.0, 0.0, 0.0, 0.0], (skeleton.n_joints, 1)), skeleton.offsets, skeleton.parents)
+    rest = skeleton.rest_positions()
     left, right = (rest[skeleton.index(f"{side}_hip")] for side in ("left", "right"))
     forward = np.cross(left - right, (0.0, 1.0, 0.0))
     return forward / np.linalg.norm(forward)

@@ -127,8 +127,11 @@ class Skeleton:
                 inside.append(i)
         return tuple(inside)
 
+    def rest_positions(self) -> np.ndarray:
+        """Every point's position ``(P, 3)`` in the rest pose, where every rotation is the identity."""
+        return forward_kinematics(np.tile([1.0, 0, 0, 0], (self.n_joints, 1)), self.offsets, self.parents)
+
     def lateral_axis(self) -> int:
         """The world axis (0, 1, 2) along which left and right twins lie apart in the rest pose."""
-        perm = self.mirror_pairs()
-        rest = forward_kinematics(np.tile([1.0, 0, 0, 0], (self.n_joints, 1)), self.offsets, self.parents)
-        return int(np.abs(rest - rest[perm]).sum(0).argmax())
+        rest = self.rest_positions()
+        return int(np.abs(rest - rest[self.mirror_pairs()]).sum(0).argmax())
