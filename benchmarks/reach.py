@@ -1,6 +1,7 @@
 """Does the hand get there? The reach's means against the paper's, on targets a hand visits and beyond.
 
     python benchmarks/reach.py [--model DIR --motion FILE ...] [--joint right_hand] [--targets 50] [--beyond 20]
+                               [--means paper:20,grip:1]
 
 For a model and its recordings (the shipped model on dance_a and dance_b by default), draws ``--targets``
 targets at random within 10 cm of a recorded position of the joint, each played from one of several
@@ -71,10 +72,9 @@ def played(model, motion, joint, target, frames, method=None, png=20):
     return out.positions, list(engine.step_times_ms)[-HOLD // engine.hop :]
 
 
-def measure(model, motions, joint, n_near, n_far, seed=0, means=None):
-    MEANS_RUN = means or MEANS
+def measure(model, motions, joint, n_near, n_far, means=MEANS, seed=0):
     rows = {}
-    for method, png in MEANS_RUN:
+    for method, png in means:
         near, far, realism, smooth, times = [], [], [], [], []
         for motion in motions:
             rng = np.random.default_rng(seed)
@@ -114,11 +114,17 @@ def main() -> int:
     parser.add_argument("--joint", default="right_hand")
     parser.add_argument("--targets", type=int, default=50, help="targets near recorded positions, in all")
     parser.add_argument("--beyond", type=int, default=20, help="targets beyond the recorded reach, in all")
+    parser.add_argument(
+        "--means",
+        type=lambda text: tuple((m, int(png)) for m, png in (pair.split(":") for pair in text.split(","))),
+        default=MEANS,
+        help="method:png pairs, the first the baseline (default: all of MEANS)",
+    )
     args = parser.parse_args()
     model = wb.load_model(args.model)
     motions = [wb.load_motion(m) for m in (args.motion or ["deepmimic:dance_a", "deepmimic:dance_b"])]
-    rows = measure(model, motions, args.joint, -(-args.targets // len(motions)), -(-args.beyond // len(motions)))
-    base = rows[MEANS[0]]["p99"]
+    rows = measure(model, motions, args.joint, -(-args.targets // len(motions)), -(-args.beyond // len(motions)), args.means)
+    base = rows[args.means[0]]["p99"]
     print(f"model {args.model or 'models/default'}, {', '.join(m.source for m in motions)}, the {args.joint}")
     print(
         "| means | png | to target, median (p90) | beyond reach within +10 cm | realism | smoothness | step p50 / p99 | p99 vs paper |"

@@ -7,6 +7,7 @@ import pytest
 import workbench as wb
 from workbench.core.engine.controls import DEFAULT_PNG
 from workbench.core.engine.limb import limb_chain, put_limb_end
+from workbench.core.quat import quat_from_axis_angle, quat_rotate
 
 
 def at(motion, rotations, point):
@@ -44,6 +45,33 @@ def test_beyond_its_length_the_limb_points_straight_at_the_target(dance_a):
     toward = far - positions[:, shoulder]
     cos = (arm * toward).sum(-1) / np.linalg.norm(arm, axis=-1) / np.linalg.norm(toward, axis=-1)
     assert cos.min() > 0.999 and np.linalg.norm(arm, axis=-1).min() > 0.99 * (27.4788 + 25.8947)
+
+
+def test_where_the_model_left_the_shoulder_too_far_the_spine_leans_and_the_hand_still_gets_there(dance_a):
+    """A target the shoulder turned 40 degrees about the chest's base would have within 90 % of the arm's
+    length, but the shoulder where it is does not: the chest leans (no more than those 40 degrees), the hand
+    lands, and nothing but the chest and the arm turns; a foot's hip hangs from the root, which never leans."""
+    skeleton = dance_a.skeleton
+    hand, chest = skeleton.index("right_hand"), skeleton.index("chest")
+    chain = limb_chain(skeleton, hand)
+    frames = dance_a.rotations[::10]
+    positions = at(dance_a, frames, slice(None))
+    base, shoulder, elbow = positions[:, chest], positions[:, chain[0]], positions[:, chain[1]]
+    arm = np.linalg.norm(elbow - shoulder, axis=-1) + np.linalg.norm(positions[:, hand] - elbow, axis=-1)
+    tilt = quat_from_axis_angle(np.array([0.3, 0.2, 1.0]) / np.linalg.norm([0.3, 0.2, 1.0]), np.radians(40))
+    turned_40 = base + quat_rotate(tilt, shoulder - base)
+    away = (turned_40 - shoulder) / np.linalg.norm(turned_40 - shoulder, axis=-1, keepdims=True)
+    target = turned_40 + 0.9 * arm[:, None] * away
+    assert (np.linalg.norm(target - shoulder, axis=-1) > arm).all()
+    turned = put_limb_end(frames, skeleton, hand, chain, target)
+    np.testing.assert_allclose(at(dance_a, turned, hand), target, atol=1e-6)
+    changed = np.flatnonzero(np.abs(turned - frames).max(axis=(0, 2)) > 1e-12)
+    assert set(changed) == {chest, *chain}
+    lean = 2 * np.degrees(np.arccos(np.clip(np.abs((turned[:, chest] * frames[:, chest]).sum(-1)), 0, 1)))
+    assert lean.max() < 40.5, lean
+    foot = skeleton.index("left_foot")
+    far = put_limb_end(frames, skeleton, foot, limb_chain(skeleton, foot), (0, -200, 80))
+    assert set(np.flatnonzero(np.abs(far - frames).max(axis=(0, 2)) > 1e-12)) <= set(limb_chain(skeleton, foot))
 
 
 def test_the_grip_knows_the_limbs_of_a_cmu_skeleton_and_none_for_a_head(cmu_dir):

@@ -148,7 +148,9 @@ def test_a_finger_drags_the_red_ball_as_the_mouse_does(page):
 def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_hand_gets_there(page, dance_a):
     """A press 25 px from the ball takes hold of it (the camera does not turn), the ball moves on the plane
     facing the camera through it (its depth kept within 5 cm), it stays where the right hand was recorded,
-    and the hand is drawn within 30 px of it within 2 s (the grip)."""
+    and the hand is drawn within 30 px of it within 2 s (the grip). The spot is one the arm reaches from
+    where the dancer is: the recorded places are relative to the root, and a body the model has lying back
+    (the held playhead can stop anywhere in the dance) cannot raise a hand to where a standing one did."""
     hand = dance_a.skeleton.index("right_hand")
     page.wait_for_function("window.__workbench_views[0].region && window.__workbench_views[0].region.count > 0", timeout=20_000)
     s = view_stats(page)
@@ -165,15 +167,19 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     screen = np.array(page.evaluate("(ps) => ps.map((p) => window.__workbench_views[0].project(p))", recorded.tolist()))
     box = page.locator(".workbench-view canvas").bounding_box()
     away = np.linalg.norm(spots - before, axis=1)
+    pose = np.reshape(s["pose"], (-1, 3))
+    shoulder, elbow = (pose[dance_a.skeleton.index(j)] for j in ("right_shoulder", "right_elbow"))
+    arm = np.linalg.norm(elbow - shoulder) + np.linalg.norm(pose[hand] - elbow)
     usable = (
         (away >= 8)
         & (off < 10)
+        & (np.linalg.norm(spots - shoulder, axis=1) < 0.9 * arm)
         & (screen[:, 0] > 20)
         & (screen[:, 0] < box["width"] - 20)
         & (screen[:, 1] > 20)
         & (screen[:, 1] < box["height"] - 20)
     )
-    assert usable.any(), f"no recorded place of the hand at the ball's depth in sight ({off.min():.1f} cm off)"
+    assert usable.any(), f"no recorded place of the hand at the ball's depth in sight and in reach ({off.min():.1f} cm off)"
     k = np.where(usable, away, np.inf).argmin()
     goal = screen[k]
     start = on_page(page, (x + 20, y + 15))  # 25 px off the ball's centre
@@ -194,7 +200,11 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     try:
         page.wait_for_function(f"{gap} < 30", timeout=2_000)
     except Exception:
-        pytest.fail(f"the hand was drawn {page.evaluate(gap):.0f} px from the ball 2 s after the drag (target {after})")
+        shoulder = np.reshape(view_stats(page)["pose"], (-1, 3))[dance_a.skeleton.index("right_shoulder")]
+        pytest.fail(
+            f"the hand was drawn {page.evaluate(gap):.0f} px from the ball 2 s after the drag "
+            f"(target {np.round(after, 1)}, {np.linalg.norm(after - shoulder):.1f} cm from the shoulder, the arm {arm:.1f} cm)"
+        )
 
 
 def test_with_shift_a_drag_moves_the_ball_nearer_or_farther_where_it_is_on_the_screen(page):

@@ -4,15 +4,22 @@ The paper's reach shifts the encoding and leaves where the hand ends to the mode
 centimetres from the target (docs/results.md, *The reach*). The grip finishes what the model began: on
 each frame of the stream, the elbow (knee) bends so that the limb is as long as the way from the shoulder
 (hip) to the target, in the plane the limb already bends in, and the shoulder (hip) swings it there by
-the least rotation. Beyond the limb's length the limb points straight at the target. Only the limb's two
-joints change, so the rest of the body is the model's; ``weight`` takes a share of each turn.
+the least rotation. Where the model left the shoulder too far from the target for the arm (a hand's
+target among the recorded places of the hand, where the recording leaned and the model's body does not),
+the spine leans first: its lowest joint turns the shoulder toward the target by the least rotation that
+brings it within reach, at most `MAX_LEAN`. Beyond that the limb points straight at the target. Only the
+limb's two joints and the spine's lowest one change, so the rest of the body is the model's; ``weight``
+takes a share of each turn.
 
-The limb's joints are reached by walking the path from the root, in NumPy on each quaternion component
-(`quat.hamilton`, `quat.rotated`): a step has a few milliseconds, and the forward kinematics of the whole
-body costs a millisecond for four frames on a slow laptop, which the walk does in a tenth of it.
+The limb's joints are reached by walking the path from the root, frame by frame in plain floats (`quat.hamilton`
+and `quat.rotated` on components): a step has a few milliseconds for four frames, and on arrays that small
+NumPy's cost is its calls, not its arithmetic (the same maths on arrays of components took 1.2 ms a step on
+this project's slow laptop, 1.8 ms with the spine's lean; docs/results.md, *The reach*).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -24,6 +31,10 @@ __all__ = ["limb_chain", "put_limb_end"]
 ENDS = {"hand": ("shoulder", "elbow"), "foot": ("hip", "knee")}
 #: how straight the limb may get: at full length a limb has no bend left to follow a target with
 STRAIGHTEST = 0.999
+#: the share of the limb's length beyond which the spine leans the upper joint toward the target
+LEAN_FROM = 0.95
+#: the most the spine leans (radians): enough for the recorded places of the hand, not a body folded in two
+MAX_LEAN = math.radians(45.0)
 
 
 def limb_chain(skeleton, point: int) -> tuple[int, int] | None:
@@ -60,73 +71,137 @@ def put_limb_end(rotations: np.ndarray, skeleton, point: int, chain: tuple[int, 
     """
     upper, middle = chain
     out = np.array(rotations, dtype=np.float64)
-    weight = np.broadcast_to(np.asarray(weight, dtype=np.float64), (len(out),))
-    glob, place = _walk(out, skeleton, point)
-    s, e, h = (np.stack(place[i], axis=-1) for i in (upper, middle, point))
-    goal = np.broadcast_to(np.asarray(target, dtype=np.float64), s.shape)
-    to_upper, to_end = s - e, h - e
-    a, b = _norm(to_upper), _norm(to_end)
-    want = np.clip(_norm(goal - s), np.abs(a - b) + 1e-6, STRAIGHTEST * (a + b))
-    # the bend: the angle at the middle joint that makes the limb as long as the way to the target, in the
-    # plane it bends in now (a straight limb: any plane through the target)
-    axis = _cross(to_upper, to_end)
-    axis = np.where((_norm(axis) > 1e-6 * a * b)[:, None], axis, _cross(goal - s, _other(goal - s)))
-    now = np.arccos(np.clip((to_upper * to_end).sum(-1) / (a * b), -1.0, 1.0))
-    wanted = np.arccos(np.clip((a * a + b * b - want * want) / (2 * a * b), -1.0, 1.0))
-    bend = _about(axis, weight * (wanted - now))
-    _turn(out, glob, skeleton.parents, middle, bend)
-    h = e + np.stack(rotated(bend, tuple(to_end.T)), axis=-1)
-    # the swing: the upper joint turns the limb's end toward the target, the least way
-    u, v = h - s, goal - s
-    cross = _cross(u, v)
-    axis = np.where((_norm(cross) > 1e-9 * _norm(u) * _norm(v))[:, None], cross, _cross(u, _other(u)))
-    _turn(out, glob, skeleton.parents, upper, _about(axis, weight * np.arctan2(_norm(cross), (u * v).sum(-1))))
+    frames = len(out)
+    weights = np.broadcast_to(np.asarray(weight, dtype=np.float64), (frames,)).tolist()
+    goals = np.broadcast_to(np.asarray(target, dtype=np.float64), (frames, 3)).tolist()
+    path = _path(skeleton.parents, point)
+    spine = _spine_base(skeleton, upper)
+    moved = [upper, middle] if spine is None else [spine, upper, middle]
+    local = {j: out[:, j].tolist() for j in (0, *path) if j < skeleton.n_joints}
+    offsets = {j: tuple(skeleton.offsets[j]) for j in path}
+    parents = skeleton.parents
+    for t in range(frames):
+        quats = {j: q[t] for j, q in local.items()}
+        glob, place = _walk(quats, offsets, parents, path)
+        goal, w = goals[t], weights[t]
+        s, e, h = place[upper], place[middle], place[point]
+        a, b = _dist(s, e), _dist(h, e)
+        if spine is not None and _dist(goal, s) > LEAN_FROM * (a + b):
+            turn = _lean(place[spine], s, goal, LEAN_FROM * (a + b), w)
+            quats[spine] = _turned(quats[spine], glob[parents[spine]], turn)
+            glob, place = _walk(quats, offsets, parents, path)
+            s, e, h = place[upper], place[middle], place[point]
+        to_upper, to_end = _sub(s, e), _sub(h, e)
+        want = min(max(_dist(goal, s), abs(a - b) + 1e-6), STRAIGHTEST * (a + b))
+        # the bend: the angle at the middle joint that makes the limb as long as the way to the target, in the
+        # plane it bends in now (a straight limb: any plane through the target)
+        axis = _cross(to_upper, to_end)
+        if _length(axis) <= 1e-6 * a * b:
+            axis = _cross(_sub(goal, s), _other(_sub(goal, s)))
+        now = math.acos(_clip(_dot(to_upper, to_end) / (a * b)))
+        wanted = math.acos(_clip((a * a + b * b - want * want) / (2 * a * b)))
+        bend = _about(axis, w * (wanted - now))
+        quats[middle] = _turned(quats[middle], glob[parents[middle]], bend)
+        h = _add(e, rotated(bend, to_end))
+        # the swing: the upper joint turns the limb's end toward the target, the least way
+        u, v = _sub(h, s), _sub(goal, s)
+        cross = _cross(u, v)
+        if _length(cross) <= 1e-9 * _length(u) * _length(v):
+            cross = _cross(u, _other(u))
+        swing = _about(cross, w * math.atan2(_length(_cross(u, v)), _dot(u, v)))
+        quats[upper] = _turned(quats[upper], glob[parents[upper]], swing)
+        for j in moved:
+            local[j][t] = quats[j]
+    for j in moved:
+        out[:, j] = local[j]
     return out
 
 
-def _walk(rotations, skeleton, point) -> tuple[dict, dict]:
-    """The global rotation (components, ``(T,)`` each) of each joint from the root to ``point``, and the
-    position of each point on the way."""
+def _path(parents, point) -> list[int]:
+    """The joints from the root's child down to ``point``."""
     path = [point]
-    while skeleton.parents[path[-1]] >= 0:
-        path.append(skeleton.parents[path[-1]])
-    zero = np.zeros(len(rotations))
-    glob, place = {0: tuple(rotations[:, 0].T)}, {0: (zero, zero, zero)}
-    for j in reversed(path[:-1]):
-        parent = skeleton.parents[j]
-        place[j] = tuple(p + d for p, d in zip(place[parent], rotated(glob[parent], tuple(skeleton.offsets[j]))))
-        if j < skeleton.n_joints:
-            glob[j] = hamilton(glob[parent], tuple(rotations[:, j].T))
+    while parents[path[-1]] > 0:
+        path.append(parents[path[-1]])
+    return path[::-1]
+
+
+def _spine_base(skeleton, upper: int) -> int | None:
+    """The joint on the way from the root to ``upper`` whose parent is the root (the spine's lowest), or None
+    where ``upper`` hangs from the root itself (a hip: leaning the root would move the whole body)."""
+    joint = skeleton.parents[upper]
+    if joint <= 0:
+        return None
+    while skeleton.parents[joint] > 0:
+        joint = skeleton.parents[joint]
+    return joint
+
+
+def _walk(quats, offsets, parents, path) -> tuple[dict, dict]:
+    """One frame's global rotation of each joint on ``path`` (and the root's) and the position of each."""
+    glob, place = {0: quats[0]}, {0: (0.0, 0.0, 0.0)}
+    for j in path:
+        parent = parents[j]
+        place[j] = _add(place[parent], rotated(glob[parent], offsets[j]))
+        if j in quats:
+            glob[j] = hamilton(glob[parent], quats[j])
     return glob, place
 
 
-def _turn(rotations, glob, parents, joint, turn) -> None:
-    """``joint``'s local rotation changed in place so that its global one is turned by ``turn`` (world)."""
-    parent = glob[parents[joint]]
+def _lean(base, upper, goal, reach, weight) -> tuple:
+    """The world turn about ``base`` that brings ``upper`` within ``reach`` of ``goal`` the least way, by
+    ``weight`` of it and at most `MAX_LEAN`."""
+    u, v = _sub(upper, base), _sub(goal, base)
+    r, d = _length(u), _length(v)
+    cross = _cross(u, v)
+    now = math.atan2(_length(cross), _dot(u, v))  # the angle at the base between the upper joint and the goal
+    allowed = math.acos(_clip((r * r + d * d - reach * reach) / (2 * r * d)))  # the widest within reach
+    if _length(cross) <= 1e-9 * r * d:
+        cross = _cross(u, _other(u))
+    return _about(cross, weight * min(max(now - allowed, 0.0), MAX_LEAN))
+
+
+def _turned(local, parent, turn) -> tuple:
+    """A joint's local rotation with its global one turned by ``turn`` (world), its parent's global ``parent``."""
     inverse = (parent[0], -parent[1], -parent[2], -parent[3])
-    local = np.stack(hamilton(inverse, hamilton(turn, hamilton(parent, tuple(rotations[:, joint].T)))), axis=-1)
-    rotations[:, joint] = local / _norm(local)[:, None]
+    w, x, y, z = hamilton(inverse, hamilton(turn, hamilton(parent, local)))
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    return w / n, x / n, y / n, z / n
 
 
 def _about(axis, angle) -> tuple:
-    """The rotations (components) by ``angle (T,)`` about ``axis (T, 3)`` (any length but zero)."""
-    axis = axis / _norm(axis)[:, None]
-    sin = np.sin(angle / 2)
-    return np.cos(angle / 2), sin * axis[:, 0], sin * axis[:, 1], sin * axis[:, 2]
+    """The rotation by ``angle`` about ``axis`` (any length but zero)."""
+    sin = math.sin(angle / 2) / _length(axis)
+    return math.cos(angle / 2), sin * axis[0], sin * axis[1], sin * axis[2]
 
 
-def _norm(v):
-    return np.sqrt((v * v).sum(-1))
+def _add(a, b):
+    return a[0] + b[0], a[1] + b[1], a[2] + b[2]
+
+
+def _sub(a, b):
+    return a[0] - b[0], a[1] - b[1], a[2] - b[2]
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _length(v):
+    return math.sqrt(_dot(v, v))
+
+
+def _dist(a, b):
+    return _length(_sub(a, b))
+
+
+def _clip(cos):
+    return min(max(cos, -1.0), 1.0)
 
 
 def _cross(a, b):
-    """``a × b`` for ``(T, 3)`` arrays (`np.cross` costs several times as much on arrays this small)."""
-    return np.stack(
-        (a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2], a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]),
-        axis=-1,
-    )
+    return a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
 
 
 def _other(v):
     """A direction that is not ``v``'s: for a cross product at right angles to ``v``."""
-    return np.where((np.abs(v[:, :1]) < 0.9 * _norm(v)[:, None]), [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+    return (1.0, 0.0, 0.0) if abs(v[0]) < 0.9 * _length(v) else (0.0, 1.0, 0.0)
