@@ -54,6 +54,19 @@ def layout_problems(page) -> list[str]:
     return page.evaluate(LAYOUT_PROBLEMS)
 
 
+def train_reached_with_the_dancer_in_sight(page, size) -> None:
+    """The own-dancer panel's Train, the lowest control on the page, brought into view as a person scrolls to
+    it (the nearest scrolling box first: the panel column, then the page or the notebook): it is on screen,
+    and so is at least half the view."""
+    page.locator(".workbench-panels").first.get_by_text("your own dancer", exact=True).click()
+    page.locator(".workbench-own-train").first.scroll_into_view_if_needed()  # waits until it is visible and stable
+    train = page.locator(".workbench-own-train").first.bounding_box()
+    view = page.locator(".workbench-view canvas").first.bounding_box()
+    assert 0 <= train["y"] and train["y"] + train["height"] <= size[1], train
+    shown = min(view["y"] + view["height"], size[1]) - max(view["y"], 0)
+    assert shown >= 0.5 * view["height"], (view, size)
+
+
 def canvas_aspect(page) -> float:
     box = page.locator(".workbench-view canvas").first.bounding_box()
     return box["width"] / box["height"]

@@ -148,18 +148,15 @@ def test_the_view_and_the_panels_never_overlap(page, width):
     page.set_viewport_size({"width": 1400, "height": 900})
 
 
-@pytest.mark.parametrize("size", [(1000, 700), (1400, 1000)])
+@pytest.mark.parametrize("size", [(700, 800), (1000, 700), (1400, 1000)])
 def test_the_dancer_stays_in_sight_while_a_panel_far_down_is_used(page, size):
     """The own-dancer panel's Train, the lowest control on the page, brought into view as a person scrolls to
-    it: the panel column scrolls on its own (and the view sticks), so at least half the view stays on screen."""
+    it: the panel column scrolls on its own (and the view sticks beside it; where the column wraps under the
+    view, a narrow window, it is half a window tall), so at least half the view stays on screen."""
+    from page_checks import train_reached_with_the_dancer_in_sight
+
     page.set_viewport_size({"width": size[0], "height": size[1]})
-    page.get_by_text("your own dancer").click()
-    page.locator(".workbench-own-train").scroll_into_view_if_needed()  # waits until it is visible and stable
-    train = page.locator(".workbench-own-train").bounding_box()
-    view = page.locator(".workbench-view canvas").bounding_box()
-    assert 0 <= train["y"] and train["y"] + train["height"] <= size[1], train
-    shown = min(view["y"] + view["height"], size[1]) - max(view["y"], 0)
-    assert shown >= 0.5 * view["height"], (view, size)
+    train_reached_with_the_dancer_in_sight(page, size)
     page.get_by_text("hold a joint (orientation control)").click()  # the page as it was
     page.evaluate("window.scrollTo(0, 0)")
     page.set_viewport_size({"width": 1400, "height": 900})

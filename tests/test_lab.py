@@ -112,3 +112,21 @@ def test_the_workbench_fits_jupyterlab_with_the_file_browser_open(lab, width):
         assert layout_problems(page) == []
         assert abs(canvas_aspect(page) - 4 / 3) < 0.02
         page.evaluate("window.jupyterapp.commands.execute('kernelmenu:shutdown')")
+
+
+@pytest.mark.parametrize("size", [(1400, 1000)])
+def test_in_jupyterlab_the_dancer_stays_in_sight_while_a_panel_far_down_is_used(lab, size):
+    """The quickstart's workbench in a notebook, the file browser open: Train reached as a person scrolls to
+    it, the view at least half on screen (a cell does not let the view stick: the panel column's own scroll
+    keeps it there). At 1000 x 700 it does not: the notebook beside the file browser is 568 px wide, the
+    panels wrap under the view, and the view with its sound bar is 528 px of the notebook's 630."""
+    from page_checks import train_reached_with_the_dancer_in_sight
+
+    home, url = lab
+    with chromium_page(home) as page:
+        page.set_viewport_size({"width": size[0], "height": size[1]})
+        run_all(page, url, NOTEBOOKS[0].name)
+        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 20", timeout=60_000)
+        page.locator(".workbench-view canvas").first.scroll_into_view_if_needed()  # the first cell's output, where a person looks
+        train_reached_with_the_dancer_in_sight(page, size)
+        page.evaluate("window.jupyterapp.commands.execute('kernelmenu:shutdown')")

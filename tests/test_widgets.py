@@ -568,3 +568,40 @@ def test_play_lets_the_old_engine_and_its_widgets_go(model, dance_a):
     assert [ref() for ref in replaced] == [None] * 10
     assert len(_instances) - open_after_one <= 9, len(_instances) - open_after_one  # at most one a play, of some 200 made
     bench.close()
+
+
+def test_a_refused_action_is_said_beside_its_control_and_in_the_problem_line_until_it_clears(model, dance_a, tmp_path):
+    """Three panels' failing buttons (the own dancer's Read with no path, then a file that is no BVH; the
+        sensor's connect to a port that is not there; a reach the engine refuses): each message is beside the
+        control and at the top of the page, under the panel's title; an action that works (or, for the sensor,
+    another port chosen) clears both. After
+        Play builds the page again the own-dancer panel (kept) still reaches the new problem line."""
+    bench = Workbench(dance_a, model, start=False)
+    try:
+        own, top = bench.own_dancer, bench.problems
+        own.file.value = ""
+        own.read.click()
+        assert "Give the path of a BVH file first." in own.status.value
+        assert "your own dancer: Give the path of a BVH file first." in top.value
+        (tmp_path / "notes.bvh").write_text("not a motion\n")
+        own.load(tmp_path / "notes.bvh")
+        assert "notes.bvh" in own.status.value and "notes.bvh" in top.value
+        assert "Give the path" not in top.value
+        bench.sensor.port.value = "/dev/does-not-exist"
+        bench.sensor.connect.value = True
+        assert "live sensor: not connected — cannot open /dev/does-not-exist" in top.value
+        bench.reach.status.run(bench.engine.set_reach, "right_hand", (float("nan"), 0, 0))
+        assert "reach for a target (position control): " in top.value and bench.reach.status.problem in top.value
+        assert top.value.count("⚠") == 3
+        wb.save_bvh(dance_a, tmp_path / "dance.bvh")
+        own.load(tmp_path / "dance.bvh")
+        assert own.status.value == "" and "your own dancer" not in top.value
+        bench.sensor.port.value = "/dev/ttyUSB0"  # another port to try
+        assert bench.sensor.state.value == "not connected"
+        bench.reach.status.run(bench.engine.set_reach, "right_hand", (30, 40, 30))
+        assert top.value == ""
+        bench.play(model, dance_a, start=False)  # a new page around the same own-dancer panel
+        own.load(tmp_path / "notes.bvh")
+        assert "your own dancer: " in bench.problems.value and top is not bench.problems
+    finally:
+        bench.close()

@@ -9,7 +9,7 @@ from ..core.instrument import Instrument
 from ..core.instrument.sensor_mapping import SensorMapping
 from ..core.model.trained import load_model
 from ..core.motion import load_motion
-from .common import Line, close_tree
+from .common import Line, close_tree, statuses_in
 from .euler_sliders import EulerSliders
 from .instrument_controls import InstrumentControls
 from .iterations import IterationControls
@@ -27,6 +27,11 @@ __all__ = ["Workbench"]
 
 NOTEBOOKS = "https://github.com/puppeteering-workbench/puppeteering-workbench/tree/main/notebooks"
 
+#: the widths (px) the view's stage and the panel column start from, and the gap between them: side by side
+#: where the page is at least `STACKED_BELOW` wide, the panels under the view where it is narrower
+STAGE_PX, PANELS_PX, GAP_PX = 420, 340, 12
+STACKED_BELOW = STAGE_PX + PANELS_PX + GAP_PX
+
 HEADER = f"""
 <style>
 .workbench-panels .widget-inline-hbox, .workbench-panels .widget-text, .workbench-panels .widget-dropdown
@@ -39,6 +44,10 @@ HEADER = f"""
    does it) */
 .workbench-panels {{ max-height: 100vh; overflow-y: auto; overscroll-behavior: contain; }}
 @media (min-width: 900px) {{ .workbench-stage {{ position: sticky; top: 0; z-index: 1; }} }}
+/* where the panels wrap under the view (a narrow window; a notebook beside JupyterLab's file browser) the
+   column is half a window tall, so that scrolling to its last control leaves the view above it in sight */
+.workbench-body {{ container-type: inline-size; }}
+@container (max-width: {STACKED_BELOW - 1}px) {{ .workbench-panels {{ max-height: 50vh; }} }}
 </style>
 <h2 style="margin:0.2em 0">Puppeteering workbench</h2>
 <div>An artificial dancer that a model keeps moving: take hold of one joint and the model moves the rest
@@ -174,17 +183,23 @@ class Workbench(widgets.VBox):
                 "your own dancer",
             ),
             selected_index=opened,
-            layout=widgets.Layout(flex="1 1 340px", min_width="240px", max_width="560px"),
+            layout=widgets.Layout(flex=f"1 1 {PANELS_PX}px", min_width="240px", max_width="560px"),
         )
         self._panels.add_class("workbench-panels")
+        self.problems.follow(
+            (title, statuses_in(panel)) for title, panel in zip(self._panels.titles, self._panels.children)
+        )  # a refusal beside the control and at the top of the page
         stage = widgets.VBox(
-            [self.view, self.sound, self._stage_strip()], layout=widgets.Layout(flex="3 1 420px", min_width="240px")
+            [self.view, self.sound, self._stage_strip()], layout=widgets.Layout(flex=f"3 1 {STAGE_PX}px", min_width="240px")
         )
         stage.add_class("workbench-stage")  # what the view's stage mode shows full screen
         body = widgets.Box(
             [stage, self._panels],
-            layout=widgets.Layout(display="flex", flex_flow="row wrap", align_items="flex-start", width="100%", grid_gap="12px"),
+            layout=widgets.Layout(
+                display="flex", flex_flow="row wrap", align_items="flex-start", width="100%", grid_gap=f"{GAP_PX}px"
+            ),
         )
+        body.add_class("workbench-body")
         self.children = [Line(HEADER), self.problems, body]
         if start:
             say("starting the dancer…")

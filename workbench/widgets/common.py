@@ -10,8 +10,12 @@ import threading
 from pathlib import Path
 
 import ipywidgets as widgets
+import traitlets
 
 from ..core.errors import WorkbenchError
+
+#: the colour of what went wrong, wherever the page says it
+RED = "#b00020"
 
 #: the front ends bundled from js/ by the package's build hook (npm run build)
 STATIC = Path(__file__).parent / "static"
@@ -157,14 +161,35 @@ class Line(widgets.HTML):
 
 
 class Status(Line):
-    """A line under a control: empty while all is well, the engine's message when a value was refused."""
+    """A line under a control: empty while all is well, the message when a value or an action was refused.
+    The message is also its ``problem`` (plain text, kernel side only), which the page's problem line
+    repeats (`ProblemLine.follow`): a refusal is seen beside the control and at the top of the page."""
+
+    problem = traitlets.Unicode("")
+
+    def failed(self, message: str, then: str = "") -> None:
+        """Say ``message``, in red, and ``then`` after it (what still holds: not a problem)."""
+        self.problem = message
+        self.value = f"<span style='color:{RED}'>{html.escape(message)}</span>{html.escape(then)}"
+
+    def clear(self, shown: str = "") -> None:
+        """All is well again (``shown``: what the line says meanwhile)."""
+        self.problem, self.value = "", shown
 
     def run(self, action, *args, **kwargs) -> bool:
         """Call ``action``; show a refusal instead of raising. Returns whether it was applied."""
         try:
             action(*args, **kwargs)
         except WorkbenchError as exc:
-            self.value = f"<span style='color:#b00020'>{html.escape(str(exc))}</span>"
+            self.failed(str(exc))
             return False
-        self.value = ""
+        self.clear()
         return True
+
+
+def statuses_in(widget: widgets.Widget):
+    """Every `Status` line in ``widget``'s tree, in the order the page shows them."""
+    if isinstance(widget, Status):
+        yield widget
+    for child in getattr(widget, "children", ()):
+        yield from statuses_in(child)

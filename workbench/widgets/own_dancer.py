@@ -28,18 +28,13 @@ from ..core.motion.roles import ROLES, body_height
 from ..core.performance.perform import worst_tremor
 from ..core.training import duration_in_words
 from ..core.training.process import TrainingProcess, lowered_priority
-from .common import Echo, KernelThread, Line, Status
+from .common import RED, Echo, KernelThread, Line, Status
 
 __all__ = ["OwnDancerPanel"]
 
 #: epochs of "a quick try": enough to see the whole path (train, play) in a minute, not a good model
 QUICK_EPOCHS = 5
 LENGTHS = (("as long as the data needs", "full"), (f"a quick try ({QUICK_EPOCHS} epochs)", "quick"))
-RED = "#b00020"
-
-
-def _error(text: str) -> str:
-    return f"<span style='color:{RED}'>{html.escape(text)}</span>"
 
 
 def skeleton_svg(motion, frame: int | None = None, size: int = 220) -> str:
@@ -202,7 +197,7 @@ class _FileReader:
         name, content = Path(upload["name"]).name, bytes(upload["content"])
         self.upload.value = ()  # the same file can be uploaded again after a change
         if Path(name).suffix.lower() != ".bvh" or not content.lstrip(b"\xef\xbb\xbf \t\r\n").startswith(b"HIERARCHY"):
-            self.status.value = _error(
+            self.status.failed(
                 f"{name} is not a BVH file (a BVH file begins with HIERARCHY): export your motion "
                 f"capture as BVH and upload that. Nothing was changed."
             )
@@ -217,17 +212,17 @@ class _FileReader:
         """Read ``path`` with the unit, up axis and ``roles`` chosen (default: none over the body's); show
         it. A file that cannot be used is said, and what was read before is kept. Whether it was read."""
         if not str(path):
-            self.status.value = _error("Give the path of a BVH file first.")
+            self.status.failed("Give the path of a BVH file first.")
             return False
         roles = dict(roles or {})
         try:
             motion = load_motion(path, unit=self.unit.value, up=self.up.value, roles=roles or None)
         except WorkbenchError as exc:
             kept = f" {self.path.name} is still the one read." if self.path is not None else ""
-            self.status.value = _error(f"{exc}.{kept}")
+            self.status.failed(f"{exc}.{kept}")
             return False
         self.path, self.motion, self.roles = Path(path), motion, roles
-        self.status.value = ""
+        self.status.clear()
         self._show_motion()
         return True
 
@@ -337,8 +332,8 @@ class OwnDancerPanel(_FileReader, widgets.VBox):
             tooltip="Stop training; the last checkpoint is kept and Train resumes from it.",
         )
         command = self.missing.split(": ", 1)[-1]
-        self.needs = Line(
-            f"<span style='color:#b00020'>Train needs PyTorch, not installed here:</span> <code>{html.escape(command)}</code>, "
+        self.needs = Status(
+            f"<span style='color:{RED}'>Train needs PyTorch, not installed here:</span> <code>{html.escape(command)}</code>, "
             "then restart the workbench."
             if self.missing
             else ""
@@ -375,7 +370,7 @@ class OwnDancerPanel(_FileReader, widgets.VBox):
         """Start training on the file read (resuming a cancelled or failed run of the same settings)."""
         with self._lock:
             if self.missing:  # said beside the button, which is off: from code too
-                self.needs.value = _error(self.missing)
+                self.needs.failed(self.missing)
                 return
             if self.motion is None or (self.run is not None and self.run.state == "running"):
                 return
@@ -400,12 +395,13 @@ class OwnDancerPanel(_FileReader, widgets.VBox):
                     resume,
                 )
             except NotInstalledError as exc:  # said beside the button pressed
-                self.needs.value = _error(str(exc))
+                self.needs.failed(str(exc))
                 return
             self._runs, self._key = runs, key
             self._training, self.run = self.motion, run
             self.train_button.disabled, self.cancel_button.disabled = True, False
-            self.status.value, self.result.value = "", ""
+            self.result.value = ""
+            self.status.clear()
             self.progress.value = f"{'Resuming' if resume else 'Starting'} the training on {html.escape(self.path.name)}…"
             self._poller = self.kernel.every(0.5, self.refresh)
 
@@ -459,14 +455,13 @@ class OwnDancerPanel(_FileReader, widgets.VBox):
             self.progress.value = f"Training on {name} cancelled at epoch {run.epoch}.{again}"
             return
         if run.state == "failed":
-            self.status.value = _error(f"Training on {Path(run.motion).name} failed: {run.error}.") + html.escape(
-                again + " The dancer plays on as before."
-            )
+            failed = f"Training on {Path(run.motion).name} failed: {run.error}."
+            self.status.failed(failed, again + " The dancer plays on as before.")
             return
         try:
             model = load_model(run.out)
         except WorkbenchError as exc:
-            self.status.value = _error(f"The model trained on {Path(run.motion).name} cannot be read: {exc}")
+            self.status.failed(f"The model trained on {Path(run.motion).name} cannot be read: {exc}")
             return
         self.trained = (model, self._training)
         self.progress.value = f"Trained on {name}: the model is in {html.escape(str(run.out))}."

@@ -87,9 +87,10 @@ class SensorPanel(widgets.VBox):
             tooltip="Aim at the instrument's nearest filter rather than anywhere on its cylinder.",
         )
         idle = "not connected" if simulator else f"not connected · {html.escape(bno055_sim.NOT_AVAILABLE)}"
-        self.state = widgets.HTML(
+        self.state = Status(
             idle if self.pyserial else MISSING_PYSERIAL, description="status", style=WIDE, tooltip="What the sensor is doing now."
         )
+        self.port.observe(self._on_port, "value")
         self.calibration = [
             widgets.IntProgress(
                 value=0, min=0, max=3, description=name, tooltip=tip, style=WIDE, layout=widgets.Layout(width="300px")
@@ -168,18 +169,24 @@ class SensorPanel(widgets.VBox):
     def _port_name(self) -> str:
         return "the simulator" if self.simulator is not None else self.port.value
 
+    def _on_port(self, change) -> None:
+        """Another port chosen: a refusal to connect to the last one is past."""
+        if self.state.problem and not self.connect.value:
+            self.state.clear("not connected")
+
     def _on_connect(self, change) -> None:
         if change["new"]:
             try:
                 self._open()
             except SensorError as exc:
                 self.connect.value = False  # closes what was opened, and the button offers to connect again
-                self.state.value = f"<b style='color:#b00020'>not connected</b> — {html.escape(str(exc))}"
+                self.state.failed(f"not connected — {exc}")
                 return
+            self.state.clear()
             self._repeat = self.kernel.every(0.25, self.refresh)
         else:
             self._close()
-            self.state.value = "not connected"
+            self.state.clear("not connected")
         self.refresh()
 
     def _open(self) -> None:
