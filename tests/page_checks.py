@@ -67,6 +67,14 @@ def train_reached_with_the_dancer_in_sight(page, size) -> None:
     assert shown >= 0.5 * view["height"], (view, size)
 
 
+def hand_to_ball_px(point: int) -> str:
+    """JavaScript: how far (CSS pixels) the view drew ``point`` from the first red ball, in its last frame
+    (Infinity while no ball is drawn)."""
+    return f"""(() => {{ const s = window.__workbench_views[0], ball = s.screen && s.screen.targets[0];
+               if (!ball) return Infinity;
+               const [px, py] = s.screen.points[{point}], [, tx, ty] = ball; return Math.hypot(px - tx, py - ty); }})()"""
+
+
 def canvas_aspect(page) -> float:
     box = page.locator(".workbench-view canvas").first.bounding_box()
     return box["width"] / box["height"]

@@ -1,7 +1,7 @@
 """The live-sensor panel in a real page: `puppeteer app` (Voila) in headless Chromium, a simulated BNO055
 on a pty in this process. In the page: open the sensor's section, try a port that is not there, type the
 simulator's, connect, see the calibration, let the sensor drive, unplug it and see the panel retry, plug it
-back, disconnect."""
+back, disconnect; and a sensor held still drives the hand onto its ball."""
 
 import os
 import re
@@ -10,6 +10,7 @@ import shutil
 import pytest
 from browser import CHROMIUM, app_server, chromium_page
 
+from workbench.devices.bno055 import euler_to_quat
 from workbench.devices.bno055_sim import Bno055Simulator
 
 if not shutil.which(CHROMIUM):
@@ -80,3 +81,36 @@ def test_connect_unplug_replug_disconnect_from_the_page(tmp_path):
         expect(drives).not_to_be_checked()
         expect(drives).to_be_disabled()
         assert page.problems == [], page.problems
+
+
+def test_a_sensor_held_pointing_ahead_puts_the_hand_on_its_ball(tmp_path, dance_a):
+    """The sensor path of the drag test (#36): the simulated sensor points straight ahead, level, the nearest
+    filter (50 cm ahead, 11 cm below the root: within 6 cm of a recorded place of the right hand) becomes
+    the target, and the hand is drawn within 30 px of its ball within 2 s of the target reaching the page."""
+    import numpy as np
+    from page_checks import hand_to_ball_px, until, view_stats
+
+    hand = dance_a.skeleton.index("right_hand")
+    ahead = euler_to_quat(0.0, 0.0, 0.0)
+    with Bno055Simulator(orientation=lambda t: ahead, calibration_seconds=0.5) as sim, app_server(tmp_path) as url:
+        with chromium_page(tmp_path) as page:
+            page.goto(url)
+            page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 20", timeout=180_000)
+            header = page.locator(".jupyter-widget-Collapse-header", has_text="sensor")
+            section = page.locator(".jupyter-widget-Collapse").filter(has=header)
+            header.click()
+            section.locator("input[list]").fill(sim.port)
+            button(section, "connect").click()
+            expect(section).to_contain_text(f"connected to {sim.port}", timeout=20_000)
+            section.get_by_role("checkbox", name=re.compile("sensor drives")).check()
+
+            def aimed():
+                targets = np.reshape(view_stats(page).get("targetsReceived") or [], (-1, 4))
+                return len(targets) == 1 and targets[0, 0] == hand and np.allclose(targets[0, 1:], (50, -11.1, 0), atol=1)
+
+            until(page, aimed, timeout=20, what="the sensor's target, 50 cm ahead, for the right hand")
+            try:
+                page.wait_for_function(f"{hand_to_ball_px(hand)} < 30", timeout=2_000)
+            except Exception:
+                pytest.fail(f"the hand was drawn {page.evaluate(hand_to_ball_px(hand)):.0f} px from the sensor's ball after 2 s")
+            assert page.problems == [], page.problems

@@ -14,7 +14,7 @@ import shutil
 import numpy as np
 import pytest
 from browser import CHROMIUM, app_server, chromium_page
-from page_checks import click_point, drag, on_page, playhead_speed, until, view_stats
+from page_checks import click_point, drag, hand_to_ball_px, on_page, playhead_speed, until, view_stats
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -195,8 +195,7 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     assert point == hand
     assert abs(depth(after) - depth(before)) < 5, (depth(before), depth(after))
     assert s["outside"] is not None and s["outside"] < 15, f"the target left where the hand was recorded: {s['outside']:.1f} cm"
-    gap = f"""(() => {{ const s = window.__workbench_views[0], [px, py] = s.screen.points[{hand}], [, tx, ty] = s.screen.targets[0];
-                       return Math.hypot(px - tx, py - ty); }})()"""
+    gap = hand_to_ball_px(hand)
     try:
         page.wait_for_function(f"{gap} < 30", timeout=2_000)
     except Exception:
