@@ -4,10 +4,16 @@
 // PCM. An AudioWorklet plays them from a fixed-size ring (the jitter buffer): it waits until `prebuffer`
 // seconds are queued, plays, and counts an underrun whenever it runs dry while playing (and then waits
 // for a cushion half as long again); when more than `max_buffer` seconds are queued the oldest samples
-// are dropped, so latency and memory stay bounded.
+// are dropped, so latency and memory stay bounded. A backlog (the chunks a stalled kernel sends at once
+// when it catches up) is played away 1.5 % faster, until the queue is back within a chunk of its
+// cushion: without it the latency stays where the burst left it (235 ms grew to 460-495 ms for good);
+// half a minute without an underrun and the cushion is the one asked for again.
 // The browser's autoplay rule wants a user gesture before sound: hence the Start button.
 
 const WORKLET = `
+const DRAIN_RATE = 1.015; // how much faster a backlog plays: 26 cents, 100 ms drained in under 7 s
+const SLACK_S = 0.12;     // queued beyond the cushion before draining: a chunk (80 ms) and a margin
+const CALM_S = 30;        // after this long without an underrun the cushion is back to the one asked for
 class Jitter extends AudioWorkletProcessor {
   constructor(options) {
     super();
@@ -15,9 +21,12 @@ class Jitter extends AudioWorkletProcessor {
     this.capacity = Math.ceil(o.maxBuffer * sampleRate) + 128;
     this.ring = [new Float32Array(this.capacity), new Float32Array(this.capacity)];
     this.read = 0; this.fill = 0;
-    this.prebuffer = Math.ceil(o.prebuffer * sampleRate);
+    this.prebuffer = this.asked = Math.ceil(o.prebuffer * sampleRate);
+    this.calm = 0; // samples played since the last underrun
     this.limit = Math.ceil(o.maxBuffer * sampleRate);
-    this.playing = false; this.underruns = 0; this.dropped = 0; this.played = 0; this.blocks = 0;
+    this.slack = Math.ceil(SLACK_S * sampleRate);
+    this.playing = false; this.underruns = 0; this.dropped = 0; this.drained = 0; this.played = 0; this.blocks = 0;
+    this.frac = 0; // where between two samples the next output falls, while draining
     this.port.onmessage = (e) => this.push(e.data);
   }
   push(chunk) {
@@ -36,16 +45,26 @@ class Jitter extends AudioWorkletProcessor {
     const out = outputs[0], n = out[0].length;
     if (!this.playing && this.fill >= this.prebuffer) this.playing = true;
     if (this.playing) {
-      const k = Math.min(n, this.fill);
-      for (let i = 0; i < k; i++) {
-        const r = (this.read + i) % this.capacity;
-        out[0][i] = this.ring[0][r]; if (out[1]) out[1][i] = this.ring[1][r];
+      const rate = this.fill > this.prebuffer + this.slack ? DRAIN_RATE : 1;
+      let k = 0;
+      for (; k < n; k++) { // linear interpolation between the two samples each output falls between
+        const at = this.frac + k * rate, whole = Math.floor(at);
+        if (whole >= this.fill) break;
+        const t = whole + 1 < this.fill ? at - whole : 0;
+        const r0 = (this.read + whole) % this.capacity, r1 = (r0 + 1) % this.capacity;
+        out[0][k] = this.ring[0][r0] + t * (this.ring[0][r1] - this.ring[0][r0]);
+        if (out[1]) out[1][k] = this.ring[1][r0] + t * (this.ring[1][r1] - this.ring[1][r0]);
       }
       for (let i = k; i < n; i++) { out[0][i] = 0; if (out[1]) out[1][i] = 0; }
-      this.read = (this.read + k) % this.capacity; this.fill -= k; this.played += k;
+      const advance = this.frac + k * rate, used = Math.min(Math.floor(advance), this.fill);
+      this.frac = advance - used;
+      this.read = (this.read + used) % this.capacity; this.fill -= used; this.played += k; this.drained += used - k;
+      this.calm += k;
       if (k < n) { // ran dry: count it, and wait for a longer cushion next time
-        this.underruns++; this.playing = false;
+        this.underruns++; this.playing = false; this.frac = 0; this.calm = 0;
         this.prebuffer = Math.min(this.prebuffer * 1.5, this.limit / 2);
+      } else if (this.calm > CALM_S * sampleRate) {
+        this.prebuffer = this.asked;
       }
     } else {
       out[0].fill(0); if (out[1]) out[1].fill(0);
@@ -55,6 +74,7 @@ class Jitter extends AudioWorkletProcessor {
   }
   report() {
     this.port.postMessage({ fill: this.fill / sampleRate, underruns: this.underruns, dropped: this.dropped,
+                            drained: this.drained / sampleRate, cushion: this.prebuffer / sampleRate,
                             played: this.played / sampleRate, playing: this.playing });
   }
 }

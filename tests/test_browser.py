@@ -12,6 +12,7 @@ import time
 import numpy as np
 import pytest
 from browser import CHROMIUM, app_server, chromium_page
+from page_checks import until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -93,6 +94,42 @@ def test_a_minute_of_sound_without_underruns_while_the_view_keeps_up(page):
     assert end["longestGap"] >= 75, end  # the longest wait between chunks is at least their mean, 80 ms
     growth = (page.evaluate("performance.memory.usedJSHeapSize") - heap_start) / 2**20
     assert growth < 40, f"JS heap grew {growth:.1f} MB in a minute"
+
+
+def lowest_fill(page, seconds=1.0) -> dict:
+    """The sound's stats with ``fill`` the least queued over ``seconds`` (every 50 ms): the latency's floor,
+    under the sawtooth of a chunk arriving every 80 ms."""
+    looks = []
+    for _ in range(int(seconds / 0.05)):
+        looks.append(sound_stats(page))
+        page.wait_for_timeout(50)
+    return {**looks[-1], "fill": min(s["fill"] for s in looks)}
+
+
+def test_after_the_kernel_stalls_the_sound_drains_back_to_its_cushion(page):
+    """The kernel stopped for 0.4 s (SIGSTOP, as a busy laptop can hold it): the sound runs dry, the kernel
+    catches up and sends what it owes at once, the latency's floor jumps, and the jitter buffer plays that
+    backlog away (1.5 % faster) until the floor is back within 80 ms of its cushion, in under 25 s."""
+    import signal
+
+    import psutil  # ipykernel's own requirement
+
+    assert sound_stats(page)["playing"], "the minute of sound before this test left it playing"
+    (kernel,) = [p for p in psutil.Process().children(recursive=True) if "ipykernel" in " ".join(p.cmdline())]
+    before = sound_stats(page)
+    kernel.send_signal(signal.SIGSTOP)
+    time.sleep(0.4)
+    kernel.send_signal(signal.SIGCONT)
+    backlog = until(
+        page, lambda: (lambda s: s["fill"] > s["cushion"] + 0.1 and s)(lowest_fill(page)), timeout=10, what="a backlog"
+    )
+    drained = until(
+        page,
+        lambda: (lambda s: s["playing"] and s["fill"] <= s["cushion"] + 0.08 and s)(lowest_fill(page)),
+        timeout=25,
+        what="the sound's floor back within 80 ms of its cushion",
+    )
+    assert drained["drained"] - before["drained"] > 0.05, (backlog, drained)  # played away, not thrown away
 
 
 def elbow_direction(page, seconds=4.5):
