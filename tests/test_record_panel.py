@@ -175,3 +175,31 @@ def test_the_take_reads_the_live_instruments_settings_whole_under_its_lock(dance
         assert follower.is_alive()  # waiting for the change to be whole
     follower.join(2.0)
     assert take.exciter.config.joints == ("left_hand",) and take.points == live.points == [dance_a.skeleton.index("left_hand")]
+
+
+def test_a_take_ended_while_a_frame_is_on_its_way_holds_that_frame_whole(engine, tmp_path):
+    """Stop pressed while the clock's thread is between a frame's motion and its sound (held there 0.3 s):
+    the stop waits for the frame, and the take's files hold the same frames, motion and sound (a stop that
+    cut the frame in two left the sound a frame short of the motion, 105,600 samples against 106,560)."""
+    import threading
+
+    panel = panel_over(engine)
+    panel.toggle.value = True
+    time.sleep(0.5)
+    sound, midway, go = panel._take_sound, threading.Event(), threading.Event()
+    play_frame = sound.on_frame
+
+    def slow(*args):  # the clock's thread: the frame's motion recorded, its sound still to come
+        if not midway.is_set():
+            midway.set()
+            go.wait(5)
+        play_frame(*args)
+
+    sound.on_frame = slow
+    assert midway.wait(5)
+    threading.Timer(0.3, go.set).start()
+    panel.toggle.value = False  # the kernel's thread: Stop
+    bvh, _ = download(panel, "motion", tmp_path)
+    path, _ = download(panel, "sound", tmp_path)
+    with wave.open(str(path)) as w:
+        assert w.getnframes() == wb.load_motion(bvh).n_frames * 960

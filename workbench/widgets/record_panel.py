@@ -15,6 +15,7 @@ import importlib.util
 import math
 import shutil
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -64,6 +65,9 @@ class RecordPanel(widgets.VBox):
         self.folder = tempfile.TemporaryDirectory(prefix="workbench-takes-")
         self.take, self.frames = 0, 0
         self._recorder = self._ticker = None
+        # a frame of the take is recorded whole (its motion and its sound) or not at all: the end of a take
+        # waits for a frame on its way, so the files never differ by the frame a stop cut in two
+        self._frame_lock = threading.Lock()
         self.toggle = widgets.ToggleButton(description="● Record")
         self.toggle.add_class("workbench-record")
         self.line = Line("Nothing recorded yet: Record keeps the dancer's motion, its sound and your controls.")
@@ -117,17 +121,19 @@ class RecordPanel(widgets.VBox):
 
     def on_frame(self, index, rotations, positions) -> None:
         """Engine listener (the clock's thread; touches no widget): one frame of the take, motion and sound."""
-        self._take_instrument.play_as(self.instrument)  # the take plays as the live instrument is set now
-        recorder = self._recorder
-        if recorder is None:  # the take ended while this frame was on its way
-            return
-        recorder.on_frame(index, rotations, positions)
-        self._take_sound.on_frame(index, rotations, positions)
-        self.frames += 1
+        with self._frame_lock:
+            recorder = self._recorder
+            if recorder is None:  # the take ended while this frame was on its way
+                return
+            self._take_instrument.play_as(self.instrument)  # the take plays as the live instrument is set now
+            recorder.on_frame(index, rotations, positions)
+            self._take_sound.on_frame(index, rotations, positions)
+            self.frames += 1
 
     def stop(self) -> None:
         """End the take; offer its files, or say that nothing was recorded."""
-        recorder, self._recorder = self._recorder, None
+        with self._frame_lock:
+            recorder, self._recorder = self._recorder, None
         if recorder is None:
             return
         self.engine.remove_listener(self.on_frame)
