@@ -112,7 +112,7 @@ def test_after_the_kernel_stalls_the_sound_drains_back_to_its_cushion(page):
     backlog away (1.5 % faster) until the floor is back within 80 ms of its cushion, in under 25 s."""
     import signal
 
-    import psutil  # ipykernel's own requirement
+    import psutil
 
     assert sound_stats(page)["playing"], "the minute of sound before this test left it playing"
     (kernel,) = [p for p in psutil.Process().children(recursive=True) if "ipykernel" in " ".join(p.cmdline())]
