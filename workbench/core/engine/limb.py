@@ -106,9 +106,10 @@ def put_limb_end(rotations: np.ndarray, skeleton, point: int, chain: tuple[int, 
         # the swing: the upper joint turns the limb's end toward the target, the least way
         u, v = _sub(h, s), _sub(goal, s)
         cross = _cross(u, v)
-        if _length(cross) <= 1e-9 * _length(u) * _length(v):
+        size = _length(cross)
+        if size <= 1e-9 * _length(u) * _length(v):
             cross = _cross(u, _other(u))
-        swing = _about(cross, w * math.atan2(_length(_cross(u, v)), _dot(u, v)))
+        swing = _about(cross, w * math.atan2(size, _dot(u, v)))
         quats[upper] = _turned(quats[upper], glob[parents[upper]], swing)
         for j in moved:
             local[j][t] = quats[j]
@@ -153,9 +154,10 @@ def _lean(base, upper, goal, reach, weight) -> tuple:
     u, v = _sub(upper, base), _sub(goal, base)
     r, d = _length(u), _length(v)
     cross = _cross(u, v)
-    now = math.atan2(_length(cross), _dot(u, v))  # the angle at the base between the upper joint and the goal
+    size = _length(cross)
+    now = math.atan2(size, _dot(u, v))  # the angle at the base between the upper joint and the goal
     allowed = math.acos(_clip((r * r + d * d - reach * reach) / (2 * r * d)))  # the widest within reach
-    if _length(cross) <= 1e-9 * r * d:
+    if size <= 1e-9 * r * d:
         cross = _cross(u, _other(u))
     return _about(cross, weight * min(max(now - allowed, 0.0), MAX_LEAN))
 
