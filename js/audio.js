@@ -94,9 +94,10 @@ function render({ model, el }) {
   root.append(button, status);
   el.append(root);
 
-  // longestGap: the longest wait between two chunks in ms (what the jitter buffer must carry)
+  // longestGap: the longest wait between two chunks in ms (what the jitter buffer must carry); stalls: the
+  // waits longer than the cushion, the only ones that can run the buffer dry
   const stats = { state: "stopped", received: 0, lost: 0, underruns: 0, dropped: 0, fill: 0, played: 0, lastSeq: -1,
-                  longestGap: 0, lastArrival: null };
+                  longestGap: 0, stalls: 0, lastArrival: null, cushion: model.get("prebuffer") };
   (window.__workbench_sounds = window.__workbench_sounds || []).push(stats);
   let context = null, node = null;
 
@@ -105,7 +106,11 @@ function render({ model, el }) {
     if (stats.lastSeq >= 0 && msg.seq > stats.lastSeq + 1) stats.lost += msg.seq - stats.lastSeq - 1;
     stats.lastSeq = msg.seq;
     const now = performance.now();
-    if (stats.lastArrival !== null) stats.longestGap = Math.max(stats.longestGap, now - stats.lastArrival);
+    if (stats.lastArrival !== null) {
+      const gap = now - stats.lastArrival;
+      stats.longestGap = Math.max(stats.longestGap, gap);
+      if (gap > 1000 * stats.cushion) stats.stalls++;
+    }
     stats.lastArrival = now;
     const view = buffers[0];
     const pcm = new Int16Array(view.buffer.slice(view.byteOffset, view.byteOffset + view.byteLength));
