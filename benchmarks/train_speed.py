@@ -1,6 +1,7 @@
-"""Training time and validation error: the default settings against the fixed 200 epochs of before #15.
+"""Training time and validation error: the default settings against the loop of before #40 (batches of 32).
 
-    python benchmarks/train_speed.py [--minutes-of-data 5] [--baseline-epochs 200] [--windows-seen N] [--seed 0]
+    python benchmarks/train_speed.py [--minutes-of-data 5] [--windows-seen N] [--means B:LR:T,...]
+                                     [--no-before] [--seed 0] [--out DIR]
 
 The data is what a workshop brings: five minutes of 50 fps mocap of one 31-joint skeleton, built from the
 two CMU recordings this machine has (01_01.bvh, 01_03.bvh, Debian's assimp-testmodels, 60 s together).
@@ -8,13 +9,15 @@ Each is also played at 0.8x, 0.9x, 1.1x and 1.25x speed (resampled by time from 
 same dancer moving slower or faster), alternating files and speeds until the minutes are reached: 5
 minutes take all ten (5.1 minutes). A copy's validation part (its last 15 %) is the same moments of the
 dance as the original's, so no training window of one copy holds another's validation frames (to within
-a frame). Both runs mirror every clip, so they learn from ten minutes. Each run trains the project's
-way (`wb.train`: the end of every clip held out for validation) and reports its wall time (loading the
-windows to the model written), epochs, and the validation errors of the model it writes, from
-`wb.evaluate` on the whole validation split; the baseline also its last epoch's, the model it wrote
-before #15. A smaller run checks it quickly (``--minutes-of-data 1
---baseline-epochs 10 --windows-seen 100000``, a few minutes); the baseline's time is then extrapolated to
-200 epochs, its error is not.
+a frame). Every run mirrors every clip, so it learns from ten minutes.
+
+First the cost of the work: one batch (both players) by batch size and threads, as ms, windows/s and
+GFLOP/s (the network's matrix products, `flops_per_window`), beside the ceiling, the machine's own matmul
+of the LSTM's gates at that batch. Then each run trains the project's way (`wb.train`: the end of every
+clip held out for validation) and reports its wall time (loading the windows to the model written),
+epochs and the validation errors of the model it writes, from `wb.evaluate` on the whole validation
+split; the default's line says when it first validated as well as the loop of before #40 ended.
+``--means`` adds runs of other batch sizes, learning rates and threads, each on its own.
 """
 
 from __future__ import annotations
@@ -48,7 +51,7 @@ def workshop_data(minutes: float) -> list[wb.Motion]:
     return clips
 
 
-def batch_ms(clips, batch_sizes=(16, 32, 64, 128), threads=(1, 2)) -> dict:
+def batch_ms(clips, batch_sizes, threads=(1, 2)) -> dict:
     """Milliseconds of one training batch (both players) for each batch size and thread count."""
     x = torch.from_numpy(wb.windows(clips[0].rotations, 8)).float()
     config = wb.ModelConfig(n_joints=clips[0].skeleton.n_joints)
@@ -72,14 +75,53 @@ def batch_ms(clips, batch_sizes=(16, 32, 64, 128), threads=(1, 2)) -> dict:
     return out
 
 
+def flops_per_window(mc: wb.ModelConfig) -> float:
+    """Floating-point operations of one window through the network's matrix products, forward and backward
+    (the backward pass about twice the forward): what a window costs at the least, whatever else runs."""
+    pose, h, dense, latent, judge = mc.n_joints * 4, mc.hidden, mc.dense, mc.latent_dim, mc.disc_hidden
+
+    def lstm(inputs):  # the four gates of every layer at every frame
+        return 2 * 4 * h * ((inputs + h) + (mc.lstm_layers - 1) * 2 * h) * mc.seq_len
+
+    autoencoder = lstm(pose) + lstm(dense) + 2 * (h * dense + dense * latent + latent * dense + mc.seq_len * h * pose)
+    discriminator = 3 * 2 * (latent * judge + judge * judge + judge)  # the prior's verdict, then real and fake
+    return 3 * (autoencoder + discriminator)
+
+
+def matmul_gflops(mc: wb.ModelConfig, batch: int, threads: int) -> float:
+    """GFLOP/s of the loop's largest matrix product at this batch: the LSTM's gates over every frame of
+    ``batch`` windows, ``(batch * frames, pose + hidden) @ (pose + hidden, 4 * hidden)``; the ceiling."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    a, b = torch.randn(batch * mc.seq_len, mc.n_joints * 4 + mc.hidden), torch.randn(mc.n_joints * 4 + mc.hidden, 4 * mc.hidden)
+    a @ b
+    n, began = 0, time.perf_counter()
+    while n < 10 or time.perf_counter() - began < 0.3:
+        a @ b
+        n += 1
+    seconds = (time.perf_counter() - began) / n
+    torch.set_num_threads(before)
+    return 2 * a.shape[0] * a.shape[1] * b.shape[1] / seconds / 1e9
+
+
+#: the loop's settings before #40 (batches of 32 on one thread): what the default settings are measured against
+BEFORE_40 = {"batch_size": 32, "lr": 2e-3, "threads": 1}
+
+
 def run(label: str, clips, config: wb.TrainConfig, out: Path) -> dict:
-    """Train, resuming from the checkpoint a stopped benchmark left in ``out``; the card's figures. The wall
-    time is this call's (preparing the windows to the model written) plus the epochs of the calls before."""
+    """Train, resuming from the checkpoint a stopped benchmark left in ``out``; the card's figures and, for
+    every epoch, the wall time and validation error. The wall time is this call's (preparing the windows to
+    the model written) plus the epochs of the calls before."""
     checkpoint = out / label / "checkpoint.pt"
     earlier = torch.load(checkpoint, weights_only=True)["wall_s"] if checkpoint.is_file() else 0.0
-    began = time.perf_counter()
+    began, epochs = time.perf_counter(), []
     model = wb.train(
-        clips, out / label, train_config=config, resume=checkpoint.is_file(), command=f"benchmarks/train_speed.py ({label})"
+        clips,
+        out / label,
+        train_config=config,
+        resume=checkpoint.is_file(),
+        command=f"benchmarks/train_speed.py ({label})",
+        on_epoch=lambda row: epochs.append((earlier + time.perf_counter() - began, row["val_position_cm"])),
     )
     card, wall = model.card, earlier + time.perf_counter() - began
     metrics = card["metrics"]["validation"]
@@ -95,25 +137,37 @@ def run(label: str, clips, config: wb.TrainConfig, out: Path) -> dict:
         "windows_per_epoch": card["windows_per_epoch"],
         "val_cm": metrics["position_error_cm"],
         "val_deg": metrics["rotation_error_deg"],
-        "last_cm": card["history"][-1]["val_position_cm"],
-        "last_deg": card["history"][-1]["val_rotation_deg"],
+        "by_time": epochs,
     }
+
+
+def reached(r: dict, cm: float) -> str:
+    """When run ``r`` first validated within ``cm``, in words."""
+    at = next((seconds for seconds, error in r["by_time"] if error <= cm), None)
+    return f"{at / 60:.1f} min" if at is not None else "never"
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--minutes-of-data", type=float, default=5.0)
-    parser.add_argument("--baseline-epochs", type=int, default=200, help="0: the default settings only")
-    parser.add_argument("--windows-seen", type=int, help="cap the default settings' run at this many windows (a quick check)")
+    parser.add_argument("--windows-seen", type=int, help="cap every run at this many windows (a quick check)")
+    parser.add_argument(
+        "--means",
+        default="",
+        help="more runs beside the two, each BATCH:LR:THREADS (e.g. 128:4e-3:2,256:6e-3:2): each means on its own",
+    )
+    parser.add_argument(
+        "--no-before", action="store_true", help="leave out the loop of before #40 (run only where the defaults differ from it)"
+    )
     parser.add_argument(
         "--seed",
         type=int,
         default=0,
-        help="of both runs' weights, windows and augmentations: how much the validation error varies from run to run",
+        help="of every run's weights, windows and augmentations: how much the validation error varies from run to run",
     )
     parser.add_argument(
         "--out",
-        help="where to write the two models (default: a temporary directory); run again "
+        help="where to write the models (default: a temporary directory); run again "
         "with the same --out to go on from the checkpoints of a benchmark that was stopped",
     )
     args = parser.parse_args()
@@ -124,23 +178,27 @@ def main():
         f"(mirrored in training): " + ", ".join(Path(c.source).name for c in clips),
         flush=True,
     )
-    times = batch_ms(clips)
-    for n in sorted({n for _, n in times}):
-        print(
-            f"one batch, {n} thread{'s' * (n > 1)}: "
-            + ", ".join(f"{b} windows {ms:.1f} ms ({ms / b * 1e3:.0f} us each)" for (b, m), ms in times.items() if m == n)
-        )
+    mc = wb.ModelConfig(n_joints=clips[0].skeleton.n_joints)
+    work = flops_per_window(mc)
+    times = batch_ms(clips, batch_sizes=(32, 64, 128, 256, 512))
+    print(
+        f"one batch (both players), {work / 1e6:.1f} MFLOP a window in the matrix products; the ceiling is the "
+        "matmul of the LSTM's gates at that batch"
+    )
+    print("| batch | threads | ms a batch | windows/s | GFLOP/s | the ceiling's GFLOP/s |\n|---|---|---|---|---|---|")
+    for (b, n), ms in sorted(times.items()):
+        rate = b / ms * 1e3
+        print(f"| {b} | {n} | {ms:.1f} | {rate:.0f} | {rate * work / 1e9:.1f} | {matmul_gflops(mc, b, n):.0f} |", flush=True)
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", flush=True)
-    configs = {"default settings": wb.TrainConfig(seed=args.seed)}
-    if args.windows_seen:
-        configs = {
-            f"default settings, at most {args.windows_seen} windows": wb.TrainConfig(
-                windows_seen=args.windows_seen, seed=args.seed
-            )
-        }
-    if args.baseline_epochs:  # TrainConfig's defaults before #15
-        configs[f"before #15, {args.baseline_epochs} epochs"] = wb.TrainConfig(
-            epochs=args.baseline_epochs, patience=0, window_stride=1, batch_size=32, lr=1e-3, seed=args.seed
+    cap = {"windows_seen": args.windows_seen} if args.windows_seen else {}
+    configs = {"default settings": wb.TrainConfig(seed=args.seed, **cap)}
+    before = not args.no_before and wb.TrainConfig(**BEFORE_40) != wb.TrainConfig()  # no run twice over
+    if before:
+        configs["before #40"] = wb.TrainConfig(seed=args.seed, **BEFORE_40, **cap)
+    for means in filter(None, args.means.split(",")):
+        batch, lr, threads = means.split(":")
+        configs[f"batch {batch}, lr {lr}, {threads} threads"] = wb.TrainConfig(
+            batch_size=int(batch), lr=float(lr), threads=int(threads), seed=args.seed, **cap
         )
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -156,24 +214,14 @@ def main():
                 flush=True,
             )
     new = runs[0]
-    print(f"goal, at most 15 min: {new['wall_s'] / 60:.1f} min, {'met' if new['wall_s'] <= 900 else 'NOT met'}")
-    if len(runs) > 1:
-        base = runs[1]
-        full = base["wall_s"] * 200 / args.baseline_epochs
-        note = "" if args.baseline_epochs == 200 else f" (extrapolated from {args.baseline_epochs} epochs)"
+    print(f"goal, at most 8 min: {new['wall_s'] / 60:.1f} min, {'met' if new['wall_s'] <= 480 else 'NOT met'}")
+    if before:
+        old = runs[1]
         print(
-            f"baseline, 200 epochs: {full / 60:.1f} min{note}; the default settings take {new['wall_s'] / full:.2f} "
-            f"of it ({full / new['wall_s']:.1f}x faster)"
+            f"the loop of before #40 validated {old['val_cm']:.2f} cm in {old['wall_s'] / 60:.1f} min; the default "
+            f"settings reached that in {reached(new, old['val_cm'])} and ended at {new['val_cm'] / old['val_cm']:.3f} "
+            f"of it ({new['val_cm']:.2f} cm), {old['wall_s'] / new['wall_s']:.1f}x faster"
         )
-        print(
-            f"the baseline's last epoch (the model it wrote before #15): {base['last_cm']:.2f} cm, {base['last_deg']:.2f} deg"
-            + ("" if args.baseline_epochs == 200 else f", after only {args.baseline_epochs} epochs")
-        )
-        for name, cm, deg in (("last", base["last_cm"], base["last_deg"]), ("best", base["val_cm"], base["val_deg"])):
-            print(
-                f"validation error, default settings / the baseline's {name} epoch: {new['val_cm'] / cm:.3f} (position), "
-                f"{new['val_deg'] / deg:.3f} (rotation)"
-            )
 
 
 if __name__ == "__main__":

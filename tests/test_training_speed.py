@@ -72,6 +72,15 @@ def test_a_recording_too_short_to_train_on_is_refused_and_nothing_is_lost(cmu_di
 
 
 @pytest.mark.train
+def test_a_recording_shorter_than_a_batch_trains_in_batches_of_all_its_windows(dance_a, tmp_path):
+    config = wb.TrainConfig(epochs=2, batch_size=256, measure_alignment=False)
+    model = wb.train([dance_a], tmp_path, SMALL, config, progress=False)
+    card = model.card
+    assert card["windows_per_epoch"] == card["training_windows"] < config.batch_size, card["training_windows"]
+    assert len(card["history"]) == 2
+
+
+@pytest.mark.train
 def test_subnormal_floats_count_as_zero_while_training_and_only_then(dance_a, tmp_path):
     torch = pytest.importorskip("torch")
     tiny = 1e-39  # below float32's smallest normal number, 1.2e-38: the CPU's slow path
@@ -86,3 +95,17 @@ def test_subnormal_floats_count_as_zero_while_training_and_only_then(dance_a, tm
     )
     assert seen == [0.0, 0.0], "training flushes subnormals (fitting.fit)"
     assert (torch.tensor([tiny]) * 1.0).item() == pytest.approx(tiny, rel=1e-3), "and gives the setting back"
+
+
+@pytest.mark.parametrize(
+    ("cuda", "mps", "chosen"), [(True, True, "cuda"), (False, True, "mps"), (False, False, "cpu"), (True, False, "cuda")]
+)
+def test_the_automatic_device_is_a_cuda_card_else_apples_gpu_else_the_cpu(monkeypatch, cuda, mps, chosen):
+    import torch
+
+    from workbench.core.training.fitting import _device
+
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: cuda)
+    monkeypatch.setattr(torch.backends.mps, "is_available", lambda: mps)
+    assert _device("auto").type == chosen
+    assert _device("cpu").type == "cpu"  # a device named is the one used

@@ -16,8 +16,8 @@ class TrainConfig:
     """How to train; saved in the model card next to the model's own config.
 
     The defaults are sized for "record in the morning, puppeteer after lunch": five minutes of mocap,
-    mirrored, train within the goal's quarter of an hour on a 2-core CPU and validate as well as 200 full
-    epochs (benchmarks/train_speed.py measures both; models/README.md has the figures for each default).
+    mirrored, train in 12.5-13.3 minutes on the 2-core CPU of #15 and validate as well as 200 full epochs
+    (benchmarks/train_speed.py measures it; models/README.md has the figures for each default).
 
     Parameters
     ----------
@@ -31,7 +31,7 @@ class TrainConfig:
     window_stride : int
         An epoch trains on one window in this many, drawn anew each epoch.
     batch_size : int
-        Windows a batch.
+        Windows a batch (all the training windows where there are fewer, but at least 32).
     lr, lr_final, lr_discriminator : float
         The autoencoder's learning rate, decaying to ``lr_final`` by a cosine; the discriminator's.
     discriminator_steps : int
@@ -49,7 +49,7 @@ class TrainConfig:
     threads : int
         Torch threads.
     device : str
-        ``"cpu"``, ``"cuda"`` (or ``"cuda:N"``), ``"mps"`` or ``"auto"`` (CUDA when present).
+        ``"cpu"``, ``"cuda"`` (or ``"cuda:N"``), ``"mps"`` or ``"auto"`` (CUDA, else Apple's MPS, where present).
     measure_alignment : bool
         After training, measure whether the body trembles under controls and write the alignment share that
         steadies it in the card (`performance.perform.alignment_for`); off (a quick test run), the card names
@@ -62,8 +62,7 @@ class TrainConfig:
     passes: int = setting(200, "with no --epochs: at most this many passes over every training window")
     windows_seen: int = setting(
         1_600_000,
-        "with no --epochs: at most this many windows in all (five minutes of motion train within a quarter of an hour "
-        "on 2 CPU cores: models/README.md)",
+        "with no --epochs: at most this many windows in all (models/README.md: the time it takes for five minutes of motion)",
     )
     patience: float = setting(
         0.5,
@@ -73,7 +72,9 @@ class TrainConfig:
     window_stride: int = setting(
         4, "an epoch trains on one window in this many, drawn anew each epoch (consecutive windows share all frames but one)"
     )
-    batch_size: int = setting(32, "windows a batch: larger batches learned no more per batch and cost more each")
+    batch_size: int = setting(
+        32, "windows a batch: larger ones cost less a window but, over a whole training, validated worse (models/README.md)"
+    )
     lr: float = setting(2e-3, "the autoencoder's learning rate, at the start (models/README.md: the rates tried)")
     lr_final: float = setting(2e-5, "the learning rate decays from --lr to this over the epochs (cosine)")
     lr_discriminator: float = setting(
@@ -87,7 +88,7 @@ class TrainConfig:
     seed: int = setting(0, "of the weights' initialisation, the windows drawn and the augmentations")
     checkpoint_every: int = setting(10, "epochs between checkpoints (a stopped run resumes from the last)")
     threads: int = setting(1, "torch threads: a batch's tensors are too small to share out, and the other cores stay free")
-    device: str = setting("auto", "cpu, cuda (or cuda:N), mps, or auto (CUDA when present)")
+    device: str = setting("auto", "cpu, cuda (or cuda:N), mps, or auto (CUDA, else Apple's MPS, where present)")
     measure_alignment: bool = setting(
         True,
         "after training, play the model under controls and write in its card the "
@@ -119,15 +120,25 @@ class TrainConfig:
             },
         )
 
+    @property
+    def least_batch(self) -> int:
+        """The fewest training windows a training takes: a batch, or 32 where batches are larger (a shorter
+        recording trains in batches of all its windows)."""
+        return min(self.batch_size, 32)
+
+    def batch(self, n_windows: int) -> int:
+        """Windows a batch out of ``n_windows``: ``batch_size``, or all of them where there are fewer."""
+        return min(self.batch_size, n_windows)
+
     def steps_per_epoch(self, n_windows: int) -> int:
-        return max(1, n_windows // (self.window_stride * self.batch_size))
+        return max(1, n_windows // (self.window_stride * self.batch(n_windows)))
 
     def max_epochs(self, n_windows: int) -> int:
         """``epochs``, or as many as pass ``passes`` times over ``n_windows`` but see at most ``windows_seen``."""
         if self.epochs is not None:
             return self.epochs
         seen = min(self.passes * n_windows, self.windows_seen)
-        return max(1, round(seen / (self.steps_per_epoch(n_windows) * self.batch_size)))
+        return max(1, round(seen / (self.steps_per_epoch(n_windows) * self.batch(n_windows))))
 
     def patience_epochs(self, n_windows: int) -> int | None:
         """Epochs without a better validation error after which training stops; None: it never stops early."""

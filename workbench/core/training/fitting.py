@@ -49,9 +49,12 @@ def _yaw_turn(x: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
 
 
 def _device(name: str) -> torch.device:
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(name)
+    """``auto``: a CUDA card, else Apple's GPU (MPS), else the CPU."""
+    if name != "auto":
+        return torch.device(name)
+    if torch.cuda.is_available():
+        return torch.device("cuda")
+    return torch.device("mps" if torch.backends.mps.is_available() else "cpu")
 
 
 class _Trainer:
@@ -112,7 +115,7 @@ def _seconds_per_epoch(trainer: _Trainer, skeleton, train_x, val_x, steps: int) 
     """Time batches (half a second of them) and a validation on a copy of the network: what an epoch will take."""
     probe = _Trainer(copy.deepcopy(trainer.net), trainer.tc, 1, skeleton, trainer.device)
     generator = torch.Generator().manual_seed(0)
-    x = train_x[: trainer.tc.batch_size]
+    x = train_x[: trainer.tc.batch(len(train_x))]
     probe.step(x, generator)  # the first batch sets up kernels and optimizer state
     began, n = time.perf_counter(), 0
     while n < 3 or time.perf_counter() - began < 0.5:
@@ -133,7 +136,7 @@ def _played(net: AdversarialAutoencoder, skeleton) -> Model:
 def _epoch(trainer: _Trainer, train_x, steps: int, generator) -> dict:
     """One epoch: ``steps`` batches of windows drawn anew, the learning rates' schedule stepped; the
     mean of each loss over the batches."""
-    batch = trainer.tc.batch_size
+    batch = trainer.tc.batch(len(train_x))
     trainer.net.train()
     order = torch.randperm(len(train_x), generator=generator)
     sums = {}
@@ -172,7 +175,7 @@ def _card(
         "model_config": asdict(mc),
         "train_config": asdict(tc),
         "training_windows": int(len(train_x)),
-        "windows_per_epoch": steps * tc.batch_size,
+        "windows_per_epoch": steps * tc.batch(len(train_x)),
         "validation_windows": int(len(val_x)),
         "seed": tc.seed,
         "epochs": len(history),
@@ -255,7 +258,7 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
             else ""
         )
         print(
-            f"training on {len(train_x)} windows, {steps * tc.batch_size} an epoch, validated on one window in "
+            f"training on {len(train_x)} windows, {steps * tc.batch(len(train_x))} an epoch, validated on one window in "
             f"{tc.window_stride} after each: at most {max_epochs} epochs{stop}, {duration_in_words(estimate)}",
             flush=True,
         )

@@ -117,13 +117,14 @@ def _training_data(motions, mc: ModelConfig, tc: TrainConfig):
             train_parts.append(windows(v.rotations[a:b], mc.training_frames))
             val_by_source[v.source] = windows(v.rotations[c:d], mc.seq_len)
     train_x = np.concatenate(train_parts).astype(np.float32)
-    if len(train_x) < tc.batch_size:
-        seconds = (tc.batch_size / (2 if tc.mirror else 1) + mc.training_frames - 1) / (1 - tc.val_fraction) / motions[0].fps
+    least = tc.least_batch
+    if len(train_x) < least:
+        seconds = (least / (2 if tc.mirror else 1) + mc.training_frames - 1) / (1 - tc.val_fraction) / motions[0].fps
         raise MotionFileError(
             ", ".join(tc.sources),
             (
                 f"too short to train on: {len(train_x)} training windows of {mc.training_frames} frames, fewer than a batch of "
-                f"{tc.batch_size}; give at least {seconds:.1f} s of motion (a longer recording, or several) or a smaller "
+                f"{least}; give at least {seconds:.1f} s of motion (a longer recording, or several) or a smaller "
                 f"batch (--batch-size, TrainConfig.batch_size)"
             ),
         )
