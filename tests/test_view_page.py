@@ -150,35 +150,49 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
     facing the camera through it (its depth kept within 5 cm), it stays where the right hand was recorded,
     and the hand is drawn within 30 px of it within 2 s (the grip). The spot is one the arm reaches from
     where the dancer is: the recorded places are relative to the root, and a body the model has lying back
-    (the held playhead can stop anywhere in the dance) cannot raise a hand to where a standing one did."""
+    (the held playhead can stop anywhere in the dance) cannot raise a hand to where a standing one did, so
+    where none is in reach the playhead is held again a little further on."""
     hand = dance_a.skeleton.index("right_hand")
     page.wait_for_function("window.__workbench_views[0].region && window.__workbench_views[0].region.count > 0", timeout=20_000)
-    s = view_stats(page)
-    camera, (_, x, y) = s["camera"], s["screen"]["targets"][0]
-    ((_, *before),) = np.reshape(s["targetsReceived"], (-1, 4))
-    depth = lambda target: float(np.dot(np.subtract(target, camera["position"]), camera["direction"]))  # noqa: E731
-    # toward the spot nearest the ball, 8 cm from it or more and on the canvas, at the ball's depth and within 10 cm
-    # of a recorded place of the hand (the view's dots; #36's "inside the reach"): each dot's line of sight met at the ball's depth
-    assert s["region"]["point"] == hand
-    recorded = np.reshape(s["region"]["points"], (-1, 3))
-    eye = np.asarray(camera["position"])
-    spots = eye + (recorded - eye) * (depth(before) / np.array([depth(p) for p in recorded]))[:, None]
-    off = np.linalg.norm(spots[:, None] - recorded[None], axis=-1).min(axis=1)
-    screen = np.array(page.evaluate("(ps) => ps.map((p) => window.__workbench_views[0].project(p))", recorded.tolist()))
-    box = page.locator(".workbench-view canvas").bounding_box()
-    away = np.linalg.norm(spots - before, axis=1)
-    pose = np.reshape(s["pose"], (-1, 3))
-    shoulder, elbow = (pose[dance_a.skeleton.index(j)] for j in ("right_shoulder", "right_elbow"))
-    arm = np.linalg.norm(elbow - shoulder) + np.linalg.norm(pose[hand] - elbow)
-    usable = (
-        (away >= 8)
-        & (off < 10)
-        & (np.linalg.norm(spots - shoulder, axis=1) < 0.9 * arm)
-        & (screen[:, 0] > 20)
-        & (screen[:, 0] < box["width"] - 20)
-        & (screen[:, 1] > 20)
-        & (screen[:, 1] < box["height"] - 20)
-    )
+
+    def look():  # the ball, the camera and the spots the drag may aim at, for the body as it is drawn now
+        s = view_stats(page)
+        camera, (_, x, y) = s["camera"], s["screen"]["targets"][0]
+        ((_, *before),) = np.reshape(s["targetsReceived"], (-1, 4))
+        depth = lambda target: float(np.dot(np.subtract(target, camera["position"]), camera["direction"]))  # noqa: E731
+        # toward the spot nearest the ball, 8 cm from it or more and on the canvas, at the ball's depth and within 10 cm
+        # of a recorded place of the hand (the view's dots; #36's "inside the reach"): each dot's line of sight met at the
+        # ball's depth
+        assert s["region"]["point"] == hand
+        recorded = np.reshape(s["region"]["points"], (-1, 3))
+        eye = np.asarray(camera["position"])
+        spots = eye + (recorded - eye) * (depth(before) / np.array([depth(p) for p in recorded]))[:, None]
+        off = np.linalg.norm(spots[:, None] - recorded[None], axis=-1).min(axis=1)
+        screen = np.array(page.evaluate("(ps) => ps.map((p) => window.__workbench_views[0].project(p))", recorded.tolist()))
+        box = page.locator(".workbench-view canvas").bounding_box()
+        away = np.linalg.norm(spots - before, axis=1)
+        pose = np.reshape(s["pose"], (-1, 3))
+        shoulder, elbow = (pose[dance_a.skeleton.index(j)] for j in ("right_shoulder", "right_elbow"))
+        arm = np.linalg.norm(elbow - shoulder) + np.linalg.norm(pose[hand] - elbow)
+        usable = (
+            (away >= 8)
+            & (off < 10)
+            & (np.linalg.norm(spots - shoulder, axis=1) < 0.9 * arm)
+            & (screen[:, 0] > 20)
+            & (screen[:, 0] < box["width"] - 20)
+            & (screen[:, 1] > 20)
+            & (screen[:, 1] < box["height"] - 20)
+        )
+        return camera, x, y, before, depth, screen, away, arm, off, usable
+
+    camera, x, y, before, depth, screen, away, arm, off, usable = look()
+    for _ in range(4):  # where the held playhead left the body with no such spot in reach, hold it elsewhere
+        if usable.any():
+            break
+        playhead_speed(page, 1)
+        page.wait_for_timeout(700)  # a stretch of the dance, then held again
+        playhead_speed(page, 0)
+        camera, x, y, before, depth, screen, away, arm, off, usable = look()
     assert usable.any(), f"no recorded place of the hand at the ball's depth in sight and in reach ({off.min():.1f} cm off)"
     k = np.where(usable, away, np.inf).argmin()
     goal = screen[k]
