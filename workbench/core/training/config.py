@@ -133,12 +133,15 @@ class TrainConfig:
     def steps_per_epoch(self, n_windows: int) -> int:
         return max(1, n_windows // (self.window_stride * self.batch(n_windows)))
 
+    def windows_per_epoch(self, n_windows: int) -> int:
+        return self.steps_per_epoch(n_windows) * self.batch(n_windows)
+
     def max_epochs(self, n_windows: int) -> int:
         """``epochs``, or as many as pass ``passes`` times over ``n_windows`` but see at most ``windows_seen``."""
         if self.epochs is not None:
             return self.epochs
         seen = min(self.passes * n_windows, self.windows_seen)
-        return max(1, round(seen / (self.steps_per_epoch(n_windows) * self.batch(n_windows))))
+        return max(1, round(seen / self.windows_per_epoch(n_windows)))
 
     def patience_epochs(self, n_windows: int) -> int | None:
         """Epochs without a better validation error after which training stops; None: it never stops early."""

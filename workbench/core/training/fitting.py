@@ -166,16 +166,14 @@ def _save_checkpoint(path: Path, trainer: _Trainer, generator, history, epoch: i
     path.with_suffix(".tmp").replace(path)
 
 
-def _card(
-    model, mc: ModelConfig, tc: TrainConfig, train_x, val_x, steps, max_epochs, history, best, estimate, wall, device
-) -> dict:
+def _card(model, mc: ModelConfig, tc: TrainConfig, train_x, val_x, max_epochs, history, best, estimate, wall, device) -> dict:
     """The model card of a finished training: its settings, data sizes, epochs, times and validation."""
     return {
         "skeleton": None,  # filled in by save_model
         "model_config": asdict(mc),
         "train_config": asdict(tc),
         "training_windows": int(len(train_x)),
-        "windows_per_epoch": steps * tc.batch(len(train_x)),
+        "windows_per_epoch": tc.windows_per_epoch(len(train_x)),
         "validation_windows": int(len(val_x)),
         "seed": tc.seed,
         "epochs": len(history),
@@ -258,7 +256,7 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
             else ""
         )
         print(
-            f"training on {len(train_x)} windows, {steps * tc.batch(len(train_x))} an epoch, validated on one window in "
+            f"training on {len(train_x)} windows, {tc.windows_per_epoch(len(train_x))} an epoch, validated on one window in "
             f"{tc.window_stride} after each: at most {max_epochs} epochs{stop}, {duration_in_words(estimate)}",
             flush=True,
         )
@@ -293,5 +291,5 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
     bar.close()
     net.load_state_dict(best["model"])
     model = _played(net.cpu().eval(), skeleton)
-    card = _card(model, mc, tc, train_x, val_x, steps, max_epochs, history, best, estimate, wall, device)
+    card = _card(model, mc, tc, train_x, val_x, max_epochs, history, best, estimate, wall, device)
     return model, card
