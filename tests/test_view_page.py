@@ -1,7 +1,7 @@
 """The 3D view in a real browser: `puppeteer app` (Voila) in headless Chromium, driven by Playwright.
 
 One page for the module, the tests in order, as a person would go: the body is drawn with volume
-(pixels, against the stick figure), a strike lights its filter, a click on the hand makes it reach, a
+(pixels, against the stick figure), a strike lights its filter, stills of it as the paper's figure 6, a click on the hand makes it reach, a
 drag of the red ball moves the engine's target (read back from the kernel within 200 ms), a drag of the
 ring turns the held joint, a click moves the hold, the camera presets frame everything, and the stage
 mode fills the screen. (The minute-long frame-rate test is in test_browser.py, over the same view.)
@@ -10,11 +10,16 @@ mode fills the screen. (The minute-long frame-rate test is in test_browser.py, o
 import io
 import os
 import shutil
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from browser import CHROMIUM, app_server, chromium_page
 from page_checks import click_point, drag, hand_to_ball_px, on_page, playhead_speed, until, view_stats
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+from view_figures import instrument_stills  # noqa: E402
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -73,6 +78,17 @@ def test_a_strike_lights_its_filter_and_the_joint_that_struck_glows(page):
             break
         page.wait_for_timeout(250)
     assert amber.sum() >= 20, amber.sum()
+
+
+def test_figure_6_is_successive_stills_of_the_dancer_among_its_lit_filters(page, tmp_path):
+    from PIL import Image
+
+    lit = instrument_stills(page, tmp_path / "stills.png", count=6, interval_ms=400)
+    assert len(lit) == 6 and sum(lit) > 0, lit
+    picture = np.asarray(Image.open(tmp_path / "stills.png").convert("L"), dtype=int)
+    stills = [c for row in np.array_split(picture, 2, axis=0) for c in np.array_split(row, 3, axis=1)]  # two rows of three
+    views = [still[len(still) // 5 :] for still in stills]  # below each title: the view itself
+    assert all(np.abs(a - b).mean() > 0.5 for a, b in zip(views, views[1:]))  # the dancer moved between them
 
 
 def test_clicking_a_joint_with_nothing_held_makes_it_reach(page, dance_a):

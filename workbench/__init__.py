@@ -7,6 +7,7 @@
 from .core import (
     COMMON_NAMES,
     FPS,
+    PAPER_ALONE,
     ROLES,
     ArrayError,
     BankConfig,
@@ -62,6 +63,7 @@ __version__ = "0.1.0"
 
 #: the public API: what `import workbench as wb` offers (docs/design.md)
 __all__ = [
+    "PAPER_ALONE",
     "ArrayError",
     "BankConfig",
     "blend_sequences",

@@ -43,10 +43,11 @@ from .motion import (
     save_bvh,
     windows,
 )
-from .performance import Orient, ReachTarget, perform
+from .performance import PAPER_ALONE, Orient, ReachTarget, perform
 from .training import TrainConfig, evaluate, train
 
 __all__ = [
+    "PAPER_ALONE",
     "ArrayError",
     "BankConfig",
     "COMMON_NAMES",

@@ -5,6 +5,6 @@ controls written and replayed (`session`), and a live take recorded to BVH and W
 Above the engine and the instrument, below training (whose alignment measure plays the model).
 """
 
-from .perform import Orient, ReachTarget, perform
+from .perform import PAPER_ALONE, Orient, ReachTarget, perform
 
-__all__ = ["Orient", "ReachTarget", "perform"]
+__all__ = ["PAPER_ALONE", "Orient", "ReachTarget", "perform"]

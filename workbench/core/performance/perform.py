@@ -23,6 +23,7 @@ from ..motion.motion import FPS, Motion
 from ..quat import quat_angle
 
 __all__ = [
+    "PAPER_ALONE",
     "Orient",
     "ReachTarget",
     "perform",
@@ -79,9 +80,16 @@ class ReachTarget:
     method: str = "grip"
 
 
-def _render(model, motion, n_frames, frames_range, hop, orient=None, reaches=(), enc=1) -> tuple[Frames, np.ndarray, Engine]:
+#: the engine with none of what the workbench adds to the paper's method: no notch at the hop frequency, no glide
+#: on what the controls add, no alignment of the controlled windows (docs/design.md)
+PAPER_ALONE = {"notch": None, "glide": None, "align": None}
+
+
+def _render(
+    model, motion, n_frames, frames_range, hop, orient=None, reaches=(), enc=1, additions=None
+) -> tuple[Frames, np.ndarray, Engine]:
     """The stream with these controls, and the recording frame each of its frames was decoded from."""
-    engine = Engine(model, motion, hop=hop)
+    engine = Engine(model, motion, hop=hop, **(additions or {}))
     engine.set_playhead(start=frames_range[0], stop=frames_range[1], increment=hop)
     engine.set_iterations(enc=enc)
     if orient is not None:
@@ -160,12 +168,15 @@ def perform(
     reach: ReachTarget | tuple[ReachTarget, ...] | None = None,
     hop: int = 4,
     enc: int = 1,
+    additions: dict | None = None,
 ):
     """Render a performance; return ``(Motion, metrics)``.
 
     ``orient`` holds one joint's orientation; ``reach`` is one joint's target or several (both methods
     at once on different joints, or several joints reaching, as the paper's future work proposes);
-    ``enc`` the passes per step when no joint's orientation is held (iterative autoencoding alone).
+    ``enc`` the passes per step when no joint's orientation is held (iterative autoencoding alone);
+    ``additions`` the `Engine`'s ``notch``, ``glide`` and ``align`` (None: its defaults; `PAPER_ALONE`: the
+    paper's method alone), for the controlled stream and the plain one alike.
     ``metrics`` holds ``frames``, ``seconds``, ``step_ms_p50``, ``step_ms_p99``, and, each against the
     plain stream (``…_cm``) and against the recording (``mocap_…``, ``plain_mocap_…``: the original
     mocap at the frames the playhead read), the mean per-point distance of all points
@@ -182,8 +193,8 @@ def perform(
     if n_frames < 1:
         raise ControlError(f"a performance needs at least one frame, got {seconds} s")
 
-    out, heads, engine = _render(model, motion, n_frames, (a, b), hop, orient, reaches, enc)
-    plain, _, _ = _render(model, motion, n_frames, (a, b), hop, enc=engine.controls.enc)
+    out, heads, engine = _render(model, motion, n_frames, (a, b), hop, orient, reaches, enc, additions)
+    plain, _, _ = _render(model, motion, n_frames, (a, b), hop, enc=engine.controls.enc, additions=additions)
     skeleton = motion.skeleton
     mocap = motion.positions()[heads]
     limb = np.zeros(len(skeleton.names), dtype=bool)
