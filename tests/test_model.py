@@ -46,13 +46,15 @@ def test_rotation_loss_treats_q_and_minus_q_alike(dance_a, dance_windows):
     assert torch.allclose(a["rotation"], b["rotation"]) and torch.allclose(a["position"], b["position"])
 
 
-@pytest.mark.parametrize("net", ["shipped", "two layers"])
+@pytest.mark.parametrize("net", ["shipped", "two layers", "autoregressive, two layers"])
 def test_the_window_codec_computes_what_the_network_does(net, dance_windows):
     if net == "shipped":
         net = wb.load_model().network()
     else:
         torch.manual_seed(1)
-        net = AdversarialAutoencoder(ModelConfig(hidden=40, lstm_layers=2, dense=24, latent_dim=12)).eval()
+        decoder = "autoregressive" if net.startswith("autoregressive") else "repeat"
+        config = ModelConfig(hidden=40, lstm_layers=2, dense=24, latent_dim=12, decoder=decoder)
+        net = AdversarialAutoencoder(config).eval()
     x = dance_windows[::7].clone()
     x[::2, :, 4] *= -1  # signs the encoder must make canonical, as in a decoded window
     codec = WindowCodec(net.config, weights_of(net))
@@ -345,6 +347,58 @@ def test_training_with_the_blend_loss_trains_on_sequences_of_three_windows(dance
     assert model.card["training_windows"] == 69 - 16 + 1  # the training frames [0, 69) in sequences of 16
     assert all(row["blend"] > 0 for row in model.card["history"])
     assert "engine" not in model.card and model.align is None, "measure_alignment=False: the card names no alignment"
+
+
+def test_the_autoregressive_decoder_feeds_each_frame_the_previous_pose_the_recordings_when_forced(dance_windows):
+    """Forced always, each frame is decoded from the recording's previous frame: a change to the recording's
+    frame 3 changes the output from frame 4 on, never before; fed its own poses, the recording does not matter."""
+    torch.manual_seed(2)
+    net = AdversarialAutoencoder(ModelConfig(hidden=24, dense=16, latent_dim=8, decoder="autoregressive")).eval()
+    z = torch.randn(2, 8)
+    teacher = dance_windows[:2].clone()
+    changed = teacher.clone()
+    changed[:, 3] = torch.nn.functional.normalize(changed[:, 3] + 0.5, dim=-1)
+    with torch.no_grad():
+        forced, forced_changed = (net.decode_raw(z, t, forcing=1.0) for t in (teacher, changed))
+        own, own_changed = (net.decode_raw(z, t, forcing=0.0) for t in (teacher, changed))
+    assert torch.equal(forced[:, :4], forced_changed[:, :4]) and (forced[:, 4:] - forced_changed[:, 4:]).abs().max() > 1e-3
+    assert torch.equal(own, own_changed) and torch.equal(own, net.decode_raw(z))
+    assert (forced - own).abs().max() > 1e-3
+
+
+@pytest.mark.train
+def test_an_autoregressive_model_trains_from_teacher_forcing_to_its_own_poses_and_plays(dance_a, tmp_path):
+    model = wb.train(
+        [dance_a],
+        tmp_path,
+        ModelConfig(hidden=32, dense=32, disc_hidden=32, decoder="autoregressive"),
+        wb.TrainConfig(epochs=4, mirror=False, batch_size=8, window_stride=1, patience=0, measure_alignment=False),
+        progress=False,
+    )
+    history = model.card["history"]
+    assert model.card["model_config"]["decoder"] == "autoregressive" and history[-1]["rotation"] < history[0]["rotation"]
+    played = wb.load_model(tmp_path)  # the card says how to play it: the codec decodes frame by frame
+    assert played.config.decoder == "autoregressive"
+    frames = wb.Engine(played, dance_a).render(40)
+    assert np.isfinite(frames.positions).all() and np.allclose(np.linalg.norm(frames.rotations, axis=-1), 1, atol=1e-5)
+
+
+def test_teacher_forcing_falls_from_always_to_never_over_its_share_of_the_epochs(dance_a):
+    from workbench.core.training.fitting import _Trainer
+
+    net = AdversarialAutoencoder(ModelConfig(hidden=8, dense=8, disc_hidden=8, latent_dim=4, decoder="autoregressive"))
+    trainer = _Trainer(net, wb.TrainConfig(teacher_forcing=0.5), 100, dance_a.skeleton, torch.device("cpu"))
+    seen = []
+    for epoch in range(60):
+        trainer.schedule.last_epoch = epoch  # where the learning rate's schedule stands: the epochs done
+        seen.append(trainer.forcing)
+    assert seen[0] == 1.0 and seen[25] == pytest.approx(0.5) and seen[50] == 0.0 == seen[59]
+    assert _Trainer(net, wb.TrainConfig(teacher_forcing=0.0), 100, dance_a.skeleton, torch.device("cpu")).forcing == 0.0
+
+
+def test_a_decoder_the_workbench_does_not_know_is_refused_by_name():
+    with pytest.raises(ValueError, match=r"decoder.*'recurrent'.*repeat, autoregressive"):
+        ModelConfig(decoder="recurrent")
 
 
 def test_the_second_pass_loss_is_the_first_pass_loss_of_the_decoded_windows(dance_a):

@@ -12,6 +12,9 @@ import numpy as np
 
 from ..errors import ArrayError, ConfigError, number, setting, whole
 
+#: the decoders a model can have (`ModelConfig.decoder`)
+DECODERS = ("repeat", "autoregressive")
+
 
 @dataclass
 class ModelConfig:
@@ -37,6 +40,9 @@ class ModelConfig:
         The position and blend losses are mean squared errors in units of these.
     joint_weights : tuple of float or None
         Per joint, for the rotation loss; None: all 1.
+    decoder : str
+        "repeat": the latent's dense code repeated over the frames into the LSTM; "autoregressive": the
+        code beside the previous frame's decoded pose, frame by frame (the paper's word for it).
     """
 
     n_joints: int = setting(13, "joints of the skeleton (set from the motion)")
@@ -73,6 +79,11 @@ class ModelConfig:
         "compared with the recording, so that iterating (enc > 1) stays near the motion",
     )
     joint_weights: tuple[float, ...] | None = setting(None, "per joint, for the rotation loss; None: all 1")
+    decoder: str = setting(
+        "repeat",
+        "the decoder: repeat (the latent's code repeated over the frames into the LSTM) or autoregressive "
+        "(each frame's decoded pose fed back beside the code as the next frame's input)",
+    )
 
     def __post_init__(self):
         ConfigError.check(
@@ -94,6 +105,7 @@ class ModelConfig:
                     )
                 },
                 **{name: number(0.0, above=True) for name in ("position_scale_cm", "blend_scale_cm")},
+                "decoder": (lambda v: v in DECODERS, f"must be one of {', '.join(DECODERS)}"),
                 "joint_weights": (
                     lambda v: v is None or (len(v) == self.n_joints and all(number(0.0)[0](w) for w in v)),
                     f"must be None or {self.n_joints} numbers (one a joint) of at least 0",
@@ -107,6 +119,11 @@ class ModelConfig:
     def hop(self) -> int:
         """Frames between consecutive windows in the stream the blend loss trains for (the engine's default)."""
         return max(1, self.seq_len // 2)
+
+    @property
+    def fed_back(self) -> int:
+        """Inputs of the decoder's LSTM beside the latent's code: the previous frame's pose, if autoregressive."""
+        return self.n_joints * 4 if self.decoder == "autoregressive" else 0
 
     @property
     def training_frames(self) -> int:
@@ -139,7 +156,7 @@ def weight_shapes(config: ModelConfig) -> dict[str, tuple[int, ...]]:
         **linear("encoder_dense.0", c.hidden, c.dense),
         **linear("encoder_dense.2", c.dense, c.latent_dim),
         **linear("decoder_dense.0", c.latent_dim, c.dense),
-        **lstm("decoder_lstm", c.dense),
+        **lstm("decoder_lstm", c.dense + c.fed_back),
         **linear("decoder_out", c.hidden, pose),
         **linear("discriminator.0", c.latent_dim, c.disc_hidden),
         **linear("discriminator.2", c.disc_hidden, c.disc_hidden),
@@ -148,25 +165,56 @@ def weight_shapes(config: ModelConfig) -> dict[str, tuple[int, ...]]:
 
 
 @numba.njit(cache=True, nogil=True)
+def _lstm_cell(g_in, g, bias, h, cell):
+    """One LSTM step in place: ``h, cell (N, H)`` from the gates of the input ``g_in`` and of the state ``g``
+    ``(N, 4H)`` (PyTorch's gate order: input, forget, cell, output)."""
+    n = h.shape[1]
+    for b in range(h.shape[0]):
+        for k in range(n):
+            i = 1 / (1 + np.exp(-(g_in[b, k] + bias[k] + g[b, k])))
+            f = 1 / (1 + np.exp(-(g_in[b, n + k] + bias[n + k] + g[b, n + k])))
+            o = 1 / (1 + np.exp(-(g_in[b, 3 * n + k] + bias[3 * n + k] + g[b, 3 * n + k])))
+            cell[b, k] = f * cell[b, k] + i * np.tanh(g_in[b, 2 * n + k] + bias[2 * n + k] + g[b, 2 * n + k])
+            h[b, k] = o * np.tanh(cell[b, k])
+
+
+@numba.njit(cache=True, nogil=True)
 def _lstm_layer(x, w_in, w_h, bias):
     """Outputs ``(N, L, H)`` of one LSTM layer over ``x (N, L, I)`` from zero state, weights transposed
-    (``w_in (I, 4H)``, ``w_h (H, 4H)``, PyTorch's gate order: input, forget, cell, output)."""
+    (``w_in (I, 4H)``, ``w_h (H, 4H)``)."""
     batch, steps, n = x.shape[0], x.shape[1], w_h.shape[0]
     gates_in = np.dot(x.reshape(batch * steps, x.shape[2]), w_in).reshape(batch, steps, 4 * n)
     out = np.empty((batch, steps, n), np.float32)
     h = np.zeros((batch, n), np.float32)
     cell = np.zeros((batch, n), np.float32)
     for t in range(steps):
-        gates = np.dot(h, w_h)
-        for b in range(batch):
-            g, g_in = gates[b], gates_in[b, t]
-            for k in range(n):
-                i = 1 / (1 + np.exp(-(g_in[k] + bias[k] + g[k])))
-                f = 1 / (1 + np.exp(-(g_in[n + k] + bias[n + k] + g[n + k])))
-                o = 1 / (1 + np.exp(-(g_in[3 * n + k] + bias[3 * n + k] + g[3 * n + k])))
-                cell[b, k] = f * cell[b, k] + i * np.tanh(g_in[2 * n + k] + bias[2 * n + k] + g[2 * n + k])
-                h[b, k] = o * np.tanh(cell[b, k])
+        _lstm_cell(gates_in[:, t], np.dot(h, w_h), bias, h, cell)
         out[:, t] = h
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _decode_fed_back(d, layers_in, layers_h, biases, w_out, b_out, steps, n_joints):
+    """The autoregressive decoder's frames ``(N, L, J·4)``, unnormalised: each step's input is the code ``d``
+    beside the previous frame's pose (zeros before the first), normalised, in the hemisphere w ≥ 0 (as
+    `network.AdversarialAutoencoder` feeds it back)."""
+    batch, hidden = d.shape[0], layers_h[0].shape[0]
+    hs = [np.zeros((batch, hidden), np.float32) for _ in layers_h]
+    cells = [np.zeros((batch, hidden), np.float32) for _ in layers_h]
+    previous = np.zeros((batch, n_joints * 4), np.float32)
+    out = np.empty((batch, steps, n_joints * 4), np.float32)
+    for t in range(steps):
+        x = np.concatenate((d, previous), axis=1)
+        for k in range(len(layers_h)):
+            _lstm_cell(np.dot(x, layers_in[k]), np.dot(hs[k], layers_h[k]), biases[k], hs[k], cells[k])
+            x = hs[k]
+        raw = np.dot(x, w_out) + b_out
+        out[:, t] = raw
+        for b in range(batch):
+            for j in range(n_joints):
+                q = raw[b, 4 * j : 4 * j + 4]
+                scale = 1 / max(np.sqrt((q * q).sum()), 1e-12)
+                previous[b, 4 * j : 4 * j + 4] = q * (-scale if q[0] < 0 else scale)
     return out
 
 
@@ -203,6 +251,8 @@ class WindowCodec:
         self._encoder_lstm, self._decoder_lstm = lstm("encoder_lstm"), lstm("decoder_lstm")
         self._encoder_dense = linear("encoder_dense.0"), linear("encoder_dense.2")
         self._decoder_dense, self._decoder_out = linear("decoder_dense.0"), linear("decoder_out")
+        if config.decoder == "autoregressive":  # the layers' input, state and bias weights, each a list numba takes
+            self._fed_back_layers = tuple(numba.typed.List([layer[k] for layer in self._decoder_lstm]) for k in range(3))
 
     @staticmethod
     def _lstm(layers, x: np.ndarray) -> np.ndarray:
@@ -231,8 +281,12 @@ class WindowCodec:
             raise ArrayError(f"latent vectors must be (N, {c.latent_dim}), got {z.shape}")
         (w1, b1), (w2, b2) = self._decoder_dense, self._decoder_out
         d = np.maximum(z @ w1 + b1, 0)
-        y = self._lstm(self._decoder_lstm, np.repeat(d[:, None], c.seq_len, axis=1))
-        q = (y @ w2 + b2).reshape(len(z), c.seq_len, c.n_joints, 4)
+        if c.decoder == "autoregressive":
+            q = _decode_fed_back(np.ascontiguousarray(d), *self._fed_back_layers, w2, b2, c.seq_len, c.n_joints)
+            q = q.reshape(len(z), c.seq_len, c.n_joints, 4)
+        else:
+            y = self._lstm(self._decoder_lstm, np.repeat(d[:, None], c.seq_len, axis=1))
+            q = (y @ w2 + b2).reshape(len(z), c.seq_len, c.n_joints, 4)
         return q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), 1e-12)
 
     def encode(self, window: np.ndarray) -> np.ndarray:

@@ -1,7 +1,9 @@
 """The adversarial autoencoder as a torch network, and its losses: what training needs (docs/design.md §1).
 
 Encoder: LSTM layers over the sequence → dense → latent (linear: the latent may be negative). Decoder:
-dense → repeated over the sequence → LSTM layers → per-frame pose. Discriminator: an MLP on latent
+dense → repeated over the sequence → LSTM layers → per-frame pose; or, autoregressive, the dense code beside
+the previous frame's pose into the LSTM frame by frame (trained with the recording's pose fed back at first,
+teacher forcing, and then its own). Discriminator: an MLP on latent
 vectors that tells samples of the prior N(0, I) from encodings; its verdict, with gradients, is the
 encoder's adversarial loss, so the prior really shapes the latent space. Playing never imports this
 module: a trained network's weights are played by `workbench.core.model.WindowCodec` in NumPy. No I/O here.
@@ -32,6 +34,11 @@ def canonical_signs(x: torch.Tensor) -> torch.Tensor:
     return x * torch.cumprod(torch.cat((first, steps), dim=1), dim=1)
 
 
+def hemisphere(q: torch.Tensor) -> torch.Tensor:
+    """Each quaternion with w ≥ 0: the one sign the autoregressive decoder is fed its poses in."""
+    return q * torch.where(q[..., :1] < 0, -1.0, 1.0).to(q.dtype)
+
+
 class AdversarialAutoencoder(nn.Module):
     """Pose sequences ``(B, L, J, 4)`` ↔ latent vectors ``(B, D)``, and the prior's discriminator."""
 
@@ -42,7 +49,7 @@ class AdversarialAutoencoder(nn.Module):
         self.encoder_lstm = nn.LSTM(pose, c.hidden, c.lstm_layers, batch_first=True)
         self.encoder_dense = nn.Sequential(nn.Linear(c.hidden, c.dense), nn.ReLU(), nn.Linear(c.dense, c.latent_dim))
         self.decoder_dense = nn.Sequential(nn.Linear(c.latent_dim, c.dense), nn.ReLU())
-        self.decoder_lstm = nn.LSTM(c.dense, c.hidden, c.lstm_layers, batch_first=True)
+        self.decoder_lstm = nn.LSTM(c.dense + c.fed_back, c.hidden, c.lstm_layers, batch_first=True)
         self.decoder_out = nn.Linear(c.hidden, pose)
         self.discriminator = nn.Sequential(
             nn.Linear(c.latent_dim, c.disc_hidden), nn.ELU(),
@@ -62,12 +69,28 @@ class AdversarialAutoencoder(nn.Module):
         _, (h, _) = self.encoder_lstm(x.flatten(2))
         return self.encoder_dense(h[-1])
 
-    def decode_raw(self, z: torch.Tensor) -> torch.Tensor:
-        """Unnormalised quaternions ``(B, L, J, 4)`` from latents ``(B, D)`` (the losses need the norm)."""
+    def decode_raw(self, z: torch.Tensor, teacher: torch.Tensor | None = None, forcing: float = 0.0, generator=None):
+        """Unnormalised quaternions ``(B, L, J, 4)`` from latents ``(B, D)`` (the losses need the norm).
+
+        An autoregressive decoder is fed, frame by frame, the previous frame's pose: with probability
+        ``forcing`` (per window and frame) the recording's, ``teacher (B, L, J, 4)``, else its own."""
         c = self.config
-        d = self.decoder_dense(z)[:, None].expand(-1, c.seq_len, -1)
-        y, _ = self.decoder_lstm(d)
-        return self.decoder_out(y).unflatten(-1, (c.n_joints, 4))
+        d = self.decoder_dense(z)
+        if c.decoder == "repeat":
+            y, _ = self.decoder_lstm(d[:, None].expand(-1, c.seq_len, -1))
+            return self.decoder_out(y).unflatten(-1, (c.n_joints, 4))
+        forced = teacher is not None and forcing > 0
+        if forced:
+            teacher = hemisphere(teacher).flatten(2)
+        previous, state, frames = d.new_zeros(len(d), c.fed_back), None, []
+        for t in range(c.seq_len):
+            y, state = self.decoder_lstm(torch.cat((d, previous), -1)[:, None], state)
+            frames.append(self.decoder_out(y[:, 0]).unflatten(-1, (c.n_joints, 4)))
+            previous = hemisphere(F.normalize(frames[-1], dim=-1)).flatten(1)
+            if forced:
+                use = torch.rand(len(d), 1, generator=generator).to(d.device) < forcing
+                previous = torch.where(use, teacher[:, t], previous)
+        return torch.stack(frames, 1)
 
     def decode(self, z: torch.Tensor) -> torch.Tensor:
         """Unit quaternions ``(B, L, J, 4)`` from latents ``(B, D)``."""
@@ -78,14 +101,17 @@ class AdversarialAutoencoder(nn.Module):
         return self.decode(self.encode(x))
 
 
-def autoencoder_losses(model: AdversarialAutoencoder, x, offsets, parents) -> tuple[torch.Tensor, dict, torch.Tensor]:
+def autoencoder_losses(
+    model: AdversarialAutoencoder, x, offsets, parents, forcing: float = 0.0, generator=None
+) -> tuple[torch.Tensor, dict, torch.Tensor]:
     """The encoder/decoder's weighted loss, its parts, and the latents (for the discriminator step).
 
     ``x (B, S, J, 4)`` unit quaternions, ``S = config.training_frames``; ``offsets (P, 3)``, ``parents``
     the skeleton for the FK loss. The rotation loss is 1 − ⟨q̂, q⟩², zero for q̂ = ±q; the position loss
     compares FK of the normalised output with FK of the input; the norm loss keeps raw outputs near unit
     length; the prior loss is the discriminator's verdict on the encodings, computed with gradients to the
-    encoder. With ``w_blend``, each sequence is three windows a hop apart, all three trained on, and the
+    encoder. An autoregressive decoder is fed the recording's previous frame with probability ``forcing``
+    (teacher forcing), else its own. With ``w_blend``, each sequence is three windows a hop apart, all three trained on, and the
     blend loss compares the acceleration of their blend (`blend_loss`) with the recording's. With
     ``w_iterate``, the decoded windows go through the network a second time and that output's losses
     (rotation, position and, with ``w_blend``, blend) are added, weighted as the first pass's.
@@ -95,7 +121,7 @@ def autoencoder_losses(model: AdversarialAutoencoder, x, offsets, parents) -> tu
     if c.w_blend > 0:
         x = torch.stack([x[:, k * c.hop : k * c.hop + c.seq_len] for k in range(3)], dim=1).flatten(0, 1)
     z = model.encode(x)
-    raw = model.decode_raw(z)
+    raw = model.decode_raw(z, x, forcing, generator)
     q = F.normalize(raw, dim=-1)
     weights = x.new_tensor(c.joint_weights) if c.joint_weights else x.new_ones(c.n_joints)
     pos_true = forward_kinematics(x, offsets, parents)

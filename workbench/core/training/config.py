@@ -42,6 +42,9 @@ class TrainConfig:
         Add every clip mirrored left/right; turn each window about the vertical by a random angle.
     joint_swap : float
         Share of windows in which one joint's rotations come from another window.
+    teacher_forcing : float
+        For an autoregressive decoder (`ModelConfig.decoder`): the share of the epochs over which the pose fed
+        back goes from the recording's (teacher forcing) to the decoder's own.
     seed : int
         Of the initialisation, the windows drawn and the augmentations.
     checkpoint_every : int
@@ -85,6 +88,11 @@ class TrainConfig:
     mirror: bool = setting(True, "add every clip mirrored left/right")
     yaw_augment: bool = setting(False, "turn each training window about the vertical by a random angle")
     joint_swap: float = setting(0.5, "share of windows in which one joint's rotations come from another window")
+    teacher_forcing: float = setting(
+        0.5,
+        "for an autoregressive decoder: the share of the epochs over which the pose fed back goes from the "
+        "recording's to the decoder's own (linearly); its own after that",
+    )
     seed: int = setting(0, "of the weights' initialisation, the windows drawn and the augmentations")
     checkpoint_every: int = setting(10, "epochs between checkpoints (a stopped run resumes from the last)")
     threads: int = setting(1, "torch threads: a batch's tensors are too small to share out, and the other cores stay free")
@@ -113,6 +121,7 @@ class TrainConfig:
                 **{name: number(0.0, above=True) for name in ("lr", "lr_final", "lr_discriminator")},
                 "val_fraction": number(0.0, most=0.9),
                 "joint_swap": number(0.0, most=1.0),
+                "teacher_forcing": number(0.0, most=1.0),
                 "device": (
                     lambda v: isinstance(v, str) and re.fullmatch(r"auto|cpu|mps|cuda(:\d+)?", v) is not None,
                     "must be auto, cpu, cuda (or cuda:N) or mps",

@@ -61,7 +61,7 @@ class _Trainer:
     """The network, its two optimizers and their schedules; one `step` is one batch for both players."""
 
     def __init__(self, net: AdversarialAutoencoder, tc: TrainConfig, max_epochs: int, skeleton, device):
-        self.net, self.tc, self.device, self.parents = net, tc, device, skeleton.parents
+        self.net, self.tc, self.device, self.parents, self.max_epochs = net, tc, device, skeleton.parents, max_epochs
         self.offsets = torch.as_tensor(skeleton.offsets, dtype=torch.float32, device=device)
         autoencoder_params = [p for n, p in net.named_parameters() if not n.startswith("discriminator")]
         # fused: one kernel for all parameters instead of several per tensor (a third of the time on CPU)
@@ -83,7 +83,7 @@ class _Trainer:
         if tc.joint_swap > 0:
             x = _swap_joint(x, tc.joint_swap, generator)
         x = x.to(self.device)
-        loss, parts, z = autoencoder_losses(self.net, x, self.offsets, self.parents)
+        loss, parts, z = autoencoder_losses(self.net, x, self.offsets, self.parents, self.forcing, generator)
         self.opt.zero_grad()
         loss.backward()
         self.opt.step()
@@ -93,6 +93,13 @@ class _Trainer:
             d_loss.backward()
             self.opt_d.step()
         return {**parts, "discriminator": d_loss.detach()}
+
+    @property
+    def forcing(self) -> float:
+        """How often an autoregressive decoder is fed the recording's previous frame now: from always at the
+        start down to never at ``teacher_forcing`` of the epochs (linearly), its own outputs after that."""
+        span = self.tc.teacher_forcing * self.max_epochs
+        return max(0.0, 1.0 - self.schedule.last_epoch / span) if span > 0 else 0.0
 
     def state(self) -> dict:
         return {
