@@ -755,9 +755,23 @@ def draw_figures(r: dict, figures: Path, frame: int = 40) -> dict[str, list[str]
     return drawn
 
 
+def pair(paper, defaults, show) -> str:
+    """One cell: the paper's method's figure, then the defaults' in brackets."""
+    return f"{show(paper)} ({show(defaults)})"
+
+
 def paired(paper: dict, defaults: dict, show) -> dict:
-    """Each cell as the paper's method's figure, then the defaults' in brackets."""
-    return {k: f"{show(v)} ({show(defaults[k])})" for k, v in paper.items()}
+    """Each cell of a table `pair`ed."""
+    return {k: pair(v, defaults[k], show) for k, v in paper.items()}
+
+
+def verdict_lines(paper: list, defaults: list) -> list[str]:
+    """Findings in both modes as the page lists them: the sentence, both verdicts, then both sets of numbers."""
+    return [
+        f"- **{n}.** *{sentence}* The paper's method alone: **{v}**; the workbench's defaults: **{dv}**.\n"
+        f"  - The paper's method alone: {numbers}\n  - The workbench's defaults: {dnumbers}"
+        for (n, sentence, v, numbers), (_, _, dv, dnumbers) in zip(paper, defaults)
+    ]
 
 
 def verdicts(results: dict) -> dict:
@@ -864,7 +878,7 @@ def markdown(results: dict, grid: Grid, model_name: str) -> str:
             [
                 [a]
                 + [
-                    paired({0: xyz[a]}, {0: dxyz[a]}, show)[0]
+                    pair(xyz[a], dxyz[a], show)
                     for show in (
                         lambda m: f"{m['orientation_error_deg']:.1f}",
                         lambda m: f"{m['baseline_orientation_error_deg']:.1f}",
@@ -888,11 +902,11 @@ def markdown(results: dict, grid: Grid, model_name: str) -> str:
             [
                 [f"{o}: {text}"]
                 + [
-                    paired(
-                        {0: sweep[o][a]},
-                        {0: dsweep[o][a]},
+                    pair(
+                        sweep[o][a],
+                        dsweep[o][a],
                         lambda m: f"{m['limb_deviation_cm']:.1f} / {m['body_deviation_cm']:.1f}, {m['nearest_pose_cm']:.1f}",
-                    )[0]
+                    )
                     for a in shown
                 ]
                 for o, text in EULER_READINGS.items()
@@ -1016,12 +1030,9 @@ def markdown(results: dict, grid: Grid, model_name: str) -> str:
                 [
                     str(t),
                     f"{recorded.query(t)[0]:.1f}",
-                    paired({0: easy[(2, t)]}, {0: deasy[(2, t)]}, lambda m: f"{m['baseline_distance_cm']:.1f}")[0],
-                    *(
-                        paired({0: easy[(q, t)]}, {0: deasy[(q, t)]}, lambda m: f"{m['target_distance_cm']:.1f}")[0]
-                        for q in (2, 20)
-                    ),
-                    *(paired({0: easy[(q, t)]}, {0: deasy[(q, t)]}, lambda m: f"{body_share(m):.0%}")[0] for q in (2, 20)),
+                    pair(easy[(2, t)], deasy[(2, t)], lambda m: f"{m['baseline_distance_cm']:.1f}"),
+                    *(pair(easy[(q, t)], deasy[(q, t)], lambda m: f"{m['target_distance_cm']:.1f}") for q in (2, 20)),
+                    *(pair(easy[(q, t)], deasy[(q, t)], lambda m: f"{body_share(m):.0%}") for q in (2, 20)),
                 ]
                 for t in targets
             ],
@@ -1053,7 +1064,7 @@ def markdown(results: dict, grid: Grid, model_name: str) -> str:
                     f"{m['range'][0]}–{m['range'][1]}",
                     f"{m['initial_cm']:.1f}",
                     *(
-                        paired({0: m}, {0: dstarts[key]}, show)[0]
+                        pair(m, dstarts[key], show)
                         for show in (
                             lambda v: f"{v['target_distance_cm']:.1f}",
                             lambda v: f"{v['baseline_distance_cm']:.1f}",
@@ -1073,11 +1084,7 @@ def markdown(results: dict, grid: Grid, model_name: str) -> str:
         "The paper's statements are paraphrased; each verdict follows the rule stated beside its numbers, first for the "
         "paper's method alone, then for the workbench's defaults.\n"
     )
-    for (n, sentence, v, numbers), (_, _, dv, dnumbers) in zip(findings(p), findings(d)):
-        md.append(
-            f"- **{n}.** *{sentence}* The paper's method alone: **{v}**; the workbench's defaults: **{dv}**.\n"
-            f"  - The paper's method alone: {numbers}\n  - The workbench's defaults: {dnumbers}"
-        )
+    md.extend(verdict_lines(findings(p), findings(d)))
 
     study, dstudy = p["study"], d["study"]
     md.append("\n## The instrument study\n")
@@ -1108,7 +1115,7 @@ def markdown(results: dict, grid: Grid, model_name: str) -> str:
             [
                 [lab]
                 + [
-                    paired({0: s}, {0: dstudy[lab]}, show)[0]
+                    pair(s, dstudy[lab], show)
                     for show in (
                         lambda v: f"{v['strikes']}",
                         lambda v: f"{v['distinct']}",
@@ -1125,11 +1132,7 @@ def markdown(results: dict, grid: Grid, model_name: str) -> str:
         )
         + "\n"
     )
-    for (n, sentence, v, numbers), (_, _, dv, dnumbers) in zip(study_findings(study), study_findings(dstudy)):
-        md.append(
-            f"- **{n}.** *{sentence}* The paper's method alone: **{v}**; the workbench's defaults: **{dv}**.\n"
-            f"  - The paper's method alone: {numbers}\n  - The workbench's defaults: {dnumbers}"
-        )
+    md.extend(verdict_lines(study_findings(study), study_findings(dstudy)))
     md.append(
         "\n![Strikes over time (the paper's method alone): the filter struck, by joint, with the sensor's target filter in grey](figures/instrument_study.png)\n"
     )
@@ -1159,7 +1162,7 @@ def markdown(results: dict, grid: Grid, model_name: str) -> str:
             [
                 [lab]
                 + [
-                    paired({0: m}, {0: dfw[lab]}, show)[0] if key is None or key in m else ""
+                    pair(m, dfw[lab], show) if key is None or key in m else ""
                     for key, show in (
                         ("orientation_error_deg", lambda v: f"{v['orientation_error_deg']:.1f}"),
                         ("target_distance_cm", lambda v: f"{v['target_distance_cm']:.1f}"),

@@ -1,8 +1,8 @@
 """The 3D view in a real browser: `puppeteer app` (Voila) in headless Chromium, driven by Playwright.
 
 One page for the module, the tests in order, as a person would go: the body is drawn with volume
-(pixels, against the stick figure), a strike lights its filter, stills of it as the paper's figure 6, a click on the hand makes it reach, a
-drag of the red ball moves the engine's target (read back from the kernel within 200 ms), a drag of the
+(pixels, against the stick figure), a strike lights its filter, stills of it as the paper's figure 6, a
+click on the hand makes it reach, a drag of the red ball moves the engine's target (read back from the kernel within 200 ms), a drag of the
 ring turns the held joint, a click moves the hold, the camera presets frame everything, and the stage
 mode fills the screen. (The minute-long frame-rate test is in test_browser.py, over the same view.)
 """
