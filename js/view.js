@@ -66,7 +66,7 @@ function toggle(text, title, className, checked) {
   return [label, box];
 }
 
-function render({ model, el }) {
+function draw(model, el) {
   const aspect = model.get("width") / model.get("height"); // the view keeps this shape at any width
   const bones = model.get("bones"); // flat pairs of point indices: child, parent, child, parent, ...
   const radii = model.get("radii");
@@ -363,6 +363,22 @@ function render({ model, el }) {
     renderer.dispose();
     const all = window.__workbench_views;
     all.splice(all.indexOf(stats), 1);
+  };
+}
+
+// Another dancer (Play in "your own dancer") comes to this same widget, whose code the page has loaded
+// once: a change of `dancer` draws the figure, its marks and its camera anew for the new skeleton.
+function render({ model, el }) {
+  let dispose = draw(model, el);
+  const redraw = () => {
+    dispose();
+    el.replaceChildren();
+    dispose = draw(model, el);
+  };
+  model.on("change:dancer", redraw);
+  return () => {
+    model.off("change:dancer", redraw);
+    dispose();
   };
 }
 

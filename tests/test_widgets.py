@@ -570,6 +570,41 @@ def test_play_lets_the_old_engine_and_its_widgets_go(model, dance_a):
     bench.close()
 
 
+def test_a_dancer_of_another_skeleton_comes_to_the_same_view_sound_pad_and_downloads(model, dance_a, cmu_dir):
+    """Play keeps the four widgets whose browser code the page loaded (anywidget gives a new one only
+    two seconds to load it, which a page busy with the new panels can miss): each follows the new
+    dancer, the view tells the page to draw the new skeleton, and nothing of the old one drives them."""
+    from workbench.core.model.network import AdversarialAutoencoder, weights_of
+
+    cmu = wb.load_motion(cmu_dir / "01_01.bvh")
+    config = wb.ModelConfig(n_joints=cmu.skeleton.n_joints, hidden=16, dense=16, disc_hidden=16)
+    foreign = wb.Model(config, weights_of(AdversarialAutoencoder(config)), cmu.skeleton)
+    bench = Workbench(dance_a, model, start=False)
+    try:
+        old_engine, loaded = bench.engine, bench._loaded()
+        before = (bench.view.dancer, bench.view.n_points)
+        bench.reach.active.value = True
+        bench.reach.pad.x = 30.0  # the old panel's reach
+        reached = old_engine.controls.reaches
+        bench.play(foreign, cmu, start=False)
+        assert bench._loaded() == loaded and all(part.comm is not None for part in loaded)
+        assert bench.reach.pad is loaded[2] and bench.record.download is loaded[3] and bench.reach.pad.x == 0.0
+        assert bench.view.dancer == before[0] + 1 and bench.view.n_points == len(cmu.skeleton.names) != before[1]
+        assert len(bench.view.bones) == 2 * (len(cmu.skeleton.names) - 1) and bench.view.frames == b""
+        assert bench.view.engine is bench.sound.engine is bench.engine is not old_engine
+        assert bench.view.on_frame not in old_engine.listeners and bench.sound.on_frame not in old_engine.listeners
+        frames = bench.engine.render(1)
+        packed = np.frombuffer(bench.view.pack(0, frames.rotations[0], frames.positions[0]), np.float32)
+        assert packed[1] == len(cmu.skeleton.names)  # the frame the page reads for the new figure
+        bench.reach.active.value = True
+        bench.reach.pad.x = 20.0  # the new panel reaches on the new engine; the old panel hears the pad no more
+        assert [r.target[0] for r in bench.engine.controls.reaches] == [20.0]
+        assert old_engine.controls.reaches == reached and [r.target[0] for r in reached] == [30.0]
+    finally:
+        bench.close()
+    assert all(part.comm is None for part in loaded)  # and closed with the workbench
+
+
 def test_a_refused_action_is_said_beside_its_control_and_in_the_problem_line_until_it_clears(model, dance_a, tmp_path):
     """Three panels' failing buttons (the own dancer's Read with no path, then a file that is no BVH; the
         sensor's connect to a port that is not there; a reach the engine refuses): each message is beside the

@@ -137,8 +137,10 @@ class Workbench(widgets.VBox):
 
     def play(self, model, motion, start: bool = True) -> None:
         """Dance ``motion`` through ``model`` from now on, a skeleton of another size or shape too: the
-        engine, the instrument (its cylinder sized to the new dancer), the view, the sound and the panels
-        are built anew around them; the "your own dancer" panel stays. A model that does not fit the
+        engine, the instrument (its cylinder sized to the new dancer) and the panels are built anew around
+        them; the view, the sound, the target pad and the downloads are the same widgets, following the new
+        dancer (the page draws them anew without loading their code again), and the "your own dancer" panel
+        stays. A model that does not fit the
         recording is refused before anything changes."""
         self._build(model, motion, start)
 
@@ -147,21 +149,27 @@ class Workbench(widgets.VBox):
         engine = Engine(model, motion)  # refuses a model that does not fit the recording, before the old is let go
         engine.set_iterations(enc=5, int=5)  # the paper's setting, so that a held joint shows
         opened = self._panels.selected_index if self._panels is not None else 1
-        if self.engine is not None:
-            self._close_parts()
+        first = self.engine is None
+        if not first:
+            self._close_parts(keep=self._loaded())
         self.engine = engine
         say("preparing the instrument…")
         self.instrument = Instrument(motion.skeleton, problems=engine.problems)  # a failing view said on the page
         say("building the panels…")
-        self.view = DancerView(self.engine, self.instrument, ghost=self.ghost, layout=widgets.Layout(width="100%"))
-        self.sound = BrowserSound(self.engine, self.instrument)
+        if first:
+            self.view = DancerView(self.engine, self.instrument, ghost=self.ghost, layout=widgets.Layout(width="100%"))
+            self.sound = BrowserSound(self.engine, self.instrument)
+        else:
+            self.view.follow(self.engine, self.instrument)
+            self.sound.follow(self.engine, self.instrument)
+        pad, download = (None, None) if first else (self.reach.pad, self.record.download)
         self.playhead = PlayheadControls(self.engine)
         self.orientation = EulerSliders(self.engine)
         self.iterations = IterationControls(self.engine)
-        self.reach = ReachControls(self.engine)
+        self.reach = ReachControls(self.engine, pad=pad)
         self.instrument_controls = InstrumentControls(self.instrument)
         self.sensor = SensorPanel(self.engine, mapping=SensorMapping(self.instrument.bank.config))
-        self.record = RecordPanel(self.engine, self.instrument)
+        self.record = RecordPanel(self.engine, self.instrument, download=download)
         self.problems = ProblemLine(self.engine)
         self._panels = widgets.Accordion(
             children=[
@@ -239,11 +247,16 @@ class Workbench(widgets.VBox):
         strip.add_class("workbench-stage-strip")
         return strip
 
-    def _close_parts(self) -> None:
-        """Stop the engine and close what was built around it (not the "your own dancer" panel)."""
+    def _loaded(self) -> tuple:
+        """The parts with browser code of their own, which the page loads once: they go from dancer to
+        dancer, where new ones could fail on a busy page (anywidget gives each two seconds to load)."""
+        return (self.view, self.sound, self.reach.pad, self.record.download)
+
+    def _close_parts(self, keep=()) -> None:
+        """Stop the engine and close what was built around it but ``keep`` (and the "your own dancer" panel)."""
         self.engine.stop()
         for part in self.children:
-            close_tree(part, keep=(self.own_dancer,))
+            close_tree(part, keep=(self.own_dancer, *keep))
 
     def close(self):
         self._close_parts()

@@ -23,7 +23,9 @@ class ReachControls(widgets.VBox):
     while this panel's joint is free, the panel turns to that joint, so what the dancer does is on screen.
     """
 
-    def __init__(self, engine, joint: str = "right_hand", png: int = DEFAULT_PNG["grip"], sca: float = 1.0, **kwargs):
+    def __init__(
+        self, engine, joint="right_hand", png: int = DEFAULT_PNG["grip"], sca=1.0, pad: TargetPad | None = None, **kwargs
+    ):
         self.engine = engine
         skeleton = engine.motion.skeleton
         wide = {"description_width": "45%"}
@@ -34,7 +36,8 @@ class ReachControls(widgets.VBox):
             tooltip="Tick to pull the joint toward the target: the model changes the motion so that it goes there.",
         )
         self.joint = JointSelector(skeleton, joint, tooltip="Which joint reaches for the target.")
-        self.pad = TargetPad()
+        self.pad = pad or TargetPad()  # the workbench hands its pad from dancer to dancer (`Workbench._loaded`)
+        self.pad.x, self.pad.y, self.pad.active = 0.0, 0.0, False
         self.z = widgets.FloatSlider(
             value=0.0,
             min=-120,
@@ -96,6 +99,11 @@ class ReachControls(widgets.VBox):
         self.pad.observe(self._apply, ["x", "y"])
         kernel = KernelThread()
         engine.watch(lambda controls: kernel.call_latest(self._show, self._show, controls))
+
+    def close(self):
+        if self.comm is not None:  # not yet closed (a widget is closed again when it is collected)
+            self.pad.unobserve(self._apply, ["x", "y"])  # a pad handed on serves the next panel only
+        super().close()
 
     @property
     def target(self) -> tuple[float, float, float]:

@@ -59,7 +59,7 @@ class RecordPanel(widgets.VBox):
 
     what = "the recording"
 
-    def __init__(self, engine, instrument, **kwargs):
+    def __init__(self, engine, instrument, download: Download | None = None, **kwargs):
         self.engine, self.instrument = engine, instrument
         self.kernel = KernelThread()
         self.folder = tempfile.TemporaryDirectory(prefix="workbench-takes-")
@@ -72,7 +72,7 @@ class RecordPanel(widgets.VBox):
         self.toggle.add_class("workbench-record")
         self.line = Line("Nothing recorded yet: Record keeps the dancer's motion, its sound and your controls.")
         self.status = Status()
-        self.download = Download()
+        self.download = download or Download()  # the workbench hands it from dancer to dancer (`Workbench._loaded`)
         gif = importlib.util.find_spec("matplotlib") is not None
         self.buttons = {}
         for kind, (_, suffix, _, label) in FILES.items():
@@ -198,6 +198,5 @@ class RecordPanel(widgets.VBox):
 
     def close(self):
         self.stop()
-        self.download.close()
         self.folder.cleanup()
         super().close()

@@ -41,6 +41,14 @@ class BrowserSound(anywidget.AnyWidget):
         self.peak = 0.0
         engine.add_listener(self.on_frame)
 
+    def follow(self, engine, instrument) -> None:
+        """Sound ``instrument`` as ``engine`` dances from now on, in place of the pair it played."""
+        self.engine.remove_listener(self.on_frame)
+        self.engine, self.instrument = engine, instrument
+        self._pending = []
+        self.sample_rate = instrument.bank.config.sample_rate
+        engine.add_listener(self.on_frame)
+
     def on_frame(self, index, rotations, positions) -> None:
         """Engine listener: one frame of the dancer → one frame of sound, sent in chunks."""
         if self.listeners <= 0:

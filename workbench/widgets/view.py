@@ -131,7 +131,33 @@ class DancerView(anywidget.AnyWidget):
     height = traitlets.Int(480).tag(sync=True)
     max_height = traitlets.Float(0.8).tag(sync=True)
 
+    # how many dancers this view has shown: the page draws a new one (`follow`) in the views it shows,
+    # without loading the view's code again (see `Workbench._loaded`)
+    dancer = traitlets.Int(0).tag(sync=True)
+
     def __init__(self, engine, instrument=None, ghost: bool = True, chunk_frames: int = 4, **kwargs):
+        kwargs.setdefault("layout", widgets.Layout(flex="3 1 420px", min_width="240px"))  # grows; never pushes the panels off
+        self.ghost, self.chunk_frames = ghost, chunk_frames
+        offset = kwargs.get("ghost_offset", self.ghost_offset)  # its default, before the widget is made
+        super().__init__(**self._bind(engine, instrument, offset), **kwargs)
+        self.add_class("workbench-view-host")
+        self.on_msg(self._on_msg)
+        engine.add_listener(self.on_frame)
+
+    def follow(self, engine, instrument=None) -> None:
+        """Draw ``engine``'s dancer from now on (a skeleton of another size or shape too), in place of the
+        one shown: the page draws the new figure in the same view."""
+        self.engine.remove_listener(self.on_frame)
+        with self.hold_sync():
+            for name, value in self._bind(engine, instrument, self.ghost_offset).items():
+                setattr(self, name, value)
+            self.frames, self.region = b"", b""  # the old dancer's, which the new figure cannot read
+            self.dancer += 1
+        engine.add_listener(self.on_frame)
+
+    def _bind(self, engine, instrument, ghost_offset) -> dict:
+        """Take ``engine`` (and ``instrument``, whose filters light up) as this view's; returns the traits
+        that describe its dancer to the page."""
         skeleton = engine.motion.skeleton
         parents = skeleton.parents
         bones = [i for child, parent in enumerate(parents) if parent >= 0 for i in (child, parent)]
@@ -143,19 +169,7 @@ class DancerView(anywidget.AnyWidget):
         common = {own: name for name, own in reversed(skeleton.aliases.items())}
         self._names = [common.get(own, own) for own in skeleton.names]  # what the engine and the panels call them
         holds = [i if i < skeleton.n_joints and self._children[i] else max(parents[i], 0) for i in range(len(parents))]
-        kwargs.setdefault("layout", widgets.Layout(flex="3 1 420px", min_width="240px"))  # grows; never pushes the panels off
-        super().__init__(
-            bones=bones,
-            n_points=len(parents),
-            filters=filters.reshape(-1).tolist(),
-            radii=radii,
-            head=head,
-            labels=[n.replace("_", " ") for n in self._names],
-            holds=holds,
-            **kwargs,
-        )
-        self.add_class("workbench-view-host")
-        self.engine, self.instrument, self.ghost, self.chunk_frames = engine, instrument, ghost, chunk_frames
+        self.engine, self.instrument = engine, instrument
         self._pending: list[bytes] = []
         self._levels = np.zeros(len(filters))
         self._fade = np.zeros(len(filters))  # the light each filter was struck with: it loses that much over one T60
@@ -163,12 +177,20 @@ class DancerView(anywidget.AnyWidget):
         self._latest = None  # (rotations, positions) of the newest frame, for turns and clicks
         self._region_of = None  # (point, recording) whose positions `region` holds
         self._recording = (engine.motion, recording)
-        self.floor_y = float(recording[..., 1].min()) - 2.0
-        seen = [recording.reshape(-1, 3), filters] + ([recording.reshape(-1, 3) + self.ghost_offset] if ghost else [])
+        floor_y = float(recording[..., 1].min()) - 2.0
+        seen = [recording.reshape(-1, 3), filters] + ([recording.reshape(-1, 3) + np.asarray(ghost_offset)] if self.ghost else [])
         low, high = np.min([s.min(0) for s in seen], axis=0), np.max([s.max(0) for s in seen], axis=0)
-        self.bounds = [float(low[0]), self.floor_y, float(low[2]), *map(float, high)]
-        self.on_msg(self._on_msg)
-        engine.add_listener(self.on_frame)
+        return {
+            "bones": bones,
+            "n_points": len(parents),
+            "filters": filters.reshape(-1).tolist(),
+            "radii": radii,
+            "head": head,
+            "labels": [n.replace("_", " ") for n in self._names],
+            "holds": holds,
+            "floor_y": floor_y,
+            "bounds": [float(low[0]), floor_y, float(low[2]), *map(float, high)],
+        }
 
     def _recording_positions(self) -> np.ndarray:
         motion = self.engine.motion
