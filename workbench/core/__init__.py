@@ -7,7 +7,7 @@ Nothing here imports torch: training imports it when it runs (`training.train`, 
 `training.fitting`).
 """
 
-from .engine import Engine, Frames
+from .engine import CameraPuppeteer, Engine, Frames
 from .engine.index import LatentIndex
 from .errors import (
     ArrayError,
@@ -50,6 +50,7 @@ __all__ = [
     "PAPER_ALONE",
     "ArrayError",
     "BankConfig",
+    "CameraPuppeteer",
     "COMMON_NAMES",
     "ClockError",
     "ConfigError",

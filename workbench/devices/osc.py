@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.engine.background import Background
+from ..core.engine.camera import KEYPOINTS
 from ..core.errors import OscError, WorkbenchError
 from ..core.fk import forward_kinematics_with_rotations
 from ..core.instrument import PARAMETERS
@@ -165,8 +166,28 @@ ADDRESSES = [
         "1: the live sensor drives its joint's target; 0: it does not",
         lambda b, on: b.set_sensor_drive(bool(on)),
     ),
+    Address(
+        "/workbench/camera/landmarks",
+        "f*",
+        "one person's 17 COCO keypoints (nose first), each x y (pixels, y down) and confidence: a tracker "
+        "outside the page steers the camera's joint (`CameraPuppeteer`)",
+        lambda b, *values: b.require_camera().on_landmarks(_keypoints(values)),
+    ),
+    Address(
+        "/workbench/camera/neutral",
+        "",
+        "take the tracked person's pose now as the dancer's usual one",
+        lambda b: b.require_camera().set_neutral(),
+    ),
+    Address("/workbench/camera/off", "", "let the camera's joint go", lambda b: b.require_camera().stop()),
 ]
 _BY_PATH = {a.path: a for a in ADDRESSES}
+
+
+def _keypoints(values: tuple) -> np.ndarray:
+    if len(values) != 3 * len(KEYPOINTS):
+        raise OscError(f"expected {3 * len(KEYPOINTS)} floats (17 keypoints, each x y confidence), got {len(values)}")
+    return np.reshape(values, (len(KEYPOINTS), 3))
 
 
 def address_table() -> str:
@@ -264,7 +285,8 @@ class OscSender:
 
 class OscBridge(Background):
     """Sends the engine's frames (and the instrument's strikes, and control changes) and applies controls
-    it receives on its thread. ``sensor_driver``: a `SensorDriver` that ``/workbench/sensor/drive`` switches."""
+    it receives on its thread. ``sensor_driver``: a `SensorDriver` that ``/workbench/sensor/drive`` switches;
+    ``camera``: a `CameraPuppeteer` that ``/workbench/camera/...`` feeds."""
 
     thread_name = "workbench-osc-in"
 
@@ -276,9 +298,10 @@ class OscBridge(Background):
         send=DEFAULT_SEND,
         listen=DEFAULT_LISTEN,
         orientation_joint: str = "right_shoulder",
+        camera=None,
     ):
         _osc()
-        self.engine, self.instrument, self.sensor_driver = engine, instrument, sensor_driver
+        self.engine, self.instrument, self.sensor_driver, self.camera = engine, instrument, sensor_driver, camera
         self.send_to, self.listen_on, self.orientation_joint = send, listen, orientation_joint
         self.sender: OscSender | None = None
         self.received = self.applied = self.malformed = self.unknown = self.rejected = 0
@@ -363,6 +386,11 @@ class OscBridge(Background):
         if self.instrument is None:
             raise OscError("no instrument is attached to this OSC bridge")
         return self.instrument
+
+    def require_camera(self):
+        if self.camera is None:
+            raise OscError("no camera puppeteer is attached to this OSC bridge")
+        return self.camera
 
     def set_sensor_drive(self, on: bool) -> None:
         if self.sensor_driver is None:

@@ -1,10 +1,12 @@
 """The engine that keeps the dancer moving: its controls (`controls`), each step's maths on a window (`step`,
 the limb correction of the grip reach in `limb`), the latent index of the reach (`index`), the live clock
-that steps it fifty times a second (`live_clock`) and the device threads' life cycle (`background`).
+that steps it fifty times a second (`live_clock`), the device threads' life cycle (`background`) and
+a tracked person's joint as a control (`camera`).
 
 Above the model; nothing here knows of widgets, devices or the instrument.
 """
 
+from .camera import CameraPuppeteer
 from .engine import Engine, Frames
 
-__all__ = ["Engine", "Frames"]
+__all__ = ["CameraPuppeteer", "Engine", "Frames"]
