@@ -16,8 +16,26 @@ from pathlib import Path
 
 from hatchling.builders.hooks.plugin.interface import BuildHookInterface
 
-#: the bundles package.json's build script writes, one for each widget's front end
-BUNDLES = ("view.js", "audio.js", "pad.js", "download.js")
+#: what package.json's build script writes: a bundle for each widget's front end, the camera's tracker and
+#: the files it loads (js/tracker-files.mjs)
+BUNDLES = (
+    "view.js",
+    "audio.js",
+    "pad.js",
+    "download.js",
+    "webcam.js",
+    "tracker.js",
+    *(
+        f"tracker/{name}"
+        for name in (
+            "movenet-lightning.json",
+            "movenet-lightning.bin",
+            "tfjs-backend-wasm.wasm",
+            "tfjs-backend-wasm-simd.wasm",
+            "tfjs-backend-wasm-threaded-simd.wasm",
+        )
+    ),
+)
 
 
 class FrontEndBuildHook(BuildHookInterface):
@@ -30,7 +48,7 @@ class FrontEndBuildHook(BuildHookInterface):
     def up_to_date(self) -> bool:
         """Every bundle is there and newer than js/, package.json and package-lock.json."""
         root = Path(self.root)
-        sources = [*(root / "js").rglob("*.js"), root / "package.json", root / "package-lock.json"]
+        sources = [*(root / "js").rglob("*.*js"), root / "package.json", root / "package-lock.json"]
         newest = max((p.stat().st_mtime for p in sources if p.is_file()), default=0.0)
         bundles = [self.static / name for name in BUNDLES]
         return all(p.is_file() and p.stat().st_mtime >= newest for p in bundles)

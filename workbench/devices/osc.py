@@ -27,7 +27,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.engine.background import Background
-from ..core.engine.camera import KEYPOINTS
 from ..core.errors import OscError, WorkbenchError
 from ..core.fk import forward_kinematics_with_rotations
 from ..core.instrument import PARAMETERS
@@ -171,7 +170,7 @@ ADDRESSES = [
         "f*",
         "one person's 17 COCO keypoints (nose first), each x y (pixels, y down) and confidence: a tracker "
         "outside the page steers the camera's joint (`CameraPuppeteer`)",
-        lambda b, *values: b.require_camera().on_landmarks(_keypoints(values)),
+        lambda b, *values: b.require_camera().on_landmarks(np.array(values)),
     ),
     Address(
         "/workbench/camera/neutral",
@@ -182,12 +181,6 @@ ADDRESSES = [
     Address("/workbench/camera/off", "", "let the camera's joint go", lambda b: b.require_camera().stop()),
 ]
 _BY_PATH = {a.path: a for a in ADDRESSES}
-
-
-def _keypoints(values: tuple) -> np.ndarray:
-    if len(values) != 3 * len(KEYPOINTS):
-        raise OscError(f"expected {3 * len(KEYPOINTS)} floats (17 keypoints, each x y confidence), got {len(values)}")
-    return np.reshape(values, (len(KEYPOINTS), 3))
 
 
 def address_table() -> str:

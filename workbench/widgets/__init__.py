@@ -1,6 +1,7 @@
 """Jupyter widgets over the engine and the instrument: thin views that observe the core and call it."""
 
 from .app import Workbench
+from .camera_panel import CameraPanel, CameraTracker
 from .euler_sliders import EulerSliders
 from .instrument_controls import InstrumentControls
 from .iterations import IterationControls
@@ -16,6 +17,8 @@ from .view import DancerView
 
 __all__ = [
     "BrowserSound",
+    "CameraPanel",
+    "CameraTracker",
     "DancerView",
     "EulerSliders",
     "InstrumentControls",

@@ -9,6 +9,7 @@ from ..core.instrument import Instrument
 from ..core.instrument.sensor_mapping import SensorMapping
 from ..core.model.trained import load_model
 from ..core.motion import load_motion
+from .camera_panel import CameraPanel
 from .common import Line, close_tree, statuses_in
 from .euler_sliders import EulerSliders
 from .instrument_controls import InstrumentControls
@@ -162,13 +163,14 @@ class Workbench(widgets.VBox):
         else:
             self.view.follow(self.engine, self.instrument)
             self.sound.follow(self.engine, self.instrument)
-        pad, download = (None, None) if first else (self.reach.pad, self.record.download)
+        pad, download, tracker = (None, None, None) if first else (self.reach.pad, self.record.download, self.camera.tracker)
         self.playhead = PlayheadControls(self.engine)
         self.orientation = EulerSliders(self.engine)
         self.iterations = IterationControls(self.engine)
         self.reach = ReachControls(self.engine, pad=pad)
         self.instrument_controls = InstrumentControls(self.instrument)
         self.sensor = SensorPanel(self.engine, mapping=SensorMapping(self.instrument.bank.config))
+        self.camera = CameraPanel(self.engine, tracker=tracker)
         self.record = RecordPanel(self.engine, self.instrument, download=download)
         self.problems = ProblemLine(self.engine)
         self._panels = widgets.Accordion(
@@ -178,6 +180,7 @@ class Workbench(widgets.VBox):
                 self.reach,
                 self.instrument_controls,
                 self.sensor,
+                self.camera,
                 self.record,
                 self.own_dancer,
             ],
@@ -187,6 +190,7 @@ class Workbench(widgets.VBox):
                 "reach for a target (position control)",
                 "the instrument",
                 "live sensor",
+                "camera (your body steers)",
                 "record and download",
                 "your own dancer",
             ),
@@ -250,7 +254,7 @@ class Workbench(widgets.VBox):
     def _loaded(self) -> tuple:
         """The parts with browser code of their own, which the page loads once: they go from dancer to
         dancer, where new ones could fail on a busy page (anywidget gives each two seconds to load)."""
-        return (self.view, self.sound, self.reach.pad, self.record.download)
+        return (self.view, self.sound, self.reach.pad, self.record.download, self.camera.tracker)
 
     def _close_parts(self, keep=()) -> None:
         """Stop the engine and close what was built around it but ``keep`` (and the "your own dancer" panel)."""

@@ -60,6 +60,8 @@ ROLES = {"wrist": ("shoulder", "elbow"), "elbow": ("shoulder", "shoulder"), "ank
 DANCER = {"shoulder": "shoulder", "elbow": "elbow", "wrist": "hand", "hip": "hip", "knee": "knee", "ankle": "foot"}
 MODES = ("position", "orientation")
 UP = np.array([0.0, 1.0, 0.0])
+#: s: frames closer together than this steer only by the newest of them (a tracker gives 30 to 60 a second)
+MIN_INTERVAL = 1 / 120
 SCALES = ("shoulders", "torso")
 
 
@@ -70,7 +72,8 @@ def _side(name: str) -> tuple[str, str]:
 
 def as_keypoints(person) -> np.ndarray:
     """One person's keypoints as a (17, 3) array of x, y (pixels) and score; a mapping by `KEYPOINTS` name
-    (missing ones unseen) or an array of 17 × (x, y, score). Not finite: unseen (score 0)."""
+    (missing ones unseen), an array of 17 × (x, y, score) or those 51 numbers in a row. Not finite: unseen
+    (score 0)."""
     if isinstance(person, dict):
         unknown = sorted(set(person) - set(KEYPOINTS))
         if unknown:
@@ -81,6 +84,8 @@ def as_keypoints(person) -> np.ndarray:
             points[KEYPOINTS.index(name)] = _point(value, name)
     else:
         points = np.array(person, dtype=float)
+        if points.shape == (3 * len(KEYPOINTS),):
+            points = points.reshape(len(KEYPOINTS), 3)
         if points.shape != (len(KEYPOINTS), 3):
             raise ControlError(f"landmarks: expected 17 keypoints of (x, y, score), got an array of shape {points.shape}")
     unseen = ~np.isfinite(points).all(axis=1)
@@ -211,6 +216,7 @@ class CameraPuppeteer:
         self.last_seen = self.last_time = None
         self.tracked: np.ndarray | None = None  # where the tracked person's shoulders' middle was last (pixels)
         self.frames = self.dropped = 0
+        self._pending = self._steered_at = None  # the newest frame not steered by yet; when the last one was
         self.latest: np.ndarray | None = None  # the control's last value: a target (cm) or a local rotation
         self.status = "waiting for the first landmarks"
 
@@ -250,8 +256,10 @@ class CameraPuppeteer:
 
     # ---- the frames ----
     def on_landmarks(self, people, t: float | None = None) -> None:
-        """One frame of the tracker: ``people`` a list of persons (`as_keypoints`), or one person; ``t`` its
-        time in seconds (the tracker's clock; None: now). A frame older than the last one is dropped."""
+        """One frame of the tracker: ``people`` a list of persons (`as_keypoints`; an (N, 17, 3) array too), or
+        one person; ``t`` its time in seconds (the tracker's clock; None: now). A frame older than the last
+        is dropped; one within `MIN_INTERVAL` of the last it steered waits, replaced by any newer one, for
+        the next frame after that interval or `check` (a flood costs the dancer nothing)."""
         t = time.monotonic() if t is None else float(t)
         persons = self._persons(people)
         with self._lock:
@@ -259,18 +267,18 @@ class CameraPuppeteer:
                 self.dropped += 1
                 return
             self.last_time, self.frames = t, self.frames + 1
-            sighting = self._sight(persons)
-            if sighting.value is None:
-                self.status = sighting.why if self.holding else f"let go: {sighting.why}"
-                self._release_if_lost(t, sighting.why)
-                return
-            self.last_seen = t
-            self.latest = self._smoothed(sighting.value, t)
-            self._steer(self.latest)
+            if self._pending is not None:
+                self.dropped += 1  # superseded by this one
+            self._pending = (persons, t)
+            if self._steered_at is None or t - self._steered_at >= MIN_INTERVAL:
+                self._take_pending()
 
     def check(self, now: float | None = None) -> None:
-        """Let go if the joint has not been seen for ``release_after`` s (no frames at all, too)."""
+        """Steer by a frame that waited, and let go if the joint has not been seen for ``release_after`` s
+        (no frames at all, too)."""
         with self._lock:
+            if self._pending is not None:
+                self._take_pending()
             self._release_if_lost(time.monotonic() if now is None else now)
 
     def set_neutral(self) -> None:
@@ -287,10 +295,25 @@ class CameraPuppeteer:
             self._let_go("stopped")
 
     # ---- inside ----
+    def _take_pending(self) -> None:
+        persons, t = self._pending
+        self._pending, self._steered_at = None, t
+        sighting = self._sight(persons)
+        if sighting.value is None:
+            self.status = sighting.why if self.holding else f"let go: {sighting.why}"
+            self._release_if_lost(t, sighting.why)
+            return
+        self.last_seen = t
+        self.latest = self._smoothed(sighting.value, t)
+        self._steer(self.latest)
+
     @staticmethod
     def _persons(people) -> list[np.ndarray]:
-        if isinstance(people, dict) or (not isinstance(people, list) and np.ndim(people) == 2):
-            people = [people]
+        """A list of persons, from a list (or an (N, 17, 3) array) of them, or from one person."""
+        if isinstance(people, np.ndarray) and people.ndim == 3:
+            people = list(people)
+        elif not isinstance(people, list) or (people and np.ndim(people[0]) == 0 and not isinstance(people[0], dict)):
+            people = [people]  # one person: a mapping, an array, or 51 numbers
         return [as_keypoints(p) for p in people]
 
     def _seen(self, person: np.ndarray, *indices) -> bool:

@@ -1,0 +1,137 @@
+// The camera panel's front end (anywidget, workbench.widgets.camera_panel.CameraTracker): the page's own
+// camera, a pose tracker on it (js/tracker.js, asked of the kernel on the first start), a small preview
+// with the tracked keypoints, and only the keypoints sent to the kernel: 17 × (x, y, confidence) a frame,
+// with the time the picture was taken. The video never leaves the page.
+const BONES = [[5, 7], [7, 9], [6, 8], [8, 10], [5, 6], [5, 11], [6, 12], [11, 12], [11, 13], [13, 15], [12, 14], [14, 16]];
+const WASM = ["tfjs-backend-wasm.wasm", "tfjs-backend-wasm-simd.wasm", "tfjs-backend-wasm-threaded-simd.wasm"];
+
+function render({ model, el }) {
+  const root = document.createElement("div");
+  root.className = "workbench-camera";
+  root.style.cssText = "display:flex;flex-wrap:wrap;gap:6px;align-items:center;font:12px sans-serif;color:#444";
+  const button = document.createElement("button");
+  button.className = "workbench-camera-start jupyter-button";
+  button.textContent = "▶ start the camera";
+  button.title = "Ask the browser for the camera and track the person in front of it (only the joints' places go to the kernel).";
+  const preview = document.createElement("canvas");
+  preview.className = "workbench-camera-preview";
+  preview.width = 240;
+  preview.height = 180;
+  preview.style.cssText = "background:#222;border-radius:3px;max-width:100%";
+  const line = document.createElement("div");
+  line.className = "workbench-camera-line";
+  line.style.cssText = "flex:1 1 100%";
+  root.append(button, preview, line);
+  el.append(root);
+  const video = document.createElement("video");
+  video.muted = true;
+  video.playsInline = true;
+
+  const stats = { state: "stopped", frames: 0, sent: 0, times: [], points: null, backend: null };
+  (window.__workbench_cameras = window.__workbench_cameras || []).push(stats);
+  let stream = null, running = false, tracker = window.__workbench_tracker || null, waiting = null;
+
+  const onMessage = async (msg, buffers) => {
+    if (!msg || msg.type !== "tracker" || !waiting) return;
+    const [code, json, bin, ...wasm] = buffers.map((b) => b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength));
+    const url = (data, type) => URL.createObjectURL(new Blob([data], { type }));
+    const module = await import(url(code, "text/javascript"));
+    const paths = Object.fromEntries(WASM.map((name, k) => [name, url(wasm[k], "application/wasm")]));
+    const loaded = await module.load({ json: JSON.parse(new TextDecoder().decode(json)), bin, wasm: paths });
+    window.__workbench_tracker = loaded; // one tracker for every camera panel on the page
+    waiting(loaded);
+  };
+  model.on("msg:custom", onMessage);
+
+  const draw = (points) => {
+    const g = preview.getContext("2d");
+    const scale = Math.min(preview.width / video.videoWidth, preview.height / video.videoHeight);
+    g.save();
+    if (model.get("mirror")) { g.translate(preview.width, 0); g.scale(-1, 1); } // as in a mirror
+    g.drawImage(video, 0, 0, video.videoWidth * scale, video.videoHeight * scale);
+    const seen = (k) => points[3 * k + 2] >= model.get("min_score");
+    g.strokeStyle = "#3cf";
+    g.lineWidth = 2;
+    for (const [a, b] of BONES) {
+      if (!seen(a) || !seen(b)) continue;
+      g.beginPath();
+      g.moveTo(points[3 * a] * scale, points[3 * a + 1] * scale);
+      g.lineTo(points[3 * b] * scale, points[3 * b + 1] * scale);
+      g.stroke();
+    }
+    const steering = model.get("steering");
+    for (let k = 0; k < 17; k++) {
+      if (!seen(k)) continue;
+      g.fillStyle = k === steering ? "#e22" : "#3cf";
+      g.beginPath();
+      g.arc(points[3 * k] * scale, points[3 * k + 1] * scale, k === steering ? 5 : 3, 0, 2 * Math.PI);
+      g.fill();
+    }
+    g.restore();
+  };
+
+  const loop = async () => {
+    while (running) {
+      const taken = performance.now();
+      const points = await tracker.detect(video);
+      if (!running) break;
+      stats.times.push(performance.now() - taken);
+      if (stats.times.length > 300) stats.times.shift();
+      stats.frames++;
+      stats.points = Array.from(points);
+      model.send({ type: "landmarks", t: taken / 1000, points: stats.points });
+      stats.sent++;
+      draw(points);
+      await new Promise((resolve) => setTimeout(resolve, 0)); // let the view and the sound have the thread
+    }
+  };
+
+  const say = (text) => { line.textContent = text; };
+  const start = async () => {
+    button.disabled = true;
+    try {
+      say("asking the browser for the camera…");
+      stream = await navigator.mediaDevices.getUserMedia({ video: { width: 640, height: 480 }, audio: false });
+      video.srcObject = stream;
+      await video.play();
+      if (!tracker) {
+        say("loading the tracker (once)…");
+        tracker = await new Promise((resolve) => { waiting = resolve; model.send({ type: "tracker" }); });
+      }
+      stats.backend = tracker.backend;
+      running = true;
+      stats.state = "tracking";
+      model.set("running", true);
+      model.save_changes();
+      button.textContent = "■ stop the camera";
+      say("");
+      loop();
+    } catch (error) {
+      stop();
+      say(`the camera did not start: ${error.message || error}`);
+    } finally {
+      button.disabled = false;
+    }
+  };
+  const stop = () => {
+    running = false;
+    stats.state = "stopped";
+    if (stream) stream.getTracks().forEach((t) => t.stop());
+    stream = null;
+    button.textContent = "▶ start the camera";
+    if (model.get("running")) {
+      model.set("running", false);
+      model.save_changes();
+    }
+  };
+  button.addEventListener("click", () => (running ? stop() : start()));
+
+  return () => {
+    stop();
+    model.off("msg:custom", onMessage);
+    const all = window.__workbench_cameras;
+    all.splice(all.indexOf(stats), 1);
+  };
+}
+
+export default { render };
