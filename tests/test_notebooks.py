@@ -13,11 +13,11 @@ pytestmark = [pytest.mark.slow]
 
 NOTEBOOKS = sorted((Path(__file__).parents[1] / "notebooks").glob("*.ipynb"))
 #: what a reader without pybullet's wheel (macOS, Windows, Python 3.12 and newer) can run
-WITHOUT_PYBULLET = ("01", "02", "03", "04", "05", "07")
+WITHOUT_PYBULLET = ("01", "02", "03", "04", "05", "07", "08")
 
 
 def test_the_notebooks_are_numbered_and_all_here():
-    assert [n.name[:2] for n in NOTEBOOKS] == ["01", "02", "03", "04", "05", "06", "07"]
+    assert [n.name[:2] for n in NOTEBOOKS] == ["01", "02", "03", "04", "05", "06", "07", "08"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
