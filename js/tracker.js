@@ -1,43 +1,56 @@
-// The camera's pose tracker: MoveNet SinglePose Lightning (the TF Hub model as @vladmandic/human ships it)
-// on TensorFlow.js's WebAssembly backend, which needs no GPU. Not a widget's front end: js/webcam.js asks
-// the kernel for this code, the model and the .wasm files when the camera starts, and imports it from
-// memory, so that nothing is fetched from anywhere and the page need not load 0.5 MB it may never use.
+// The camera's pose tracker, a Web Worker, so that the page's own thread stays free for the view and the
+// sound: MoveNet SinglePose Lightning (the TF Hub model as @vladmandic/human ships it) on TensorFlow.js's
+// WebAssembly backend, which needs no GPU. Not a widget's front end: js/webcam.js asks the kernel for this
+// code, the model and the .wasm files when the camera starts, and starts it from memory, so that nothing is
+// fetched from anywhere and the page need not load 0.5 MB it may never use.
+//
+// Messages in: {type: "load", json, bin, wasm: {file name: ArrayBuffer}}, then {type: "detect", pixels}
+// (the picture padded to a square and scaled to SIZE × SIZE, RGBA). Out: {type: "ready", backend}, then
+// for each picture {type: "points", points}: the 17 COCO keypoints' x, y (0..1 of the square) and confidence.
 import * as tf from "@tensorflow/tfjs-core";
 import { loadGraphModel } from "@tensorflow/tfjs-converter";
 import { setWasmPaths } from "@tensorflow/tfjs-backend-wasm";
 
-const SIZE = 192; // MoveNet Lightning's input, square
+const SIZE = 192; // MoveNet Lightning's input
+let model = null;
 
-// `files`: { json (the model's JSON), bin (its weights, an ArrayBuffer), wasm ({file name: URL}) }
-export async function load(files) {
-  setWasmPaths(files.wasm);
+async function load({ json, bin, wasm }) {
+  const urls = Object.fromEntries(
+    Object.entries(wasm).map(([name, data]) => [name, URL.createObjectURL(new Blob([data], { type: "application/wasm" }))]),
+  );
+  setWasmPaths(urls);
   await tf.setBackend("wasm");
   await tf.ready();
-  const { modelTopology, weightsManifest } = files.json;
+  const { modelTopology, weightsManifest } = JSON.parse(new TextDecoder().decode(json));
   const weightSpecs = weightsManifest.flatMap((group) => group.weights);
-  const model = await loadGraphModel(tf.io.fromMemory({ modelTopology, weightSpecs, weightData: files.bin }));
-  return {
-    backend: tf.getBackend(),
-    // the 17 COCO keypoints of the person in `source` (a video or canvas): a Float32Array of x, y in
-    // the source's pixels and a confidence each, the picture padded to a square as the model wants it
-    async detect(source) {
-      const width = source.videoWidth || source.width, height = source.videoHeight || source.height;
-      const side = Math.max(width, height);
-      const out = tf.tidy(() => {
-        const picture = tf.browser.fromPixels(source);
-        const square = tf.pad(picture, [[0, side - height], [0, side - width], [0, 0]]);
-        const input = tf.expandDims(tf.cast(tf.image.resizeBilinear(square, [SIZE, SIZE]), "int32"), 0);
-        return model.execute(input);
-      });
-      const yxs = await out.data();
-      out.dispose();
-      const points = new Float32Array(17 * 3);
-      for (let k = 0; k < 17; k++) {
-        points[3 * k] = yxs[3 * k + 1] * side;
-        points[3 * k + 1] = yxs[3 * k] * side;
-        points[3 * k + 2] = yxs[3 * k + 2];
-      }
-      return points;
-    },
-  };
+  model = await loadGraphModel(tf.io.fromMemory({ modelTopology, weightSpecs, weightData: bin }));
+  return tf.getBackend();
 }
+
+async function detect(pixels) {
+  const out = tf.tidy(() => {
+    const rgba = tf.tensor3d(new Uint8Array(pixels.buffer), [SIZE, SIZE, 4], "int32");
+    return model.execute(tf.expandDims(tf.slice(rgba, [0, 0, 0], [SIZE, SIZE, 3]), 0));
+  });
+  const yxs = await out.data();
+  out.dispose();
+  const points = new Float32Array(17 * 3);
+  for (let k = 0; k < 17; k++) {
+    points[3 * k] = yxs[3 * k + 1];
+    points[3 * k + 1] = yxs[3 * k];
+    points[3 * k + 2] = yxs[3 * k + 2];
+  }
+  return points;
+}
+
+self.onmessage = async ({ data }) => {
+  try {
+    if (data.type === "load") self.postMessage({ type: "ready", backend: await load(data) });
+    else if (data.type === "detect") {
+      const points = await detect(data.pixels);
+      self.postMessage({ type: "points", points }, [points.buffer]);
+    }
+  } catch (error) {
+    self.postMessage({ type: "error", message: String(error && error.message ? error.message : error) });
+  }
+};

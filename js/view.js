@@ -247,7 +247,20 @@ function draw(model, el) {
     return [(q.x + 1) / 2 * canvas.clientWidth, (1 - q.y) / 2 * canvas.clientHeight];
   };
 
+  // where each target went, on its way: [time, x, y, z] of the first target when it arrived in a frame and
+  // when that frame was drawn, each time it moved (benchmarks/camera_latency.py times the camera's chain)
+  const moves = (log, targets, now) => {
+    const last = log[log.length - 1];
+    if (targets.length >= 4 && (!last || Math.hypot(targets[1] - last[1], targets[2] - last[2], targets[3] - last[3]) > 0.5)) {
+      log.push([now, targets[1], targets[2], targets[3]]);
+      if (log.length > 2000) log.shift();
+    }
+  };
+  stats.arrived = [];
+  stats.shown = [];
+
   const apply = (f, now) => {
+    moves(stats.shown, f.targets, now);
     view.points = f.dancer;
     if (model.get("simple")) stick.update(f.dancer);
     else { body.update(f.dancer); shadow.update(f.dancer); }
@@ -303,6 +316,7 @@ function draw(model, el) {
       queue.push(f);
       stats.received++;
       stats.targetsReceived = Array.from(f.targets); // the engine's targets as the kernel sent them last
+      moves(stats.arrived, f.targets, now);
     }
   };
   model.on("change:frames", onFrames);

@@ -1,9 +1,40 @@
 // The camera panel's front end (anywidget, workbench.widgets.camera_panel.CameraTracker): the page's own
-// camera, a pose tracker on it (js/tracker.js, asked of the kernel on the first start), a small preview
-// with the tracked keypoints, and only the keypoints sent to the kernel: 17 × (x, y, confidence) a frame,
-// with the time the picture was taken. The video never leaves the page.
+// camera, a pose tracker on it (js/tracker.js, a Web Worker asked of the kernel on the first start), a
+// small preview with the tracked keypoints, and only the keypoints sent to the kernel: 17 × (x, y,
+// confidence) a frame, with the time the picture was taken. The video never leaves the page.
 const BONES = [[5, 7], [7, 9], [6, 8], [8, 10], [5, 6], [5, 11], [6, 12], [11, 12], [11, 13], [13, 15], [12, 14], [14, 16]];
 const WASM = ["tfjs-backend-wasm.wasm", "tfjs-backend-wasm-simd.wasm", "tfjs-backend-wasm-threaded-simd.wasm"];
+const SIZE = 192; // the tracker's square input
+
+// The tracker: one worker for every camera panel of the page, started from the files the kernel sent.
+// `detect(video)` gives the 17 keypoints as x, y in the video's pixels and a confidence each.
+async function startTracker(buffers) {
+  const [code, json, bin, ...wasm] = buffers.map((b) => b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength));
+  const worker = new Worker(URL.createObjectURL(new Blob([code], { type: "text/javascript" })), { type: "module" });
+  let answer = null;
+  worker.onmessage = ({ data }) => answer && answer(data);
+  const ask = (message, transfer = []) => new Promise((resolve, reject) => {
+    answer = (data) => (data.type === "error" ? reject(new Error(data.message)) : resolve(data));
+    worker.postMessage(message, transfer);
+  });
+  const ready = await ask({ type: "load", json, bin, wasm: Object.fromEntries(WASM.map((name, k) => [name, wasm[k]])) }, [bin]);
+  const square = document.createElement("canvas");
+  square.width = square.height = SIZE;
+  const g = square.getContext("2d", { willReadFrequently: true });
+  return {
+    backend: ready.backend,
+    async detect(video) {
+      const side = Math.max(video.videoWidth, video.videoHeight);
+      g.fillStyle = "#000";
+      g.fillRect(0, 0, SIZE, SIZE); // the picture at the top left of a square, as the model wants it
+      g.drawImage(video, 0, 0, (video.videoWidth * SIZE) / side, (video.videoHeight * SIZE) / side);
+      const pixels = g.getImageData(0, 0, SIZE, SIZE).data;
+      const { points } = await ask({ type: "detect", pixels }, [pixels.buffer]);
+      for (let k = 0; k < 17; k++) { points[3 * k] *= side; points[3 * k + 1] *= side; }
+      return points;
+    },
+  };
+}
 
 function render({ model, el }) {
   const root = document.createElement("div");
@@ -27,19 +58,19 @@ function render({ model, el }) {
   video.muted = true;
   video.playsInline = true;
 
-  const stats = { state: "stopped", frames: 0, sent: 0, times: [], points: null, backend: null };
+  // log: [when the picture was taken, when it was tracked, the steering keypoint's x y confidence] a frame
+  const stats = { state: "stopped", frames: 0, sent: 0, times: [], points: null, backend: null, log: [] };
   (window.__workbench_cameras = window.__workbench_cameras || []).push(stats);
   let stream = null, running = false, tracker = window.__workbench_tracker || null, waiting = null;
 
   const onMessage = async (msg, buffers) => {
     if (!msg || msg.type !== "tracker" || !waiting) return;
-    const [code, json, bin, ...wasm] = buffers.map((b) => b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength));
-    const url = (data, type) => URL.createObjectURL(new Blob([data], { type }));
-    const module = await import(url(code, "text/javascript"));
-    const paths = Object.fromEntries(WASM.map((name, k) => [name, url(wasm[k], "application/wasm")]));
-    const loaded = await module.load({ json: JSON.parse(new TextDecoder().decode(json)), bin, wasm: paths });
-    window.__workbench_tracker = loaded; // one tracker for every camera panel on the page
-    waiting(loaded);
+    try {
+      window.__workbench_tracker = await startTracker(buffers);
+      waiting.resolve(window.__workbench_tracker);
+    } catch (error) {
+      waiting.reject(error);
+    }
   };
   model.on("msg:custom", onMessage);
 
@@ -75,8 +106,11 @@ function render({ model, el }) {
       const taken = performance.now();
       const points = await tracker.detect(video);
       if (!running) break;
-      stats.times.push(performance.now() - taken);
+      const tracked = performance.now(), steering = model.get("steering");
+      stats.times.push(tracked - taken);
       if (stats.times.length > 300) stats.times.shift();
+      stats.log.push([taken, tracked, ...points.slice(3 * steering, 3 * steering + 3)]);
+      if (stats.log.length > 2000) stats.log.shift();
       stats.frames++;
       stats.points = Array.from(points);
       model.send({ type: "landmarks", t: taken / 1000, points: stats.points });
@@ -96,7 +130,7 @@ function render({ model, el }) {
       await video.play();
       if (!tracker) {
         say("loading the tracker (once)…");
-        tracker = await new Promise((resolve) => { waiting = resolve; model.send({ type: "tracker" }); });
+        tracker = await new Promise((resolve, reject) => { waiting = { resolve, reject }; model.send({ type: "tracker" }); });
       }
       stats.backend = tracker.backend;
       running = true;

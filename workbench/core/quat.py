@@ -28,6 +28,7 @@ __all__ = [
     "quat_slerp_shortest",
     "quat_power",
     "quat_angle",
+    "quat_between",
     "quat_make_continuous",
     "quat_mirror",
     "quat_from_euler",
@@ -139,6 +140,19 @@ def quat_slerp_shortest(a, b, t):
     wb = xp.where(close, t, xp.sin(t * theta) / safe)
     out = wa * a + wb * b
     return out / xp.linalg.vector_norm(out, axis=-1, keepdims=True)
+
+
+def quat_between(a, b):
+    """The shortest rotation (w, x, y, z) that turns the direction ``a`` onto the direction ``b`` (NumPy,
+    one pair of 3-vectors); half a turn about an axis across ``a`` where they are opposite."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+    w = 1.0 + float(a @ b)
+    if w < 1e-8:
+        axis = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+        return np.array([0.0, *(axis / np.linalg.norm(axis))])
+    q = np.array([w, *np.cross(a, b)])  # (1 + a·b, a × b), normalised
+    return q / np.linalg.norm(q)
 
 
 def quat_angle(a, b):

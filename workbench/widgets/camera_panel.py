@@ -16,7 +16,7 @@ import ipywidgets as widgets
 import traitlets
 
 from ..core.engine.camera import KEYPOINTS, ROLES, CameraPuppeteer
-from ..core.errors import WorkbenchError
+from ..core.errors import ControlError
 from .common import STATIC, KernelThread, Line, Status, bundle
 
 __all__ = ["CameraPanel", "CameraTracker"]
@@ -134,7 +134,7 @@ class CameraPanel(widgets.VBox):
 
     def _set_neutral(self) -> None:
         if self.puppeteer is None:
-            raise WorkbenchError("nothing to set: the camera's settings were refused")
+            raise ControlError("set neutral: the camera's settings were refused, so nothing steers")
         self.puppeteer.set_neutral()
 
     def _on_landmarks(self, points, t) -> None:

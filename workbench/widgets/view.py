@@ -19,7 +19,7 @@ import traitlets
 from ..core.errors import WorkbenchError
 from ..core.instrument import ModalBank
 from ..core.motion.roles import body_height
-from ..core.quat import quat_conj, quat_mul, quat_rotate
+from ..core.quat import quat_between, quat_conj, quat_mul, quat_rotate
 from .common import bundle
 
 __all__ = ["DancerView"]
@@ -45,17 +45,6 @@ RADIUS = {
     "foot": 0.026,
     "toes": 0.02,
 }
-
-
-def _arc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The shortest rotation (w, x, y, z) that turns the direction ``a`` onto the direction ``b``."""
-    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
-    w = 1.0 + a @ b
-    if w < 1e-8:  # opposite: half a turn about any axis across a
-        axis = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
-        return np.array([0.0, *(axis / np.linalg.norm(axis))])
-    q = np.array([w, *np.cross(a, b)])  # (1 + a·b, a × b)
-    return q / np.linalg.norm(q)
 
 
 def _world(rotations: np.ndarray, parents, joint: int) -> np.ndarray:
@@ -205,7 +194,7 @@ class DancerView(anywidget.AnyWidget):
         skeleton = self.engine.motion.skeleton
         child = self._children[o.joint][0]
         bone = skeleton.offsets[child]
-        q = quat_mul(_world(rotations, skeleton.parents, o.joint), _arc(np.array([1.0, 0.0, 0.0]), bone))
+        q = quat_mul(_world(rotations, skeleton.parents, o.joint), quat_between(np.array([1.0, 0.0, 0.0]), bone))
         centre = (positions[o.joint] + positions[child]) / 2
         return np.concatenate([centre, q, [np.linalg.norm(bone)]]).astype(np.float32)
 
@@ -289,7 +278,7 @@ class DancerView(anywidget.AnyWidget):
         parent = _world(latest[0], skeleton.parents, skeleton.parents[joint])
         world = quat_mul(parent, o.quat)
         now = quat_rotate(world, skeleton.offsets[self._children[joint][0]])
-        local = quat_mul(quat_conj(parent), quat_mul(_arc(now, direction), world))
+        local = quat_mul(quat_conj(parent), quat_mul(quat_between(now, direction), world))
         self.engine.set_orientation(o.name, quat=local / np.linalg.norm(local))
 
     def select(self, point: int) -> None:

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import ControlError
 from ..fk import forward_kinematics_with_rotations
-from ..quat import quat_conj, quat_mul, quat_rotate
+from ..quat import quat_between, quat_conj, quat_mul, quat_rotate
 
 __all__ = ["KEYPOINTS", "CameraPuppeteer", "OneEuro", "as_keypoints", "landmarks_from_motion"]
 
@@ -140,17 +140,6 @@ def _mean_rotation(quats: np.ndarray) -> np.ndarray:
     quats = quats * np.where(quats @ quats[0] < 0, -1.0, 1.0)[:, None]
     mean = quats.mean(axis=0)
     return mean / np.linalg.norm(mean)
-
-
-def _arc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The shortest rotation (w, x, y, z) turning direction ``a`` onto direction ``b``."""
-    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
-    w = 1.0 + float(a @ b)
-    if w < 1e-8:
-        axis = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
-        return np.array([0.0, *(axis / np.linalg.norm(axis))])
-    q = np.array([w, *np.cross(a, b)])
-    return q / np.linalg.norm(q)
 
 
 @dataclass(frozen=True)
@@ -361,8 +350,8 @@ class CameraPuppeteer:
         into_parent = quat_conj(self._dancer["parent"])  # the parent as it usually is
         direction = quat_rotate(into_parent, offset)
         if self.neutral is None:  # the rest pose's bone turned onto the person's
-            return _arc(self._dancer["bone"], direction)
-        turned = quat_mul(_arc(quat_rotate(into_parent, self.neutral), direction), self._dancer["usual"])
+            return quat_between(self._dancer["bone"], direction)
+        turned = quat_mul(quat_between(quat_rotate(into_parent, self.neutral), direction), self._dancer["usual"])
         return turned / np.linalg.norm(turned)
 
     def _steer(self, value: np.ndarray) -> None:
