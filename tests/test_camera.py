@@ -290,3 +290,31 @@ def test_osc_feeds_the_camera(engine, seen):
     assert "expected 17 keypoints of (x, y, score), got an array of shape (2,)" in bridge.last_problem
     assert bridge.handle("/workbench/camera/off", ()) and engine.controls.reaches == ()
     assert not OscBridge(engine, send=None, listen=None).handle("/workbench/camera/off", ())
+
+
+def test_the_panel_steers_the_joint_chosen_from_the_pages_frames_and_says_a_refusal(engine, seen):
+    """The camera panel headless, fed as the page feeds it (51 numbers and the page's own clock): the
+    dancer's joint chosen steers, a setting the mapping refuses is said beside the controls, and with
+    no frames the joint is let go on the panel's own timer."""
+    from workbench.widgets import CameraPanel
+
+    panel = CameraPanel(engine)
+    try:
+        assert panel.puppeteer.dancer_joint == "left_hand"  # the same limb, mirrored
+        panel.dancer.value = "right_hand"
+        panel.tracker._on_msg(None, {"type": "landmarks", "points": list(seen[0].reshape(-1)), "t": 5000.0}, [])
+        assert [r.name for r in engine.controls.reaches] == ["right_hand"] and panel.tracker.received == 1
+        panel.refresh()
+        assert "→ the dancer's right hand" not in panel.state.value  # the page has not said it tracks
+        panel.mode.value = "orientation"  # the right hand is an end site here: it cannot be held
+        assert "end site" in panel.status.value and panel.puppeteer is None and engine.controls.reaches == ()
+        panel.dancer.value = ""
+        assert panel.puppeteer.dancer_joint == "left_elbow" and panel.status.value == ""
+        panel.tracker._on_msg(None, {"type": "landmarks", "points": list(seen[1].reshape(-1)), "t": 5000.1}, [])
+        assert engine.controls.orientation.name == "left_elbow"
+        panel.puppeteer.release_after = 0.05
+        time.sleep(0.1)
+        panel.refresh()  # no frames since: let go
+        assert engine.controls.orientation is None and panel.puppeteer.status.startswith("let go")
+    finally:
+        panel.close()

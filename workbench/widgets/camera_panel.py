@@ -18,6 +18,7 @@ import traitlets
 from ..core.engine.camera import KEYPOINTS, ROLES, CameraPuppeteer
 from ..core.errors import ControlError
 from .common import STATIC, KernelThread, Line, Status, bundle
+from .joint_selector import joint_options
 
 __all__ = ["CameraPanel", "CameraTracker"]
 
@@ -30,6 +31,7 @@ TRACKER_FILES = (
     "tracker/tfjs-backend-wasm-simd.wasm",
     "tracker/tfjs-backend-wasm-threaded-simd.wasm",
 )
+SAME_LIMB = "the same limb (mirrored: the other side)"
 PRIVACY = "The picture stays in your browser: only where your joints are (17 points a frame) goes to the dancer."
 WIDE = {"description_width": "110px"}
 
@@ -62,8 +64,9 @@ class CameraTracker(anywidget.AnyWidget):
 
 
 class CameraPanel(widgets.VBox):
-    """Start the camera; which of your joints steers, how (a target, or the bone's direction), mirrored or
-    not, how steady; "set neutral"; what the camera does now, refreshed four times a second."""
+    """Start the camera; which of your joints steers which of the dancer's, how (a target, or the bone's
+    direction), mirrored or not, how steady; "set neutral"; what the camera does now, refreshed four times
+    a second."""
 
     def __init__(self, engine, tracker: CameraTracker | None = None, **kwargs):
         self.engine, self.kernel = engine, KernelThread()
@@ -75,6 +78,13 @@ class CameraPanel(widgets.VBox):
         steering = [(f"{side} {part}", f"{side}_{part}") for side in ("right", "left") for part in ROLES]
         self.joint = widgets.Dropdown(
             options=steering, value="right_wrist", description="your joint", style=WIDE, tooltip="Which of your joints steers."
+        )
+        self.dancer = widgets.Dropdown(
+            options=[(SAME_LIMB, ""), *joint_options(engine.motion.skeleton)],
+            value="",
+            description="the dancer's",
+            style=WIDE,
+            tooltip="Which of the dancer's joints yours steers (for a direction, one that turns: not an end site).",
         )
         self.mode = widgets.ToggleButtons(
             options=[("a target", "position"), ("its direction", "orientation")],
@@ -111,7 +121,7 @@ class CameraPanel(widgets.VBox):
             [Line(PRIVACY), self.tracker, self.joint, self.mode, self.mirror, self.steady, self.neutral, self.state, self.status],
             **kwargs,
         )
-        for control in (self.joint, self.mode, self.mirror, self.steady):
+        for control in (self.joint, self.dancer, self.mode, self.mirror, self.steady):
             control.observe(self._rebuild, "value")
         self.tracker.observe(self._on_running, "running")
         self.neutral.on_click(lambda _: self.status.run(self._set_neutral))
@@ -129,7 +139,12 @@ class CameraPanel(widgets.VBox):
     def _make(self) -> None:
         self.puppeteer = None
         self.puppeteer = CameraPuppeteer(
-            self.engine, self.joint.value, mode=self.mode.value, mirror=self.mirror.value, steady_hz=self.steady.value
+            self.engine,
+            self.joint.value,
+            self.dancer.value or None,
+            mode=self.mode.value,
+            mirror=self.mirror.value,
+            steady_hz=self.steady.value,
         )
 
     def _set_neutral(self) -> None:
