@@ -300,7 +300,7 @@ def test_the_panel_steers_the_joint_chosen_from_the_pages_frames_and_says_a_refu
 
     panel = CameraPanel(engine)
     try:
-        assert panel.puppeteer.dancer_joint == "left_hand"  # the same limb, mirrored
+        assert panel.dancer in panel.children and panel.puppeteer.dancer_joint == "left_hand"  # the same limb, mirrored
         panel.dancer.value = "right_hand"
         panel.tracker._on_msg(None, {"type": "landmarks", "points": list(seen[0].reshape(-1)), "t": 5000.0}, [])
         assert [r.name for r in engine.controls.reaches] == ["right_hand"] and panel.tracker.received == 1

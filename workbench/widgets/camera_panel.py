@@ -118,7 +118,18 @@ class CameraPanel(widgets.VBox):
         self.state = Status("camera off", description="status", style=WIDE, tooltip="What the camera does now.")
         self.status = Status()
         super().__init__(
-            [Line(PRIVACY), self.tracker, self.joint, self.mode, self.mirror, self.steady, self.neutral, self.state, self.status],
+            [
+                Line(PRIVACY),
+                self.tracker,
+                self.joint,
+                self.dancer,
+                self.mode,
+                self.mirror,
+                self.steady,
+                self.neutral,
+                self.state,
+                self.status,
+            ],
             **kwargs,
         )
         for control in (self.joint, self.dancer, self.mode, self.mirror, self.steady):
