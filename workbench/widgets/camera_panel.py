@@ -15,7 +15,7 @@ import anywidget
 import ipywidgets as widgets
 import traitlets
 
-from ..core.engine.camera import KEYPOINTS, ROLES, CameraPuppeteer
+from ..core.engine.camera import KEYPOINTS, ROLES, CameraPuppeteer, OneEuro
 from ..core.errors import ControlError
 from .common import STATIC, KernelThread, Line, Status, bundle
 from .joint_selector import joint_options
@@ -132,8 +132,9 @@ class CameraPanel(widgets.VBox):
             ],
             **kwargs,
         )
-        for control in (self.joint, self.dancer, self.mode, self.mirror, self.steady):
+        for control in (self.joint, self.dancer, self.mode, self.mirror):
             control.observe(self._rebuild, "value")
+        self.steady.observe(self._resmooth, "value")
         self.tracker.observe(self._on_running, "running")
         self.neutral.on_click(lambda _: self.status.run(self._set_neutral))
         self._repeat = self.kernel.every(0.25, self.refresh)
@@ -157,6 +158,11 @@ class CameraPanel(widgets.VBox):
             mirror=self.mirror.value,
             steady_hz=self.steady.value,
         )
+
+    def _resmooth(self, change) -> None:
+        """Steadiness alone changes only the smoothing (a whole new filter): the joint stays held."""
+        if self.puppeteer is not None:
+            self.puppeteer.smoothing = OneEuro(change["new"], self.puppeteer.smoothing.quick)
 
     def _set_neutral(self) -> None:
         if self.puppeteer is None:
