@@ -304,6 +304,10 @@ def test_the_panel_steers_the_joint_chosen_from_the_pages_frames_and_says_a_refu
         panel.dancer.value = "right_hand"
         panel.tracker._on_msg(None, {"type": "landmarks", "points": list(seen[0].reshape(-1)), "t": 5000.0}, [])
         assert [r.name for r in engine.controls.reaches] == ["right_hand"] and panel.tracker.received == 1
+        held = panel.puppeteer
+        panel.steady.value, panel.quick.value = 2.5, 0.1  # the smoothing's two settings: the joint stays held
+        assert panel.puppeteer is held and held.holding and engine.controls.reaches
+        assert (held.smoothing.steady_hz, held.smoothing.quick) == (2.5, 0.1)
         panel.refresh()
         assert "→ the dancer's right hand" not in panel.state.value  # the page has not said it tracks
         panel.mode.value = "orientation"  # the right hand is an end site here: it cannot be held

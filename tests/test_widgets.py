@@ -640,3 +640,49 @@ def test_a_refused_action_is_said_beside_its_control_and_in_the_problem_line_unt
         assert "your own dancer: " in bench.problems.value and top is not bench.problems
     finally:
         bench.close()
+
+
+def test_a_take_keeps_the_cameras_keypoints_which_steer_again_as_they_did(model, dance_a, tmp_path):
+    """The page's camera frames (51 numbers and the page's clock) during a take come back as its CSV of
+    keypoints, frame for frame, offered as a download; fed to a fresh puppeteer they steer the hand to
+    the same targets. A take without the camera offers no such file. Never a picture: only keypoints."""
+    from workbench.core.engine.camera import CameraPuppeteer, landmarks_from_motion
+
+    seen = landmarks_from_motion(dance_a)[:40]
+    bench = Workbench(dance_a, model, start=True)
+    try:
+        camera, record = bench.camera, bench.record
+        record.sent = []
+        record.download.send = lambda content, buffers: record.sent.append((content["name"], bytes(buffers[0])))
+        record.toggle.value = True
+        targets = []
+        for k, points in enumerate(seen):
+            camera.tracker._on_msg(None, {"type": "landmarks", "points": list(points.reshape(-1)), "t": 100.0 + k / 25}, [])
+            targets.append(np.array(bench.engine.controls.reaches[0].target))
+            time.sleep(0.05)  # the page's 25 frames/s, a little slower: its clock is read as it was at the first
+        record.toggle.value = False
+        assert f"and {len(seen)} pictures' keypoints from the camera" in record.line.value
+        assert record.buttons["landmarks"].layout.display is None
+        record.buttons["landmarks"].click()
+        name, data = record.sent[-1]
+        assert name.endswith(".csv")
+        (tmp_path / name).write_bytes(data)
+        header = data.decode().splitlines()[0].split(",")
+        assert header[:5] == ["time_s", "frame", "nose_x", "nose_y", "nose_score"] and len(header) == 2 + 51
+        rows = np.loadtxt(tmp_path / name, delimiter=",", skiprows=1)
+        assert rows.shape == (len(seen), 53)
+        assert np.allclose(np.diff(rows[:, 0]), 1 / 25, atol=1e-3) and (np.diff(rows[:, 1]) >= 0).all()
+        assert np.allclose(rows[:, 2:].reshape(-1, 17, 3), seen, atol=1e-3, equal_nan=True)
+
+        again = wb.Engine(model, dance_a)
+        replayed = CameraPuppeteer(again, camera.joint.value, mirror=camera.mirror.value)
+        for t, _, *points in rows:
+            replayed.on_landmarks(np.asarray(points), t)
+            assert np.allclose(again.controls.reaches[0].target, targets[replayed.frames - 1], atol=1e-3)
+
+        record.toggle.value = True  # a take without the camera: no keypoints to offer
+        time.sleep(0.3)
+        record.toggle.value = False
+        assert record.buttons["landmarks"].layout.display == "none" and "camera" not in record.line.value
+    finally:
+        bench.close()

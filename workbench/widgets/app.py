@@ -172,6 +172,7 @@ class Workbench(widgets.VBox):
         self.sensor = SensorPanel(self.engine, mapping=SensorMapping(self.instrument.bank.config))
         self.camera = CameraPanel(self.engine, tracker=tracker)
         self.record = RecordPanel(self.engine, self.instrument, download=download)
+        self.camera.taps.append(self.record.on_landmarks)  # a take keeps what the camera tracked
         self.problems = ProblemLine(self.engine)
         self._panels = widgets.Accordion(
             children=[

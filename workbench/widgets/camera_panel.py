@@ -63,14 +63,43 @@ class CameraTracker(anywidget.AnyWidget):
             self.on_landmarks(content["points"], content["t"])
 
 
+def smoothing_sliders() -> tuple[widgets.FloatSlider, widgets.FloatSlider]:
+    """The One Euro filter's two settings in plain words: how steady when you hold still, how quick when you move."""
+    steady = widgets.FloatSlider(
+        value=1.0,
+        min=0.2,
+        max=5.0,
+        step=0.1,
+        description="steadiness",
+        style=WIDE,
+        readout_format=".1f",
+        tooltip="Low: the dancer follows only slow movements, steadily; high: it follows every tremor at once "
+        "(the One Euro filter's cutoff in Hz, when you hold still).",
+    )
+    quick = widgets.FloatSlider(
+        value=0.02,
+        min=0.0,
+        max=0.2,
+        step=0.005,
+        description="quick moves",
+        style=WIDE,
+        readout_format=".3f",
+        tooltip="How much sooner a fast movement comes through: 0, as steady moving as still (quick moves "
+        "lag); high, quick moves come at once and only stillness is smoothed (the One Euro filter's "
+        "cutoff rise in Hz per cm/s of movement).",
+    )
+    return steady, quick
+
+
 class CameraPanel(widgets.VBox):
     """Start the camera; which of your joints steers which of the dancer's, how (a target, or the bone's
-    direction), mirrored or not, how steady; "set neutral"; what the camera does now, refreshed four times
-    a second."""
+    direction), mirrored or not, how steady when still and how quick when moving; "set neutral"; what the
+    camera does now, refreshed four times a second."""
 
     def __init__(self, engine, tracker: CameraTracker | None = None, **kwargs):
         self.engine, self.kernel = engine, KernelThread()
         self.puppeteer: CameraPuppeteer | None = None
+        self.taps: list = []  # also called with every frame and its time (the kernel's clock): `RecordPanel.on_landmarks`
         self._clock = math.inf  # the kernel's clock less the page's, at its least: how a frame's time is read here
         # the workbench hands its tracker from dancer to dancer (`Workbench._loaded`)
         self.tracker = tracker or CameraTracker()
@@ -103,17 +132,7 @@ class CameraPanel(widgets.VBox):
             indent=False,
             tooltip="Ticked, your right hand moves the dancer's left; not, the dancer moves as you do.",
         )
-        self.steady = widgets.FloatSlider(
-            value=1.0,
-            min=0.2,
-            max=5.0,
-            step=0.1,
-            description="steadiness",
-            style=WIDE,
-            readout_format=".1f",
-            tooltip="Low: the dancer follows only slow movements, steadily; high: it follows every tremor at once "
-            "(the One Euro filter's cutoff in Hz).",
-        )
+        self.steady, self.quick = smoothing_sliders()
         self.neutral = widgets.Button(description="set neutral", tooltip="Your pose now is the dancer's usual pose.")
         self.state = Status("camera off", description="status", style=WIDE, tooltip="What the camera does now.")
         self.status = Status()
@@ -126,6 +145,7 @@ class CameraPanel(widgets.VBox):
                 self.mode,
                 self.mirror,
                 self.steady,
+                self.quick,
                 self.neutral,
                 self.state,
                 self.status,
@@ -134,7 +154,8 @@ class CameraPanel(widgets.VBox):
         )
         for control in (self.joint, self.dancer, self.mode, self.mirror):
             control.observe(self._rebuild, "value")
-        self.steady.observe(self._resmooth, "value")
+        for control in (self.steady, self.quick):
+            control.observe(self._resmooth, "value")
         self.tracker.observe(self._on_running, "running")
         self.neutral.on_click(lambda _: self.status.run(self._set_neutral))
         self._repeat = self.kernel.every(0.25, self.refresh)
@@ -157,12 +178,13 @@ class CameraPanel(widgets.VBox):
             mode=self.mode.value,
             mirror=self.mirror.value,
             steady_hz=self.steady.value,
+            quick=self.quick.value,
         )
 
-    def _resmooth(self, change) -> None:
-        """Steadiness alone changes only the smoothing (a whole new filter): the joint stays held."""
+    def _resmooth(self, change=None) -> None:
+        """The smoothing's settings change only the smoothing (a whole new filter): the joint stays held."""
         if self.puppeteer is not None:
-            self.puppeteer.smoothing = OneEuro(change["new"], self.puppeteer.smoothing.quick)
+            self.puppeteer.smoothing = OneEuro(self.steady.value, self.quick.value)
 
     def _set_neutral(self) -> None:
         if self.puppeteer is None:
@@ -171,10 +193,12 @@ class CameraPanel(widgets.VBox):
 
     def _on_landmarks(self, points, t) -> None:
         """A frame from the page, its time on the kernel's clock (the page's, shifted by the least delay
-        seen), which `refresh` reads too."""
+        seen), which `refresh` reads too; then to each of ``taps`` (a take being recorded)."""
         self._clock = min(self._clock, time.monotonic() - t)
         if self.puppeteer is not None:
             self.status.run(self.puppeteer.on_landmarks, points, t + self._clock)
+        for tap in self.taps:
+            self.status.run(tap, points, t + self._clock)
 
     def _on_running(self, change) -> None:
         if not change["new"] and self.puppeteer is not None:

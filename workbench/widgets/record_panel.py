@@ -1,4 +1,5 @@
-"""Recording a performance on the page: Record / Stop, then the take as downloads (BVH, WAV, session, GIF).
+"""Recording a performance on the page: Record / Stop, then the take as downloads (BVH, WAV, session, GIF,
+and the camera's keypoints when it steered: never its pictures).
 
 A take is recorded by `LiveRecorder` into a temporary folder that the panel owns (removed on `close`):
 the files grow while the dancer moves and stay valid at every moment. Its sound comes from an instrument
@@ -38,6 +39,7 @@ FILES = {
     "sound": ("audio.wav", "wav", "audio/wav", "sound (WAV)"),
     "session": ("session.json", "json", "application/json", "session (JSON)"),
     "animation": ("motion.gif", "gif", "image/gif", "animation (GIF)"),
+    "landmarks": ("landmarks.csv", "csv", "text/csv", "camera's keypoints (CSV)"),
 }
 GIF_PICTURES = 300  # at most this many pictures in a GIF, so that making one takes seconds, not minutes
 
@@ -53,8 +55,8 @@ class Download(anywidget.AnyWidget):
 
 class RecordPanel(widgets.VBox):
     """A Record / Stop toggle, a line saying what is recorded and for how long, and after Stop the take's
-    downloads: motion (BVH), sound (WAV), session (JSON) and, where matplotlib is installed, animation
-    (GIF). A new take replaces the last one. Failures (a full disk) show in the panel; the dancer goes on.
+    downloads: motion (BVH), sound (WAV), session (JSON), where matplotlib is installed animation (GIF),
+    and the camera's keypoints (CSV) when its frames came (`on_landmarks`). A new take replaces the last one. Failures (a full disk) show in the panel; the dancer goes on.
     """
 
     what = "the recording"
@@ -130,6 +132,13 @@ class RecordPanel(widgets.VBox):
             self._take_sound.on_frame(index, rotations, positions)
             self.frames += 1
 
+    def on_landmarks(self, points, t: float) -> None:
+        """A camera frame (17 × x, y, confidence; ``t`` on the kernel's monotonic clock), kept in the take
+        if one is being recorded."""
+        with self._frame_lock:
+            if self._recorder is not None:
+                self._recorder.on_landmarks(points, t)
+
     def stop(self) -> None:
         """End the take; offer its files, or say that nothing was recorded."""
         with self._frame_lock:
@@ -148,9 +157,12 @@ class RecordPanel(widgets.VBox):
             )
         else:
             frames = self.frames = recorder.bvh.frames  # the frames the files hold
+            seen = recorder.landmarks.rows if recorder.landmarks is not None else 0
+            self.buttons["landmarks"].layout.display = None if seen else "none"
+            camera = f", and {seen} pictures' keypoints from the camera" if seen else ""
             self.line.value = (
                 f"Take {self.take}: {frames / self.engine.motion.fps:.1f} s, {frames} frames of motion, "
-                "sound and controls. Save them:"
+                f"sound and controls{camera}. Save them:"
             )
             self.downloads.layout.display = "flex"
 

@@ -1,7 +1,8 @@
 """Recording a live performance so that nothing is lost: files that are valid at every moment.
 
 `LiveRecorder` writes, into one folder, the generated motion (``motion.bvh``), the sound
-(``audio.wav``) and the control timeline (``session.json``) while the engine runs. Every ``every``
+(``audio.wav``), the control timeline (``session.json``) and, when a camera steered, what it tracked
+(``landmarks.csv``: keypoints, never pictures) while the engine runs. Every ``every``
 seconds each file is brought up to date and synced to disk: the BVH's frame count and the WAV's sizes
 are fixed-width fields rewritten in place after the new frames or samples are written (a reader of a
 file cut short meanwhile sees the frames it counts, and ignores the few lines after them), and the
@@ -15,16 +16,18 @@ import json
 import os
 import struct
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
 
 from ..engine.background import Background
+from ..engine.camera import KEYPOINTS, as_keypoints
 from ..instrument.instrument import pcm16
 from ..motion.bvh import bvh_frame_lines, bvh_hierarchy
 from .session import SessionRecorder
 
-__all__ = ["BvhStream", "WavStream", "LiveRecorder"]
+__all__ = ["BvhStream", "LandmarkStream", "LiveRecorder", "WavStream"]
 
 
 def _sync(f) -> None:
@@ -98,11 +101,35 @@ class WavStream:
         self._file.close()
 
 
+class LandmarkStream:
+    """The camera's keypoints as a CSV file that grows row by row: a tracked picture a row, its time (s
+    since the take began), the take's frame then, and the 17 COCO keypoints' x, y (the picture's pixels)
+    and confidence, as `CameraPuppeteer.on_landmarks` takes them (``np.loadtxt(path, delimiter=",",
+    skiprows=1)``)."""
+
+    def __init__(self, path):
+        self.rows = 0
+        self._file = open(path, "w", newline="\n")
+        names = [f"{k}_{axis}" for k in KEYPOINTS for axis in ("x", "y", "score")]
+        self._file.write(",".join(["time_s", "frame", *names]) + "\n")
+        _sync(self._file)
+
+    def flush(self, rows) -> None:
+        """Append ``rows``: (time, frame, points (17, 3)) each."""
+        for t, frame, points in rows:
+            self._file.write(f"{t:.4f},{frame}," + ",".join(f"{v:.6g}" for v in points.reshape(-1)) + "\n")
+        _sync(self._file)
+        self.rows += len(rows)
+
+    def close(self) -> None:
+        self._file.close()
+
+
 class LiveRecorder(Background):
-    """Records ``engine``'s performance into ``folder``: motion.bvh, session.json and, when ``sound``
-    (a `LiveSound`) is given, audio.wav — written incrementally, flushed every ``every`` seconds. With
-    ``listen=False`` the caller hands it the frames (`on_frame`), so that one listener feeds both the
-    motion and the sound it records, frame for frame."""
+    """Records ``engine``'s performance into ``folder``: motion.bvh, session.json, audio.wav when ``sound``
+    (a `LiveSound`) is given, and landmarks.csv once a camera's frames come (`on_landmarks`) — written
+    incrementally, flushed every ``every`` seconds. With ``listen=False`` the caller hands it the frames
+    (`on_frame`), so that one listener feeds both the motion and the sound it records, frame for frame."""
 
     thread_name = "workbench-recorder"
     join_timeout = None  # the last flush must not run beside one still writing
@@ -114,8 +141,11 @@ class LiveRecorder(Background):
         self.bvh = BvhStream(self.folder / "motion.bvh", motion.skeleton, motion.fps)
         self.wav = WavStream(self.folder / "audio.wav", sound.sample_rate) if sound is not None else None
         self.session = SessionRecorder(engine)
+        self.landmarks: LandmarkStream | None = None  # made with the first camera frame
+        self._began = time.monotonic()
         self._frames: list[np.ndarray] = []
         self._audio: list[np.ndarray] = []
+        self._seen: list[tuple] = []
         self._lock = threading.Lock()
         super().__init__()
         if listen:
@@ -132,11 +162,18 @@ class LiveRecorder(Background):
         with self._lock:
             self._audio.append(audio)
 
+    def on_landmarks(self, points, t: float) -> None:
+        """A camera's frame: 17 × (x, y, confidence), taken at ``t`` (s, the kernel's monotonic clock)."""
+        points = as_keypoints(points)
+        with self._lock:
+            self._seen.append((t - self._began, self.bvh.frames + len(self._frames), points))
+
     def flush(self) -> None:
         """Write what came since the last flush, and sync every file."""
         with self._lock:
             frames, self._frames = self._frames, []
             audio, self._audio = self._audio, []
+            seen, self._seen = self._seen, []
         height = float(np.median(self.engine.motion.root_positions[:, 1]))
         rotations = np.array(frames).reshape(-1, self.engine.motion.skeleton.n_joints, 4)
         root = np.zeros((len(rotations), 3))
@@ -144,6 +181,10 @@ class LiveRecorder(Background):
         self.bvh.flush(rotations, root)
         if self.wav is not None:
             self.wav.flush(np.concatenate(audio) if audio else np.zeros((0, 2)))
+        if seen:
+            if self.landmarks is None:
+                self.landmarks = LandmarkStream(self.folder / "landmarks.csv")
+            self.landmarks.flush(seen)
         temporary = self.folder / "session.json.tmp"
         temporary.write_text(json.dumps(self.session.to_dict(), indent=1) + "\n")
         os.replace(temporary, self.folder / "session.json")
@@ -163,5 +204,6 @@ class LiveRecorder(Background):
         self.session.stop()
         self.flush()
         self.bvh.close()
-        if self.wav is not None:
-            self.wav.close()
+        for stream in (self.wav, self.landmarks):
+            if stream is not None:
+                stream.close()
