@@ -1,38 +1,50 @@
-"""From a movement in the camera's picture to the dancer drawn answering it, and each part on the way.
+"""From a movement in the camera's picture to the dancer drawn answering it, and each part on the way;
+with ``--sensor``, the same for the sensor's way.
 
-    python benchmarks/camera_latency.py [--video FILE] [--seconds S]
+    python benchmarks/camera_latency.py [--video FILE | --sensor] [--seconds S] [--chunk-frames N] [--delay-ms D]
 
 Starts `puppeteer app` (Voila) on loopback and opens it in headless Chromium whose fake camera plays
 ``--video`` (a .y4m or .mjpeg, looped; default: scikit-image's astronaut turned 20° one way and the other
-about her right shoulder every 1.5 s, her wrist swinging, `person_video`), presses Start sound, starts the camera panel (the right wrist steering, a
-target, mirrored) and watches for S seconds. Each swing of the wrist is found in the tracker's own log
-(the first tracked picture with the wrist on the other side); its time is halfway between that picture
-and the one before, since the step happened between them. Then, on the page's clock:
+about her right shoulder every 1.5 s, her wrist swinging, `person_video`), presses Start sound, starts
+the camera panel (the right wrist steering, a target, mirrored), times the tracker alone for up to 10 s
+with the dancer paused (nothing to draw, no sound), then plays it and watches for S seconds. Each swing
+of the wrist is found in the tracker's own log (the first tracked picture with the wrist on the other
+side); its time is halfway between that picture and the one before, since the step happened between
+them. Then, on the page's clock:
 
 - tracking: the tracker's time for a picture (MoveNet on the WebAssembly backend);
 - to the kernel and back: from the landmarks sent to the first frame whose target has crossed over
   arriving in the page (the message, the mapping and its smoothing, the engine's next step, the frames'
-  batching on their way back);
-- drawing: from that frame's arrival to its drawing (the view plays frames a fixed delay behind arrival,
-  to smooth their bursts);
+  batching on their way back: ``--chunk-frames``);
+- drawing: from that frame's arrival to its drawing (the view's jitter buffer, ``--delay-ms``);
 - the whole chain: from the step to the first drawn frame with the target across.
 
-Prints each part's median, the tracker's frames per second, the share of pictures in which the wrist was
-found, the view's frames per second and the sound's underruns; the last line is the JSON object of them.
+``--sensor``: a simulated BNO055 on a pseudo-terminal in this process, connected in the sensor panel and
+driving, turns 40° to one side and the other of ahead every 1.5 s; a turn's time is the simulator's,
+read on the page's clock, and its parts are the way to the kernel and back (the sensor's reading
+included) and drawing.
+
+Prints each part's median, the tracker's pictures per second (alone and beside the dancer), the share of
+pictures in which the wrist was found, the view's frames per second and its cushion, the sound's buffer
+(what is queued in the page, sampled twice a second) and its underruns; the last line is the JSON object
+of them. ``--chunk-frames`` and ``--delay-ms`` serve the app's page with the view set otherwise.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import re
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "tests"))
-from browser import app_server, chromium_page  # noqa: E402
+from browser import app_server, chromium_page, voila_server  # noqa: E402
 
 W, H, FPS = 320, 240, 30
 MIN_SCORE = 0.3  # the panel's: a keypoint seen from this confidence up
@@ -75,6 +87,19 @@ def camera_flags(video) -> list[str]:
     return ["--use-fake-device-for-media-stream", f"--use-file-for-fake-video-capture={video}", "--use-fake-ui-for-media-stream"]
 
 
+def page_notebook(home: Path, chunk_frames: int | None, delay_ms: float | None) -> Path:
+    """The app's page as a notebook whose view sends ``chunk_frames`` at a time and plays them ``delay_ms``
+    behind their arrival (None: as the app does)."""
+    import nbformat
+
+    settings = [f"bench.view.chunk_frames = {chunk_frames}"] * (chunk_frames is not None)
+    settings += [f"bench.view.delay_ms = {delay_ms}"] * (delay_ms is not None)
+    code = "\n".join(["import workbench as wb", "bench = wb.Workbench()", *settings, "bench"])
+    path = home / "page.ipynb"
+    nbformat.write(nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(code)]), path)
+    return path
+
+
 def side_of(values, middle):
     return np.asarray(values) > middle
 
@@ -109,54 +134,211 @@ def chain(log, arrived, shown) -> dict:
     return {"steps": len(parts["the whole chain"]), **{name: float(np.median(v)) if v else None for name, v in parts.items()}}
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--video", help="what the fake camera plays (.y4m or .mjpeg); default: the astronaut stepping")
-    parser.add_argument("--seconds", type=float, default=20.0)
-    args = parser.parse_args()
-    home = Path(tempfile.mkdtemp(prefix="camera-latency-"))
-    video = Path(args.video) if args.video else home / "person.y4m"
-    if not args.video:
-        person_video(video)
-    with app_server(home) as url, chromium_page(home, extra_flags=camera_flags(video)) as page:
-        page.goto(url)
-        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 50", timeout=120_000)
-        page.locator(".workbench-sound-start").click()
-        page.get_by_text("camera (your body steers)").click()
-        page.locator(".workbench-camera-start").click()
-        page.wait_for_function("window.__workbench_cameras[0].frames > 5", timeout=120_000)
-        start = page.evaluate("[window.__workbench_views[0].drawn, performance.now(), window.__workbench_sounds[0].underruns]")
-        page.wait_for_timeout(args.seconds * 1000)
-        end = page.evaluate("[window.__workbench_views[0].drawn, performance.now(), window.__workbench_sounds[0].underruns]")
-        camera = page.evaluate("window.__workbench_cameras[0]")
-        view = page.evaluate("({arrived: window.__workbench_views[0].arrived, shown: window.__workbench_views[0].shown})")
+def sensor_chain(steps, arrived, shown) -> dict:
+    """The parts' times (ms) for every turn of the simulated sensor: ``steps`` its times on the page's clock."""
+    arrived, shown = (np.asarray(a, dtype=float).reshape(-1, 4) for a in (arrived, shown))
+    if len(arrived) < 2 or len(shown) < 2:
+        return {"steps": 0}
+    z_middle = (arrived[:, 3].min() + arrived[:, 3].max()) / 2
+    arrived_side, shown_side = side_of(arrived[:, 3], z_middle), side_of(shown[:, 3], z_middle)
+    parts = {"to the kernel and back": [], "drawing": [], "the whole chain": []}
+    for step, following in zip(steps, [*steps[1:], np.inf]):
+        before = np.flatnonzero(arrived[:, 0] <= step)
+        within = np.flatnonzero((arrived[:, 0] > step) & (arrived[:, 0] < following))
+        if not len(within) or not len(before):
+            continue
+        want = arrived_side[within[-1]]  # the side the target settled on after this turn
+        if arrived_side[before[-1]] == want:
+            continue  # the target did not cross
+        a = within[arrived_side[within] == want][0]
+        d = np.flatnonzero((shown[:, 0] >= arrived[a, 0]) & (shown_side == want))
+        if not len(d):
+            continue
+        parts["to the kernel and back"].append(arrived[a, 0] - step)
+        parts["drawing"].append(shown[d[0], 0] - arrived[a, 0])
+        parts["the whole chain"].append(shown[d[0], 0] - step)
+    return {"steps": len(parts["the whole chain"]), **{name: float(np.median(v)) if v else None for name, v in parts.items()}}
+
+
+def page_clock(page) -> float:
+    """The page's clock (``performance.now()``, ms) less this process's monotonic one (ms), read where
+    the round trip was shortest."""
+    best = (np.inf, 0.0)
+    for _ in range(30):
+        before = time.monotonic()
+        now = page.evaluate("performance.now()")
+        after = time.monotonic()
+        best = min(best, (after - before, now - 500 * (before + after)))
+    return best[1]
+
+
+def open_section(page, title):
+    page.locator(".jupyter-widget-Collapse-header", has_text=title).click()
+    return page.locator(".jupyter-widget-Collapse").filter(has=page.locator(".jupyter-widget-Collapse-header", has_text=title))
+
+
+LIVE = "[window.__workbench_views[0].drawn, performance.now(), window.__workbench_sounds[0].underruns]"
+
+
+def watch(page, seconds: float) -> dict:
+    """Every half second for ``seconds``: the sound's buffer (what is queued in the page: the live
+    instrument's latency there) and the view's cushion (the least wait of the last second's frames)."""
+    fills, cushions = [], []
+    for _ in range(int(2 * seconds)):
+        page.wait_for_timeout(500)
+        fill, cushion = page.evaluate("[window.__workbench_sounds[0].fill, window.__workbench_views[0].cushion]")
+        fills.append(1000 * fill)
+        cushions.append(cushion)
+    return {
+        "sound_buffer_ms": float(np.median(fills)),
+        "sound_buffer_max_ms": float(np.max(fills)),
+        "view_cushion_ms": float(np.median(cushions)),
+    }
+
+
+VIEW = "({arrived: window.__workbench_views[0].arrived, shown: window.__workbench_views[0].shown})"
+
+
+def camera_run(page, seconds: float) -> dict:
+    """The camera panel started (the right wrist steering, mirrored), the tracker alone first (the dancer
+    paused: no frames to draw, no sound), then the whole chain for ``seconds``."""
+    open_section(page, "camera (your body steers)")
+    page.locator(".workbench-camera-start").click()
+    page.wait_for_function("window.__workbench_cameras[0].frames > 5", timeout=120_000)
+    playing = open_section(page, "the recording (playhead)").locator(".widget-toggle-button")  # pause / play
+    playing.click()  # paused
+    alone = page.evaluate("[window.__workbench_cameras[0].frames, performance.now()]")
+    page.wait_for_timeout(min(seconds, 10.0) * 1000)
+    alone_end = page.evaluate("[window.__workbench_cameras[0].frames, performance.now(), window.__workbench_cameras[0].times]")
+    playing.click()  # the dancer again
+    page.wait_for_timeout(2000)
+    start = page.evaluate(LIVE)
+    watched = watch(page, seconds)
+    end = page.evaluate(LIVE)
+    camera = page.evaluate("window.__workbench_cameras[0]")
+    view = page.evaluate(VIEW)
     log = np.asarray(camera["log"], dtype=float).reshape(-1, 5)
-    recent = log[log[:, 0] >= start[1]]
+    recent = log[(log[:, 0] >= start[1]) & (log[:, 0] <= end[1])]
     parts = chain(recent, view["arrived"], view["shown"])
-    seconds = (end[1] - start[1]) / 1000
-    result = {
+    span = (end[1] - start[1]) / 1000
+    alone_fps = (alone_end[0] - alone[0]) / ((alone_end[1] - alone[1]) / 1000)
+    return {
         "median_ms": parts.get("the whole chain"),
         "tracking_ms": parts.get("tracking"),
         "to_kernel_and_back_ms": parts.get("to the kernel and back"),
         "drawing_ms": parts.get("drawing"),
         "steps": parts["steps"],
-        "tracking_fps": len(recent) / seconds,
+        "tracking_fps": len(recent) / span,
+        "tracker_alone_fps": alone_fps,
+        "tracker_alone_ms": float(np.median(alone_end[2][-max(int(alone_end[0] - alone[0]), 1) :])),
         "tracked_share": float(np.mean(recent[:, 4] >= MIN_SCORE)) if len(recent) else 0.0,
-        "view_fps": (end[0] - start[0]) / seconds,
+        "view_fps": (end[0] - start[0]) / span,
         "underruns": end[2] - start[2],
+        **watched,
         "backend": camera["backend"],
+        "seconds": span,
     }
-    print(f"{parts['steps']} steps of the person over {seconds:.0f} s:")
-    for name in ("tracking", "to the kernel and back", "drawing", "the whole chain"):
-        value = parts.get(name)
-        print(f"  {name:24s} {'-' if value is None else f'{value:.0f} ms'} (median)")
+
+
+def sensor_run(page, sim, hold: float, seconds: float) -> dict:
+    """The sensor panel connected to ``sim`` (which turns between two headings every ``hold`` s) and
+    driving; each turn's time on the page's clock, then the parts as for the camera."""
+    section = open_section(page, "sensor")
+    section.locator("input[list]").fill(sim.port)
+    section.get_by_role("button", name=re.compile("connect")).first.click()
+    section.get_by_text(f"connected to {sim.port}").wait_for(timeout=20_000)
+    section.get_by_role("checkbox", name=re.compile("sensor drives")).check()
+    page.wait_for_timeout(2000)
+    start = page.evaluate(LIVE)
+    watched = watch(page, seconds)
+    end = page.evaluate(LIVE)
+    shift = page_clock(page)
+    view = page.evaluate(VIEW)
+    began = 1000 * sim._started + shift  # the simulator's time 0 on the page's clock
+    turns = [began + 1000 * hold * k for k in range(int((end[1] - began) / (1000 * hold)) + 1)]
+    parts = sensor_chain([t for t in turns if start[1] <= t <= end[1] - 1000 * hold], view["arrived"], view["shown"])
+    span = (end[1] - start[1]) / 1000
+    return {
+        "median_ms": parts.get("the whole chain"),
+        "to_kernel_and_back_ms": parts.get("to the kernel and back"),
+        "drawing_ms": parts.get("drawing"),
+        "steps": parts["steps"],
+        "view_fps": (end[0] - start[0]) / span,
+        "underruns": end[2] - start[2],
+        **watched,
+        "seconds": span,
+    }
+
+
+def turning(hold: float, heading: float = 40.0):
+    """A sensor's path: pointing ``heading``° to one side and the other of ahead, ``hold`` s each."""
+    from workbench.devices.bno055 import euler_to_quat
+
+    sides = [euler_to_quat(heading, 0.0, 0.0), euler_to_quat(360.0 - heading, 0.0, 0.0)]
+    return lambda t: sides[int(t // hold) % 2]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--video", help="what the fake camera plays (.y4m or .mjpeg); default: the astronaut stepping")
+    parser.add_argument("--sensor", action="store_true", help="the sensor's way instead: a simulated BNO055 turning")
+    parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--chunk-frames", type=int, help="frames the view sends at a time (the app's: 4)")
+    parser.add_argument("--delay-ms", type=float, help="how far behind their arrival the page plays them (the app's: 100)")
+    args = parser.parse_args()
+    home = Path(tempfile.mkdtemp(prefix="camera-latency-"))
+    video = Path(args.video) if args.video else home / "person.y4m"
+    if not args.video and not args.sensor:
+        person_video(video)
+    if args.chunk_frames is None and args.delay_ms is None:
+        server = app_server(home)
+    else:  # the app's page with the view's frames sent and played otherwise
+        server = voila_server(home, page_notebook(home, args.chunk_frames, args.delay_ms))
+    with contextlib.ExitStack() as stack:
+        if args.sensor:
+            from workbench.devices.bno055_sim import Bno055Simulator
+
+            hold = 1.5
+            sim = stack.enter_context(Bno055Simulator(orientation=turning(hold), calibration_seconds=0.5))
+        url = stack.enter_context(server)
+        page = stack.enter_context(chromium_page(home, extra_flags=() if args.sensor else camera_flags(video)))
+        page.goto(url)
+        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 50", timeout=120_000)
+        page.locator(".workbench-sound-start").click()
+        result = sensor_run(page, sim, hold, args.seconds) if args.sensor else camera_run(page, args.seconds)
+    result.update(way="sensor" if args.sensor else "camera", chunk_frames=args.chunk_frames, delay_ms=args.delay_ms)
+    report(result)
+    return 0
+
+
+PARTS = {
+    "tracking": "tracking_ms",
+    "to the kernel and back": "to_kernel_and_back_ms",
+    "drawing": "drawing_ms",
+    "the whole chain": "median_ms",
+}
+
+
+def report(result: dict) -> None:
+    """The parts, the rates, and last the JSON object of them."""
+    moves = "turns of the sensor" if result["way"] == "sensor" else "steps of the person"
+    print(f"{result['steps']} {moves} over {result['seconds']:.0f} s:")
+    for name, key in PARTS.items():
+        if key in result:
+            value = result[key]
+            print(f"  {name:24s} {'-' if value is None else f'{value:.0f} ms'} (median)")
+    if result["way"] == "camera":
+        print(
+            f"tracking {result['tracking_fps']:.1f} pictures/s on {result['backend']} (alone, the dancer paused: "
+            f"{result['tracker_alone_fps']:.1f}/s, {result['tracker_alone_ms']:.0f} ms a picture), the wrist found in "
+            f"{100 * result['tracked_share']:.0f} % of pictures"
+        )
     print(
-        f"tracking {result['tracking_fps']:.1f} frames/s on {camera['backend']}, the wrist found in "
-        f"{100 * result['tracked_share']:.0f} % of pictures; the view {result['view_fps']:.1f} frames/s; "
-        f"{result['underruns']} sound underruns"
+        f"the view {result['view_fps']:.1f} frames/s, its cushion {result['view_cushion_ms']:.0f} ms (median); the sound "
+        f"{result['sound_buffer_ms']:.0f} ms queued (median, at most {result['sound_buffer_max_ms']:.0f}), "
+        f"{result['underruns']} underruns"
     )
     print(json.dumps(result))
-    return 0
 
 
 if __name__ == "__main__":

@@ -6,8 +6,8 @@
 //    dancer P×3, ghost P×3 (if ghost), box 8 (centre x y z, rotation w x y z, length; NaN: no box),
 //    targets K×4 (point, x y z), lights F (0..1), strikes S×2 (filter, the point that struck it)]
 // in cm, +Y up, relative to the root. Messages arrive in bursts, so the page plays the frames out on its
-// own clock, `delay` ms behind their arrival, at 50 per second (a jitter buffer for motion); each
-// animation frame draws the frame due then. `drawn` counts distinct frames drawn, the figure the browser
+// own clock, at 50 per second, the frame that came latest of the last second between `delay` / 2 and
+// `delay` ms before its turn (a jitter buffer for motion); each animation frame draws the frame due then. `drawn` counts distinct frames drawn, the figure the browser
 // tests hold to ≥ 45 per second. Drags and clicks in the view go back as messages (js/hands.js); the
 // figure is js/figure.js, the filters, trail and controls js/marks.js, the framing js/camera.js.
 import * as THREE from "three";
@@ -241,6 +241,13 @@ function draw(model, el) {
   const queue = [];
   const delay = model.get("delay_ms");
   let anchor = null; // {index, time}: when frame `index` is due; the others follow every 20 ms
+  // The jitter buffer's cushion: the least that a frame of the last second waited between its arrival and
+  // its turn. Left alone it only grows (a burst after a stall, the two clocks drifting apart) and the dancer
+  // answers ever later; too small, frames come after their turn and are drawn out of step. So it is held
+  // between `delay` / 2 and `delay`: the frames play 5 % faster (1 ms a frame) while it is more, 5 % slower
+  // while it is less.
+  const arrivals = []; // [index, arrival time] of the last 50 frames
+  const cushion = () => Math.min(...arrivals.map(([index, at]) => anchor.time + (index - anchor.index) * FRAME_MS - at));
   let glowing = 0;
   const toScreen = (p) => {
     const q = p.clone().project(camera);
@@ -309,15 +316,22 @@ function draw(model, el) {
     const data = model.get("frames");
     if (!data || data.byteLength < HEADER * 4) return;
     const now = performance.now();
-    for (const f of parseFrames(data)) {
+    const frames = parseFrames(data);
+    for (const f of frames) {
       const due = anchor && anchor.time + (f.index - anchor.index) * FRAME_MS;
       // (re)start the clock on the first frame, after a gap, a jump, or when it has drifted too far
       if (!anchor || due < now - 4 * FRAME_MS || due > now + delay + 10 * FRAME_MS) anchor = { index: f.index, time: now + delay };
       queue.push(f);
+      arrivals.push([f.index, now]);
+      if (arrivals.length > 50) arrivals.shift();
       stats.received++;
       stats.targetsReceived = Array.from(f.targets); // the engine's targets as the kernel sent them last
       moves(stats.arrived, f.targets, now);
     }
+    if (!frames.length) return;
+    stats.cushion = cushion();
+    if (stats.cushion > delay) anchor.time -= frames.length;
+    else if (stats.cushion < delay / 2) anchor.time += frames.length;
   };
   model.on("change:frames", onFrames);
   onFrames(); // a view opened on a running workbench starts from the newest frames

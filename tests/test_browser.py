@@ -142,6 +142,35 @@ def test_after_the_kernel_stalls_the_sound_drains_back_to_its_cushion(page):
     assert drained["drained"] > before["drained"], (backlog, drained)  # played away, not only thrown away
 
 
+def test_the_views_jitter_buffer_holds_its_cushion_and_finds_it_again_after_a_stall(page):
+    """The frame of the last second that came latest waits between half the view's delay and the delay
+    before its turn (held there by playing 5 % faster or slower): so the dancer answers no later than it
+    must. After the kernel stops for 0.4 s (its frames then come late, and then all at once) the cushion
+    is back in that band within 10 s, and stays there."""
+    import signal
+
+    import psutil
+
+    delay = 60.0  # DancerView.delay_ms
+
+    def cushions(n=6):
+        values = []
+        for _ in range(n):
+            page.wait_for_timeout(250)
+            values.append(page.evaluate("window.__workbench_views[0].cushion"))
+        return values
+
+    def held(values):
+        return all(delay / 2 - 15 <= c <= delay + 15 for c in values)
+
+    assert held(cushions()), cushions()
+    (kernel,) = [p for p in psutil.Process().children(recursive=True) if "ipykernel" in " ".join(p.cmdline())]
+    kernel.send_signal(signal.SIGSTOP)
+    time.sleep(0.4)
+    kernel.send_signal(signal.SIGCONT)
+    until(page, lambda: held(cushions()), timeout=10, what=f"the view's cushion back within {delay / 2:.0f}-{delay:.0f} ms")
+
+
 def elbow_direction(page, seconds=4.5):
     """The mean direction from the right shoulder (point 3) to the right elbow (point 4), as drawn, over
     three loops of the playhead through dance_a (1.5 s each), so that the dance itself averages out."""

@@ -93,7 +93,8 @@ class DancerView(anywidget.AnyWidget):
 
     _esm = bundle("view.js")
     frames = traitlets.Bytes(b"").tag(sync=True)
-    delay_ms = traitlets.Float(100.0).tag(sync=True)  # how far behind arrival the page plays the frames
+    # the page's jitter buffer: the frame of the last second that came latest waits between half this and this
+    delay_ms = traitlets.Float(60.0).tag(sync=True)
     bones = traitlets.List(traitlets.Int()).tag(sync=True)
     n_points = traitlets.Int(0).tag(sync=True)
     radii = traitlets.List(traitlets.Float()).tag(sync=True)  # cm, per point
