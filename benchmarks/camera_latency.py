@@ -48,22 +48,26 @@ from browser import app_server, chromium_page, voila_server  # noqa: E402
 
 W, H, FPS = 320, 240, 30
 MIN_SCORE = 0.3  # the panel's: a keypoint seen from this confidence up
-SHOULDER = (76, 97)  # px: the astronaut's right shoulder in her 200 × 200 picture, as MoveNet finds it
+TURNED_ABOUT = (76, 97)  # px, in her 200 × 200 picture: the point she is turned about, by her right shoulder's collar
+RIGHT_SHOULDER = (42, 100)  # px, in the same picture: her right shoulder, as MoveNet finds it where she fills its input
 
 
-def person_video(path, turns=(-20, 20), hold: int = 45, gone: int = 0) -> None:
-    """A .y4m (4:2:0, W × H, FPS) of scikit-image's astronaut turned about her right shoulder by each of
-    ``turns`` (degrees, counter-clockwise as seen) in turn, ``hold`` frames each, so that her right wrist
-    swings about the shoulder; then ``gone`` frames of the empty room. Chromium's fake camera loops it."""
+def person_video(path, turns=(-20, 20), hold: int = 45, gone: int = 0, size: int = 200, at=(60, 40), picture=(W, H)) -> None:
+    """A .y4m (4:2:0, ``picture`` pixels, FPS) of scikit-image's astronaut, ``size`` pixels square with her
+    top left ``at``, turned about her right shoulder (`TURNED_ABOUT`) by each of ``turns`` (degrees,
+    counter-clockwise as seen) in turn, ``hold`` frames each, so that her right wrist swings about the
+    shoulder; then ``gone`` frames of the empty room. Chromium's fake camera loops it."""
     from PIL import Image
     from skimage import data
 
-    person = Image.fromarray(data.astronaut()).resize((200, 200))
+    person = Image.fromarray(data.astronaut()).resize((size, size))
+    width, height = picture
+    centre = tuple(c * size / 200 for c in TURNED_ABOUT)
 
     def frame(turn):
-        room = Image.new("RGB", (W, H), (128, 128, 128))
+        room = Image.new("RGB", (width, height), (128, 128, 128))
         if turn is not None:
-            room.paste(person.rotate(turn, center=SHOULDER, fillcolor=(128, 128, 128)), (60, 40))
+            room.paste(person.rotate(turn, center=centre, fillcolor=(128, 128, 128)), at)
         rgb = np.asarray(room, dtype=float)
         r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
         planes = [
@@ -71,15 +75,20 @@ def person_video(path, turns=(-20, 20), hold: int = 45, gone: int = 0) -> None:
             -0.148 * r - 0.291 * g + 0.439 * b + 128,
             0.439 * r - 0.368 * g - 0.071 * b + 128,
         ]
-        planes[1:] = [p.reshape(H // 2, 2, W // 2, 2).mean(axis=(1, 3)) for p in planes[1:]]
+        planes[1:] = [p.reshape(height // 2, 2, width // 2, 2).mean(axis=(1, 3)) for p in planes[1:]]
         return b"FRAME\n" + b"".join(np.clip(p, 0, 255).astype(np.uint8).tobytes() for p in planes)
 
     frames = {turn: frame(turn) for turn in (*turns, None)}
     with open(path, "wb") as f:
-        f.write(f"YUV4MPEG2 W{W} H{H} F{FPS}:1 Ip A1:1 C420jpeg\n".encode())
+        f.write(f"YUV4MPEG2 W{width} H{height} F{FPS}:1 Ip A1:1 C420jpeg\n".encode())
         for turn in turns:
             f.write(frames[turn] * hold)
         f.write(frames[None] * gone)
+
+
+def shoulder_in(size: int = 200, at=(60, 40)) -> np.ndarray:
+    """Where `person_video`'s astronaut, not turned, has her right shoulder in the picture (pixels)."""
+    return np.asarray(at, dtype=float) + np.asarray(RIGHT_SHOULDER, dtype=float) * size / 200
 
 
 def camera_flags(video) -> list[str]:

@@ -5,8 +5,9 @@
 // fetched from anywhere and the page need not load 0.5 MB it may never use.
 //
 // Messages in: {type: "load", json, bin, wasm: {file name: ArrayBuffer}}, then {type: "detect", pixels}
-// (the picture padded to a square and scaled to SIZE × SIZE, RGBA). Out: {type: "ready", backend}, then
-// for each picture {type: "points", points}: the 17 COCO keypoints' x, y (0..1 of the square) and confidence.
+// (a square of the picture, around the person last tracked, scaled to SIZE × SIZE, RGBA). Out: {type:
+// "ready", backend}, then for each picture {type: "points", points}: the 17 COCO keypoints' x, y (0..1 of
+// the square) and confidence.
 import * as tf from "@tensorflow/tfjs-core";
 import { loadGraphModel } from "@tensorflow/tfjs-converter";
 import { setWasmPaths } from "@tensorflow/tfjs-backend-wasm";

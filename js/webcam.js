@@ -6,6 +6,29 @@ const BONES = [[5, 7], [7, 9], [6, 8], [8, 10], [5, 6], [5, 11], [6, 12], [11, 1
 const WASM = ["tfjs-backend-wasm.wasm", "tfjs-backend-wasm-simd.wasm", "tfjs-backend-wasm-threaded-simd.wasm"];
 const SIZE = 192; // the tracker's square input
 
+// Where to look next: a square around the person just tracked (the middle of their hips, or of their
+// shoulders where the picture ends above the hips, wide enough for their torso and limbs with a margin),
+// so that a person standing back still fills the tracker's small input (192 pixels for the whole picture:
+// a person a quarter of its height was found 4-5 % of their size off with it, 12-26 % without; see
+// docs/results.md) and a second person further off stays out of it. The whole picture while no one's
+// hips or shoulders are seen, or where the square would be as big.
+const SEEN = 0.2; // a keypoint counts for the square from this confidence up
+const TORSO = [5, 6, 11, 12];
+function nextCrop(points, width, height) {
+  const seen = (k) => points[3 * k + 2] >= SEEN;
+  const whole = { x: 0, y: 0, side: Math.max(width, height) };
+  const [a, b] = seen(11) && seen(12) ? [11, 12] : seen(5) && seen(6) ? [5, 6] : [];
+  if (a === undefined) return whole;
+  const cx = (points[3 * a] + points[3 * b]) / 2, cy = (points[3 * a + 1] + points[3 * b + 1]) / 2;
+  const reach = (indices, margin) => margin * Math.max(0, ...indices.filter(seen).flatMap((k) => [
+    Math.abs(points[3 * k] - cx), Math.abs(points[3 * k + 1] - cy)]));
+  const half = Math.min(
+    Math.max(reach(TORSO, 1.9), reach([...Array(17).keys()], 1.2)),
+    Math.max(cx, width - cx, cy, height - cy), // no further than the picture's farthest edge
+  );
+  return 2 * half >= whole.side ? whole : { x: cx - half, y: cy - half, side: 2 * half };
+}
+
 // The tracker: one worker for every camera panel of the page, started from the files the kernel sent.
 // `detect(video)` gives the 17 keypoints as x, y in the video's pixels and a confidence each.
 async function startTracker(buffers) {
@@ -21,18 +44,25 @@ async function startTracker(buffers) {
   const square = document.createElement("canvas");
   square.width = square.height = SIZE;
   const g = square.getContext("2d", { willReadFrequently: true });
+  let crop = null; // the square of the picture (video pixels) the tracker looks at next
   return {
     backend: ready.backend,
     async detect(video) {
-      const side = Math.max(video.videoWidth, video.videoHeight);
+      const width = video.videoWidth, height = video.videoHeight;
+      const { x, y, side } = crop || nextCrop([], width, height);
       g.fillStyle = "#000";
-      g.fillRect(0, 0, SIZE, SIZE); // the picture at the top left of a square, as the model wants it
-      g.drawImage(video, 0, 0, (video.videoWidth * SIZE) / side, (video.videoHeight * SIZE) / side);
+      g.fillRect(0, 0, SIZE, SIZE); // what lies outside the picture is black, as the model wants it
+      const x0 = Math.max(x, 0), y0 = Math.max(y, 0), x1 = Math.min(x + side, width), y1 = Math.min(y + side, height);
+      const scale = SIZE / side;
+      g.drawImage(video, x0, y0, x1 - x0, y1 - y0, (x0 - x) * scale, (y0 - y) * scale, (x1 - x0) * scale, (y1 - y0) * scale);
       const pixels = g.getImageData(0, 0, SIZE, SIZE).data;
       const { points } = await ask({ type: "detect", pixels }, [pixels.buffer]);
-      for (let k = 0; k < 17; k++) { points[3 * k] *= side; points[3 * k + 1] *= side; }
+      for (let k = 0; k < 17; k++) { points[3 * k] = x + points[3 * k] * side; points[3 * k + 1] = y + points[3 * k + 1] * side; }
+      crop = nextCrop(points, width, height);
       return points;
     },
+    forget() { crop = null; }, // the next picture is looked at whole (the camera started again)
+    get crop() { return crop; },
   };
 }
 
@@ -133,6 +163,7 @@ function render({ model, el }) {
         tracker = await new Promise((resolve, reject) => { waiting = { resolve, reject }; model.send({ type: "tracker" }); });
       }
       stats.backend = tracker.backend;
+      tracker.forget();
       running = true;
       stats.state = "tracking";
       model.set("running", true);

@@ -3,7 +3,8 @@ video the test makes from a photograph of a person (scikit-image's astronaut), t
 other about her right shoulder, so that her wrist swings, Started in the camera panel, the page tracks her (MoveNet on the WebAssembly backend, in a worker, its
 files sent by the kernel: nothing from another host), her tracked wrist swings as the picture does, the
 dancer's target swings with it and its hand is there, and when she leaves the picture the reach is let
-go."""
+go; and a person standing back, a quarter of the picture's height, is tracked as closely (the tracker
+looks again around the person it found)."""
 
 import os
 import shutil
@@ -16,7 +17,7 @@ from browser import CHROMIUM, app_server, chromium_page
 from page_checks import until, view_stats
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
-from camera_latency import camera_flags, person_video  # noqa: E402
+from camera_latency import camera_flags, person_video, shoulder_in  # noqa: E402
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -67,4 +68,31 @@ def test_the_camera_steers_the_dancer_and_lets_go_when_no_one_is_there(tmp_path)
             f"tracking: {frames_per_s:.1f} frames/s, the wrist seen in {len(angles)} of 80 looks, swinging {swing:.0f}°, "
             f"the target {steered:.0f} cm"
         )
+        assert page.away == [] and page.problems == [], (page.away, page.problems)
+
+
+def test_a_person_standing_back_is_found_where_she_is(tmp_path):
+    """The astronaut 120 pixels tall in a 640 × 480 picture (a person a few steps back from a laptop): given
+    the whole picture at its 192 pixels, the tracker would find her shoulders and arms about a quarter of
+    her size off (docs/results.md); looking again around her, it finds her right shoulder within a tenth."""
+    size, at = 120, (80, 340)
+    video = tmp_path / "far.y4m"
+    person_video(video, turns=(0,), hold=30, size=size, at=at, picture=(640, 480))
+    with app_server(tmp_path) as url, chromium_page(tmp_path, extra_flags=camera_flags(video)) as page:
+        page.goto(url)
+        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 20", timeout=120_000)
+        page.get_by_text("camera (your body steers)").click()
+        page.locator(".workbench-camera-start").click()
+        page.wait_for_function("window.__workbench_cameras[0].frames > 5", timeout=90_000)
+        shoulders, crops = [], []
+        for _ in range(30):  # 3 s
+            page.wait_for_timeout(100)
+            points = np.array(page.evaluate("window.__workbench_cameras[0].points")).reshape(17, 3)
+            if points[SHOULDER, 2] >= 0.3:
+                shoulders.append(points[SHOULDER, :2])
+            crops.append(page.evaluate("window.__workbench_tracker.crop.side"))
+        assert len(shoulders) >= 20, len(shoulders)
+        off = np.median(np.linalg.norm(np.array(shoulders) - shoulder_in(size, at), axis=1))
+        assert off < 0.1 * size, f"her shoulder was found {off:.0f} px from where it is (she is {size} px tall)"
+        assert np.median(crops) < 640 / 2, crops  # the tracker looked around her, not at the whole picture
         assert page.away == [] and page.problems == [], (page.away, page.problems)
