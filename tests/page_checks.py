@@ -56,10 +56,17 @@ def layout_problems(page) -> list[str]:
 
 def train_reached_with_the_dancer_in_sight(page, size) -> None:
     """The own-dancer panel's Train, the lowest control on the page, brought into view as a person scrolls to
-    it (the nearest scrolling box first: the panel column, then the page or the notebook): it is on screen,
-    and so is at least half the view."""
-    page.locator(".workbench-panels").first.get_by_text("your own dancer", exact=True).click()
-    page.locator(".workbench-own-train").first.scroll_into_view_if_needed()  # waits until it is visible and stable
+    it (the nearest scrolling box first: the panel column, then the page or the notebook, each no further
+    than it must): it is on screen, and so is at least half the view."""
+    title = page.locator(".workbench-panels").first.get_by_text("your own dancer", exact=True)
+    # each scrolling box only as far as it must go to show the title, then Train, as a wheel goes (Playwright
+    # would centre them, scrolling the page further than a person does)
+    nearest = "(element) => element.scrollIntoView({block: 'nearest', inline: 'nearest'})"
+    title.evaluate(nearest)
+    title.click()
+    page.locator(".workbench-own-train").first.wait_for()
+    page.locator(".workbench-own-train").first.evaluate(nearest)
+    page.wait_for_timeout(300)  # the scroll settles
     train = page.locator(".workbench-own-train").first.bounding_box()
     view = page.locator(".workbench-view canvas").first.bounding_box()
     assert 0 <= train["y"] and train["y"] + train["height"] <= size[1], train

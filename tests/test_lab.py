@@ -114,12 +114,13 @@ def test_the_workbench_fits_jupyterlab_with_the_file_browser_open(lab, width):
         page.evaluate("window.jupyterapp.commands.execute('kernelmenu:shutdown')")
 
 
-@pytest.mark.parametrize("size", [(1400, 1000)])
+@pytest.mark.parametrize("size", [(1000, 700), (1400, 1000)])
 def test_in_jupyterlab_the_dancer_stays_in_sight_while_a_panel_far_down_is_used(lab, size):
     """The quickstart's workbench in a notebook, the file browser open: Train reached as a person scrolls to
     it, the view at least half on screen (a cell does not let the view stick: the panel column's own scroll
-    keeps it there). At 1000 x 700 it does not: the notebook beside the file browser is 568 px wide, the
-    panels wrap under the view, and the view with its sound bar is 528 px of the notebook's 630."""
+    keeps it there). At 1000 x 700 the notebook beside the file browser is 568 px wide and the panels wrap
+    under the view: there the view is at most half the window tall and the column under it 45 % (the view
+    at its full width, 426 px of the notebook's 579, was off screen once Train was)."""
     from page_checks import train_reached_with_the_dancer_in_sight
 
     home, url = lab

@@ -46,9 +46,13 @@ HEADER = f"""
 .workbench-panels {{ max-height: 100vh; overflow-y: auto; overscroll-behavior: contain; }}
 @media (min-width: 900px) {{ .workbench-stage {{ position: sticky; top: 0; z-index: 1; }} }}
 /* where the panels wrap under the view (a narrow window; a notebook beside JupyterLab's file browser) the
-   column is half a window tall, so that scrolling to its last control leaves the view above it in sight */
+   view is at most half a window tall and the column under it less than half, so that scrolling to the
+   column's last control leaves most of the view above it in sight */
 .workbench-body {{ container-type: inline-size; }}
-@container (max-width: {STACKED_BELOW - 1}px) {{ .workbench-panels {{ max-height: 50vh; }} }}
+@container (max-width: {STACKED_BELOW - 1}px) {{
+  .workbench-panels {{ max-height: 45vh; }}
+  .workbench-stage {{ max-width: calc(50vh * 4 / 3); }}
+}}
 </style>
 <h2 style="margin:0.2em 0">Puppeteering workbench</h2>
 <div>An artificial dancer that a model keeps moving: take hold of one joint and the model moves the rest
