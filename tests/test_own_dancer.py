@@ -3,6 +3,7 @@ names, inches, Z up), its roles changed, bad files refused with their names, tra
 `puppeteer train` process (quick, cancelled and resumed, killed), and Play swapping the workbench's
 skeleton."""
 
+import json
 import os
 import signal
 import time
@@ -185,9 +186,9 @@ def test_quick_training_runs_in_its_own_process_and_play_swaps_the_workbenchs_sk
         assert "<polyline" in panel.curves.value and "validation error (cm)" in panel.curves.value
         words = panel.result.value
         assert f"Trained {QUICK_EPOCHS} epochs" in words and " cm from where the recording has them" in words and "°" in words
-        assert "Under a held joint or a reach its body" in words and ("steadies it" in words) == (
-            panel.trained[0].align is not None
-        ), words
+        assert "A quick try is not played under the controls" in words, words  # the measure is left out
+        card = json.loads((panel.run.out / "card.json").read_text())
+        assert "engine" not in card and "--no-measure-alignment" in card["command"]
         assert panel.play_button.layout.display == "flex"
         panel.play_button.click()
         assert bench.engine is not old and not old.running and bench.engine.running

@@ -32,7 +32,8 @@ from .common import RED, Echo, KernelThread, Line, Status
 
 __all__ = ["OwnDancerPanel"]
 
-#: epochs of "a quick try": enough to see the whole path (train, play) in a minute, not a good model
+#: epochs of "a quick try", with no alignment measured after it: a model that plays and answers both controls
+#: in a minute or two (five minutes of mocap: 77 s, validating 7.9 cm; models/README.md), not a good one
 QUICK_EPOCHS = 5
 LENGTHS = (("as long as the data needs", "full"), (f"a quick try ({QUICK_EPOCHS} epochs)", "quick"))
 
@@ -119,7 +120,9 @@ def card_words(card: dict) -> str:
 
 def _controls_words(engine: dict | None) -> str:
     """What training measured of the body under a held joint or a reach (`perform.alignment_for`), in words."""
-    figures = (engine or {}).get("acceleration_ratio")
+    if engine is None:
+        return " A quick try is not played under the controls after training: it answers them, perhaps less steadily."
+    figures = engine.get("acceleration_ratio")
     if not figures:
         return ""
     if engine["align"] is None:
@@ -393,6 +396,7 @@ class OwnDancerPanel(_FileReader, widgets.VBox):
                     self.up.value,
                     QUICK_EPOCHS if self.length.value == "quick" else None,
                     resume,
+                    measure_alignment=self.length.value != "quick",
                 )
             except NotInstalledError as exc:  # said beside the button pressed
                 self.needs.failed(str(exc))

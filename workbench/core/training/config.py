@@ -100,7 +100,7 @@ class TrainConfig:
     measure_alignment: bool = setting(
         True,
         "after training, play the model under controls and write in its card the "
-        "alignment share that steadies it (about half a minute); off: it plays unaligned",
+        "alignment share that steadies it (two minutes for five minutes of mocap on two cores); off: it plays unaligned",
     )
     sources: list[str] = field(default_factory=list)
 

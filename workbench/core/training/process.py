@@ -63,6 +63,7 @@ def lowered_priority() -> tuple[dict, str]:
 
 class TrainingProcess:
     """One ``puppeteer train`` run of one motion file into ``out``; `poll` follows it, `cancel` stops it.
+    ``epochs`` and ``measure_alignment`` are `TrainConfig`'s (None: sized by the data).
 
     ``state`` is ``"running"``, ``"done"`` (the model is in ``out``), ``"failed"`` (``error`` says why:
     the last line the process wrote on stderr, or the signal that stopped it) or ``"cancelled"``.
@@ -86,6 +87,7 @@ class TrainingProcess:
         up: str = "auto",
         epochs: int | None = None,
         resume: bool = False,
+        measure_alignment: bool = True,
     ):
         require_torch("Training", load=False)
         self.motion, self.out = str(motion), Path(out)
@@ -117,6 +119,8 @@ class TrainingProcess:
             command += ["--epochs", str(epochs)]
         if resume:
             command.append("--resume")
+        if not measure_alignment:  # the model plays unaligned (a quick try: the measure is two minutes of five)
+            command.append("--no-measure-alignment")
         self.progress_path.unlink(missing_ok=True)  # a resumed run's plan carries the history so far
         self.state, self.error, self.plan, self.history = "running", "", None, []
         self._lock, self._offset = threading.Lock(), 0
