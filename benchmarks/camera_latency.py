@@ -52,11 +52,14 @@ TURNED_ABOUT = (76, 97)  # px, in her 200 × 200 picture: the point she is turne
 RIGHT_SHOULDER = (42, 100)  # px, in the same picture: her right shoulder, as MoveNet finds it where she fills its input
 
 
-def person_video(path, turns=(-20, 20), hold: int = 45, gone: int = 0, size: int = 200, at=(60, 40), picture=(W, H)) -> None:
+def person_video(
+    path, turns=(-20, 20), hold: int = 45, gone: int = 0, size: int = 200, at=(60, 40), picture=(W, H), second=None
+) -> None:
     """A .y4m (4:2:0, ``picture`` pixels, FPS) of scikit-image's astronaut, ``size`` pixels square with her
     top left ``at``, turned about her right shoulder (`TURNED_ABOUT`) by each of ``turns`` (degrees,
     counter-clockwise as seen) in turn, ``hold`` frames each, so that her right wrist swings about the
-    shoulder; then ``gone`` frames of the empty room. Chromium's fake camera loops it."""
+    shoulder; then ``gone`` frames of the empty room. ``second``, (size, top left): another person standing
+    still, the astronaut mirrored. Chromium's fake camera loops it."""
     from PIL import Image
     from skimage import data
 
@@ -66,6 +69,9 @@ def person_video(path, turns=(-20, 20), hold: int = 45, gone: int = 0, size: int
 
     def frame(turn):
         room = Image.new("RGB", (width, height), (128, 128, 128))
+        if second is not None:
+            other = Image.fromarray(data.astronaut()).transpose(Image.Transpose.FLIP_LEFT_RIGHT)
+            room.paste(other.resize((second[0], second[0])), second[1])
         if turn is not None:
             room.paste(person.rotate(turn, center=centre, fillcolor=(128, 128, 128)), at)
         rgb = np.asarray(room, dtype=float)

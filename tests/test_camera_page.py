@@ -96,3 +96,28 @@ def test_a_person_standing_back_is_found_where_she_is(tmp_path):
         assert off < 0.1 * size, f"her shoulder was found {off:.0f} px from where it is (she is {size} px tall)"
         assert np.median(crops) < 640 / 2, crops  # the tracker looked around her, not at the whole picture
         assert page.away == [] and page.problems == [], (page.away, page.problems)
+
+
+def test_a_second_person_in_the_picture_does_not_take_the_tracker(tmp_path):
+    """The astronaut turning on the left of a 640 × 480 picture and a second one as tall, mirrored and standing
+    still on the right: look after look, the right shoulder tracked stays the same person's."""
+    size, at, other = 200, (20, 240), (420, 240)
+    video = tmp_path / "two.y4m"
+    person_video(video, turns=(-10, 10), hold=45, size=size, at=at, picture=(640, 480), second=(size, other))
+    mirrored = np.array([other[0] + size, other[1]]) + np.array([-1, 1]) * np.array(shoulder_in(size, (0, 0)))
+    with app_server(tmp_path) as url, chromium_page(tmp_path, extra_flags=camera_flags(video)) as page:
+        page.goto(url)
+        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 20", timeout=120_000)
+        page.get_by_text("camera (your body steers)").click()
+        page.locator(".workbench-camera-start").click()
+        page.wait_for_function("window.__workbench_cameras[0].frames > 5", timeout=90_000)
+        shoulders = []
+        for _ in range(50):  # 5 s
+            page.wait_for_timeout(100)
+            points = np.array(page.evaluate("window.__workbench_cameras[0].points")).reshape(17, 3)
+            if points[SHOULDER, 2] >= 0.3:
+                shoulders.append(points[SHOULDER, :2])
+        assert len(shoulders) >= 30, len(shoulders)
+        near = [np.linalg.norm(np.array(shoulders) - where, axis=1) < 0.15 * size for where in (shoulder_in(size, at), mirrored)]
+        assert max(n.mean() for n in near) >= 0.9, [np.round(n.mean(), 2) for n in near]  # one of them, throughout
+        assert page.away == [] and page.problems == [], (page.away, page.problems)
