@@ -11,6 +11,7 @@ beyond the range the recording shows (docs/design.md §4–5; the paper's experi
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -313,6 +314,31 @@ def controls_tremor(model: Model, motions: list[Motion], align: float | None) ->
             if ratios:
                 figures.setdefault(motion.source, {})[control] = round(float(np.mean(ratios)), 3)
     return figures
+
+
+def alignment_cost_s(model: Model, motions: list[Motion]) -> float:
+    """About how long `alignment_for` takes at most (every share of `ALIGN_SHARES` tried): a stream of each
+    control 20 and 200 frames long, the quicker of two tries each (after one to warm up), timed on the
+    first clip judged and scaled to the measure's streams and frames. ``model`` need only be of the
+    trained one's size (its weights do not change the time)."""
+    clips = judged_clips(motions)
+    costs = []
+    for control, poses in (("orientation", HELD_POSES), ("position", REACHES)):
+
+        def took(frames):
+            began = time.perf_counter()
+            controlled_stream(model, clips[0], frames, control, poses[0], notch=Engine.NOTCH, glide=Engine.GLIDE, align=0.5)
+            return time.perf_counter() - began
+
+        try:
+            took(4)
+        except ControlError:  # no such joint on this skeleton: the measure leaves the control out
+            continue
+        short, long = (min(took(frames), took(frames)) for frames in (20, 200))
+        per_frame = max(long - short, 0.0) / 180
+        costs.append((max(short - 20 * per_frame, 0.0), per_frame, len(poses)))
+    passes = 1 + len(ALIGN_SHARES)
+    return passes * sum(streams * (start + alignment_frames(m) * per_frame) for m in clips for start, per_frame, streams in costs)
 
 
 def worst_tremor(figures: dict) -> float:

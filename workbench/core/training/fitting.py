@@ -207,8 +207,11 @@ def fit(
     progress,
     on_epoch,
     on_plan,
+    after=None,
 ) -> tuple[Model, dict]:
     """Train on ``train_x`` with ``tc.threads`` torch threads; the model of the best epoch and its card.
+    ``after(model)``: the seconds the work after the epochs will take (the alignment's measure), asked of
+    the untrained network as it plays, for the plan.
 
     Subnormal floats (below 1.2e-38) count as zero meanwhile: in stretches of a training they appear in
     the arithmetic, and the CPU's slow path for them made batches up to three times slower
@@ -218,14 +221,27 @@ def fit(
     torch.set_num_threads(tc.threads)
     flushing = torch.set_flush_denormal(True)
     try:
-        return _fit(skeleton, mc, tc, torch.from_numpy(train_x), val_x, out, resume, progress, on_epoch, on_plan)
+        return _fit(skeleton, mc, tc, torch.from_numpy(train_x), val_x, out, resume, progress, on_epoch, on_plan, after)
     finally:
         torch.set_num_threads(threads)
         if flushing:
             torch.set_flush_denormal(False)
 
 
-def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, resume, progress, on_epoch, on_plan):
+def _say_plan(tc: TrainConfig, windows: int, max_epochs: int, patience, estimate: float, after_s: float, progress) -> None:
+    """The plan in one line before the first epoch: the windows, the epochs at most, the time with the measure after."""
+    if not progress:
+        return
+    stop = f", sooner if the validation error stops improving for {patience} epoch{'s' * (patience > 1)}" if patience else ""
+    measure = f" ({duration_in_words(after_s)} of it measuring the body under controls after)" if after_s else ""
+    print(
+        f"training on {windows} windows, {tc.windows_per_epoch(windows)} an epoch, validated on one window in "
+        f"{tc.window_stride} after each: at most {max_epochs} epochs{stop}, {duration_in_words(estimate + after_s)}{measure}",
+        flush=True,
+    )
+
+
+def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, resume, progress, on_epoch, on_plan, after):
     """The training loop: epochs of random windows, validation, the best epoch kept, checkpoints."""
     from tqdm.auto import tqdm
 
@@ -256,19 +272,17 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
         return e >= max_epochs or (patience is not None and len(val_x) > 0 and e - best["epoch"] >= patience)
 
     estimate = 0.0 if done(epoch) else (max_epochs - epoch) * _seconds_per_epoch(trainer, skeleton, train_x, val_check, steps)
-    if progress and not done(epoch):
-        stop = (
-            f", sooner if the validation error stops improving for {patience} epoch{'s' * (patience > 1)}"
-            if patience and len(val_x)
-            else ""
-        )
-        print(
-            f"training on {len(train_x)} windows, {tc.windows_per_epoch(len(train_x))} an epoch, validated on one window in "
-            f"{tc.window_stride} after each: at most {max_epochs} epochs{stop}, {duration_in_words(estimate)}",
-            flush=True,
-        )
+    after_s = after(_played(net, skeleton)) if after is not None and not done(epoch) else 0.0
+    if not done(epoch):
+        _say_plan(tc, len(train_x), max_epochs, patience if len(val_x) else None, estimate, after_s, progress)
     if on_plan is not None:
-        on_plan({"max_epochs": max_epochs, "epoch": epoch, "estimated_s": round(estimate, 1), "history": history})
+        plan = {
+            "max_epochs": max_epochs,
+            "epoch": epoch,
+            "estimated_s": round(estimate + after_s, 1),
+            "after_s": round(after_s, 1),
+        }
+        on_plan({**plan, "history": history})
     bar = tqdm(desc="training", disable=not progress, initial=epoch, total=max_epochs, unit="epoch")
     while not done(epoch):
         began = time.perf_counter()

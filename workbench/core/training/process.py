@@ -136,14 +136,15 @@ class TrainingProcess:
         return self.history[-1]["epoch"] if self.history else (self.plan or {}).get("epoch", 0)
 
     def seconds_left(self) -> float | None:
-        """The time the remaining epochs will take at the pace so far (the plan's estimate before the first)."""
+        """The time the remaining epochs will take at the pace so far, and the measure after them (the plan's
+        estimate before the first)."""
         if self.plan is None:
             return None
         left = self.plan["max_epochs"] - self.epoch
         new = [row for row in self.history if row["epoch"] > self.plan["epoch"]]
         if not new:
             return self.plan["estimated_s"]
-        return left * new[-1]["wall_s"] / new[-1]["epoch"]
+        return left * new[-1]["wall_s"] / new[-1]["epoch"] + self.plan.get("after_s", 0.0)
 
     def poll(self) -> str:
         """Read what the process wrote since the last call and whether it has ended; returns ``state``."""

@@ -18,7 +18,7 @@ from ..model.codec import ModelConfig
 from ..model.trained import Model, check_motion_fits, save_model
 from ..motion import deepmimic
 from ..motion.motion import Motion, load_motion, windows
-from ..performance.perform import alignment_for
+from ..performance.perform import alignment_cost_s, alignment_for
 from .config import TrainConfig
 from .validation import evaluate, split_by_time
 
@@ -62,8 +62,9 @@ def train(
         curves live.
     on_plan : callable or None
         ``on_plan(plan)`` gets the plan before the first epoch: ``max_epochs``, the ``epoch`` it starts
-        from, ``estimated_s`` for the rest and, when resuming, the ``history`` so far: what a panel
-        following another process needs to show the time left.
+        from, ``estimated_s`` for the rest (``after_s`` of it the alignment's measure after the epochs)
+        and, when resuming, the ``history`` so far: what a panel following another process needs to
+        show the time left.
 
     Returns
     -------
@@ -91,7 +92,8 @@ def train(
 
     ranges, train_x, val_by_source = _training_data(motions, mc, tc)
     val_x = np.concatenate(list(val_by_source.values()))
-    model, card = fit(skeleton, mc, tc, train_x, val_x, Path(out_dir), resume, progress, on_epoch, on_plan)
+    after = (lambda played: alignment_cost_s(played, motions)) if tc.measure_alignment else None
+    model, card = fit(skeleton, mc, tc, train_x, val_x, Path(out_dir), resume, progress, on_epoch, on_plan, after)
     card.update(data=ranges, command=command or " ".join(sys.argv))
     card["metrics"]["validation_by_source"] = {
         source: {k: v for k, v in evaluate(model, part).items() if k in ("windows", "position_error_cm", "rotation_error_deg")}
