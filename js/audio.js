@@ -7,12 +7,14 @@
 // are dropped, so latency and memory stay bounded. A backlog (the chunks a stalled kernel sends at once
 // when it catches up) is played away 1.5 % faster, until the queue is back within a chunk of its
 // cushion: without it the latency stays where the burst left it (235 ms grew to 460-495 ms for good);
-// half a minute without an underrun and the cushion is the one asked for again.
+// and a queue that sinks more than that below its cushion (the page's audio clock a little faster than
+// the kernel's, which alone ran the buffer dry within a minute without any stall) plays 1.5 % slower
+// until it is back; half a minute without an underrun and the cushion is the one asked for again.
 // The browser's autoplay rule wants a user gesture before sound: hence the Start button.
 
 const WORKLET = `
 const DRAIN_RATE = 1.015; // how much faster a backlog plays: 26 cents, 100 ms drained in under 7 s
-const SLACK_S = 0.12;     // queued beyond the cushion before draining: a chunk (80 ms) and a margin
+const SLACK_S = 0.12;     // queued beyond the cushion before draining, or short of it before stretching: a chunk (80 ms) and a margin
 const CALM_S = 30;        // after this long without an underrun the cushion is back to the one asked for
 class Jitter extends AudioWorkletProcessor {
   constructor(options) {
@@ -25,7 +27,7 @@ class Jitter extends AudioWorkletProcessor {
     this.calm = 0; // samples played since the last underrun
     this.limit = Math.ceil(o.maxBuffer * sampleRate);
     this.slack = Math.ceil(SLACK_S * sampleRate);
-    this.playing = false; this.underruns = 0; this.dropped = 0; this.drained = 0; this.played = 0; this.blocks = 0;
+    this.playing = false; this.underruns = 0; this.dropped = 0; this.drained = 0; this.stretched = 0; this.played = 0; this.blocks = 0;
     this.frac = 0; // where between two samples the next output falls, while draining
     this.port.onmessage = (e) => this.push(e.data);
   }
@@ -45,7 +47,7 @@ class Jitter extends AudioWorkletProcessor {
     const out = outputs[0], n = out[0].length;
     if (!this.playing && this.fill >= this.prebuffer) this.playing = true;
     if (this.playing) {
-      const rate = this.fill > this.prebuffer + this.slack ? DRAIN_RATE : 1;
+      const rate = this.fill > this.prebuffer + this.slack ? DRAIN_RATE : this.fill < this.prebuffer - this.slack ? 1 / DRAIN_RATE : 1;
       let k = 0;
       for (; k < n; k++) { // linear interpolation between the two samples each output falls between
         const at = this.frac + k * rate, whole = Math.floor(at);
@@ -58,7 +60,8 @@ class Jitter extends AudioWorkletProcessor {
       for (let i = k; i < n; i++) { out[0][i] = 0; if (out[1]) out[1][i] = 0; }
       const advance = this.frac + k * rate, used = Math.min(Math.floor(advance), this.fill);
       this.frac = advance - used;
-      this.read = (this.read + used) % this.capacity; this.fill -= used; this.played += k; this.drained += used - k;
+      this.read = (this.read + used) % this.capacity; this.fill -= used; this.played += k;
+      if (used > k) this.drained += used - k; else this.stretched += k - used;
       this.calm += k;
       if (k < n) { // ran dry: count it, and wait for a longer cushion next time
         this.underruns++; this.playing = false; this.frac = 0; this.calm = 0;
@@ -74,7 +77,8 @@ class Jitter extends AudioWorkletProcessor {
   }
   report() {
     this.port.postMessage({ fill: this.fill / sampleRate, underruns: this.underruns, dropped: this.dropped,
-                            drained: this.drained / sampleRate, cushion: this.prebuffer / sampleRate,
+                            drained: this.drained / sampleRate, stretched: this.stretched / sampleRate,
+                            cushion: this.prebuffer / sampleRate,
                             played: this.played / sampleRate, playing: this.playing });
   }
 }

@@ -143,6 +143,7 @@ class LiveRecorder(Background):
         self.session = SessionRecorder(engine)
         self.landmarks: LandmarkStream | None = None  # made with the first camera frame
         self._began = time.monotonic()
+        self._count = 0  # frames recorded so far, flushed or not: a camera frame's place in the take
         self._frames: list[np.ndarray] = []
         self._audio: list[np.ndarray] = []
         self._seen: list[tuple] = []
@@ -157,6 +158,7 @@ class LiveRecorder(Background):
     def on_frame(self, index, rotations, positions) -> None:
         with self._lock:
             self._frames.append(rotations)
+            self._count += 1
 
     def on_audio(self, audio) -> None:
         with self._lock:
@@ -166,7 +168,7 @@ class LiveRecorder(Background):
         """A camera's frame: 17 × (x, y, confidence), taken at ``t`` (s, the kernel's monotonic clock)."""
         points = as_keypoints(points)
         with self._lock:
-            self._seen.append((t - self._began, self.bvh.frames + len(self._frames), points))
+            self._seen.append((t - self._began, self._count, points))
 
     def flush(self) -> None:
         """Write what came since the last flush, and sync every file."""
