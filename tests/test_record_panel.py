@@ -27,6 +27,9 @@ def private_cache(tmp_path, monkeypatch):
 def engine():
     engine = wb.Engine(wb.load_model(), wb.load_motion("deepmimic:dance_a"))
     engine.start()
+    # the clock's first steps are slow (kernels compiled, caches filled), and it catches up after them
+    # (`LiveClock.CATCH_UP_S`): a take started then holds up to half a second more than its length
+    time.sleep(1.0)
     yield engine
     engine.stop()
 
