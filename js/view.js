@@ -7,9 +7,10 @@
 //    targets K×4 (point, x y z), lights F (0..1), strikes S×2 (filter, the point that struck it)]
 // in cm, +Y up, relative to the root. Messages arrive in bursts, so the page plays the frames out on its
 // own clock, at 50 per second, the frame that came latest of the last second between `delay` / 2 and
-// `delay` ms before its turn (a jitter buffer for motion); each animation frame draws the frame due then. `drawn` counts distinct frames drawn, the figure the browser
-// tests hold to ≥ 45 per second. Drags and clicks in the view go back as messages (js/hands.js); the
-// figure is js/figure.js, the filters, trail and controls js/marks.js, the framing js/camera.js.
+// `delay` ms before its turn (a jitter buffer for motion); each animation frame draws the frame due then.
+// `drawn` counts distinct frames drawn, the figure the browser tests hold to ≥ 45 per second. Drags and
+// clicks in the view go back as messages (js/hands.js); the figure is js/figure.js, the filters, trail
+// and controls js/marks.js, the framing js/camera.js.
 import * as THREE from "three";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
 import { PRESETS, frame, inView } from "./camera.js";

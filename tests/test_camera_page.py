@@ -29,17 +29,35 @@ if not shutil.which(CHROMIUM):
 WRIST, SHOULDER = 10, 6  # right_wrist and right_shoulder among the 17 keypoints
 
 
+def camera_started(page, url) -> None:
+    """The app open, its camera panel opened and started, the tracker on its first pictures."""
+    page.goto(url)
+    page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 20", timeout=120_000)
+    page.get_by_text("camera (your body steers)").click()
+    page.locator(".workbench-camera-start").click()
+    page.wait_for_function("window.__workbench_cameras[0].frames > 5", timeout=90_000)
+
+
+def right_shoulders(page, looks: int, also=lambda: None) -> np.ndarray:
+    """The tracked right shoulder (pixels) at each of ``looks`` looks 0.1 s apart where it was seen (with
+    confidence 0.3); ``also()`` at every look."""
+    seen = []
+    for _ in range(looks):
+        page.wait_for_timeout(100)
+        points = np.array(page.evaluate("window.__workbench_cameras[0].points")).reshape(17, 3)
+        if points[SHOULDER, 2] >= 0.3:
+            seen.append(points[SHOULDER, :2])
+        also()
+    return np.array(seen).reshape(-1, 2)
+
+
 def test_the_camera_steers_the_dancer_and_lets_go_when_no_one_is_there(tmp_path):
     video = tmp_path / "astronaut.y4m"
     person_video(video, turns=(-20, 0, 20, 0), hold=45, gone=90)  # 1.5 s each way, then 3 s of no one
     with app_server(tmp_path) as url, chromium_page(tmp_path, extra_flags=camera_flags(video)) as page:
-        page.goto(url)
-        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 20", timeout=120_000)
+        camera_started(page, url)
         panel = page.locator(".workbench-panels")
-        page.get_by_text("camera (your body steers)").click()
         assert "only where your joints are" in panel.inner_text()
-        page.locator(".workbench-camera-start").click()
-        page.wait_for_function("window.__workbench_cameras[0].frames > 5", timeout=90_000)
         camera = page.evaluate("window.__workbench_cameras[0]")
         assert camera["backend"] == "wasm"
         until(page, lambda: "following the right wrist" in panel.inner_text(), timeout=20)
@@ -79,20 +97,11 @@ def test_a_person_standing_back_is_found_where_she_is(tmp_path):
     video = tmp_path / "far.y4m"
     person_video(video, turns=(0,), hold=30, size=size, at=at, picture=(640, 480))
     with app_server(tmp_path) as url, chromium_page(tmp_path, extra_flags=camera_flags(video)) as page:
-        page.goto(url)
-        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 20", timeout=120_000)
-        page.get_by_text("camera (your body steers)").click()
-        page.locator(".workbench-camera-start").click()
-        page.wait_for_function("window.__workbench_cameras[0].frames > 5", timeout=90_000)
-        shoulders, crops = [], []
-        for _ in range(30):  # 3 s
-            page.wait_for_timeout(100)
-            points = np.array(page.evaluate("window.__workbench_cameras[0].points")).reshape(17, 3)
-            if points[SHOULDER, 2] >= 0.3:
-                shoulders.append(points[SHOULDER, :2])
-            crops.append(page.evaluate("window.__workbench_tracker.crop.side"))
+        camera_started(page, url)
+        crops = []
+        shoulders = right_shoulders(page, 30, lambda: crops.append(page.evaluate("window.__workbench_tracker.crop.side")))
         assert len(shoulders) >= 20, len(shoulders)
-        off = np.median(np.linalg.norm(np.array(shoulders) - shoulder_in(size, at), axis=1))
+        off = np.median(np.linalg.norm(shoulders - shoulder_in(size, at), axis=1))
         assert off < 0.1 * size, f"her shoulder was found {off:.0f} px from where it is (she is {size} px tall)"
         assert np.median(crops) < 640 / 2, crops  # the tracker looked around her, not at the whole picture
         assert page.away == [] and page.problems == [], (page.away, page.problems)
@@ -106,18 +115,9 @@ def test_a_second_person_in_the_picture_does_not_take_the_tracker(tmp_path):
     person_video(video, turns=(-10, 10), hold=45, size=size, at=at, picture=(640, 480), second=(size, other))
     mirrored = np.array([other[0] + size, other[1]]) + np.array([-1, 1]) * np.array(shoulder_in(size, (0, 0)))
     with app_server(tmp_path) as url, chromium_page(tmp_path, extra_flags=camera_flags(video)) as page:
-        page.goto(url)
-        page.wait_for_function("window.__workbench_views && window.__workbench_views[0].drawn > 20", timeout=120_000)
-        page.get_by_text("camera (your body steers)").click()
-        page.locator(".workbench-camera-start").click()
-        page.wait_for_function("window.__workbench_cameras[0].frames > 5", timeout=90_000)
-        shoulders = []
-        for _ in range(50):  # 5 s
-            page.wait_for_timeout(100)
-            points = np.array(page.evaluate("window.__workbench_cameras[0].points")).reshape(17, 3)
-            if points[SHOULDER, 2] >= 0.3:
-                shoulders.append(points[SHOULDER, :2])
+        camera_started(page, url)
+        shoulders = right_shoulders(page, 50)
         assert len(shoulders) >= 30, len(shoulders)
-        near = [np.linalg.norm(np.array(shoulders) - where, axis=1) < 0.15 * size for where in (shoulder_in(size, at), mirrored)]
+        near = [np.linalg.norm(shoulders - where, axis=1) < 0.15 * size for where in (shoulder_in(size, at), mirrored)]
         assert max(n.mean() for n in near) >= 0.9, [np.round(n.mean(), 2) for n in near]  # one of them, throughout
         assert page.away == [] and page.problems == [], (page.away, page.problems)

@@ -15,7 +15,7 @@ import anywidget
 import ipywidgets as widgets
 import traitlets
 
-from ..core.engine.camera import KEYPOINTS, ROLES, CameraPuppeteer, OneEuro
+from ..core.engine.camera import KEYPOINTS, QUICK, ROLES, STEADY_HZ, CameraPuppeteer, OneEuro
 from ..core.errors import ControlError
 from .common import STATIC, KernelThread, Line, Status, bundle
 from .joint_selector import joint_options
@@ -66,7 +66,7 @@ class CameraTracker(anywidget.AnyWidget):
 def smoothing_sliders() -> tuple[widgets.FloatSlider, widgets.FloatSlider]:
     """The One Euro filter's two settings in plain words: how steady when you hold still, how quick when you move."""
     steady = widgets.FloatSlider(
-        value=1.0,
+        value=STEADY_HZ,
         min=0.2,
         max=5.0,
         step=0.1,
@@ -77,7 +77,7 @@ def smoothing_sliders() -> tuple[widgets.FloatSlider, widgets.FloatSlider]:
         "(the One Euro filter's cutoff in Hz, when you hold still).",
     )
     quick = widgets.FloatSlider(
-        value=0.02,
+        value=QUICK,
         min=0.0,
         max=0.2,
         step=0.005,

@@ -56,7 +56,8 @@ class Download(anywidget.AnyWidget):
 class RecordPanel(widgets.VBox):
     """A Record / Stop toggle, a line saying what is recorded and for how long, and after Stop the take's
     downloads: motion (BVH), sound (WAV), session (JSON), where matplotlib is installed animation (GIF),
-    and the camera's keypoints (CSV) when its frames came (`on_landmarks`). A new take replaces the last one. Failures (a full disk) show in the panel; the dancer goes on.
+    and the camera's keypoints (CSV) when its frames came (`on_landmarks`). A new take replaces the last
+    one. Failures (a full disk) show in the panel; the dancer goes on.
     """
 
     what = "the recording"

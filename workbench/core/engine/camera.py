@@ -62,6 +62,8 @@ MODES = ("position", "orientation")
 UP = np.array([0.0, 1.0, 0.0])
 #: s: frames closer together than this steer only by the newest of them (a tracker gives 30 to 60 a second)
 MIN_INTERVAL = 1 / 120
+#: the smoothing a camera starts with (`OneEuro`'s ``steady_hz`` and ``quick``), the panel's sliders too
+STEADY_HZ, QUICK = 1.0, 0.02
 SCALES = ("shoulders", "torso")
 
 
@@ -175,8 +177,8 @@ class CameraPuppeteer:
         sca: float = 1.0,
         min_score: float = 0.3,
         release_after: float = 1.5,
-        steady_hz: float | None = 1.0,
-        quick: float = 0.02,
+        steady_hz: float | None = STEADY_HZ,
+        quick: float = QUICK,
     ):
         side, part = _side(person_joint)
         if person_joint not in KEYPOINTS or part not in ROLES:

@@ -272,7 +272,8 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
         return e >= max_epochs or (patience is not None and len(val_x) > 0 and e - best["epoch"] >= patience)
 
     estimate = 0.0 if done(epoch) else (max_epochs - epoch) * _seconds_per_epoch(trainer, skeleton, train_x, val_check, steps)
-    after_s = after(_played(net, skeleton)) if after is not None and not done(epoch) else 0.0
+    planned = progress or on_plan is not None  # the measure's estimate takes seconds: only for a plan that is read
+    after_s = after(_played(net, skeleton)) if after is not None and planned and not done(epoch) else 0.0
     if not done(epoch):
         _say_plan(tc, len(train_x), max_epochs, patience if len(val_x) else None, estimate, after_s, progress)
     if on_plan is not None:

@@ -119,7 +119,7 @@ class TrainingProcess:
             command += ["--epochs", str(epochs)]
         if resume:
             command.append("--resume")
-        if not measure_alignment:  # the model plays unaligned (a quick try: the measure is two minutes of five)
+        if not measure_alignment:  # the model plays unaligned (a quick try: the measure would outlast its epochs)
             command.append("--no-measure-alignment")
         self.progress_path.unlink(missing_ok=True)  # a resumed run's plan carries the history so far
         self.state, self.error, self.plan, self.history = "running", "", None, []
