@@ -105,7 +105,7 @@ def matmul_gflops(mc: wb.ModelConfig, batch: int, threads: int) -> float:
 
 
 #: the loop's settings before #40 (batches of 32 on one thread): what the default settings are measured against
-BEFORE_40 = {"batch_size": 32, "lr": 2e-3, "threads": 1}
+BEFORE_40 = {"batch_size": 32, "lr": 2e-3, "threads": 1, "windows_seen": 1_600_000}
 
 
 def run(label: str, clips, config: wb.TrainConfig, out: Path) -> dict:
@@ -195,7 +195,7 @@ def main():
     configs = {"default settings": wb.TrainConfig(seed=args.seed, **cap)}
     before = not args.no_before and wb.TrainConfig(**BEFORE_40) != wb.TrainConfig()  # no run twice over
     if before:
-        configs["before #40"] = wb.TrainConfig(seed=args.seed, **BEFORE_40, **cap)
+        configs["before #40"] = wb.TrainConfig(seed=args.seed, **{**BEFORE_40, **cap})
     for means in filter(None, args.means.split(",")):
         batch, lr, threads = means.split(":")
         configs[f"batch {batch}, lr {lr}, {threads} threads"] = wb.TrainConfig(

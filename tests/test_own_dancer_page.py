@@ -13,6 +13,7 @@ from browser import CHROMIUM, app_server, chromium_page, voila_server
 from test_roles import renamed
 
 import workbench as wb
+from workbench.widgets.own_dancer import QUICK_EPOCHS
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow, pytest.mark.train]
 
@@ -47,7 +48,7 @@ def test_upload_train_quickly_and_play_a_dancer_of_another_skeleton(tmp_path, cm
         assert page.evaluate(f"{VIEW}.drawn") > 20  # and the dancer goes on
         play = page.locator(".workbench-own-play")
         play.wait_for(state="visible", timeout=120_000)
-        assert "Trained 5 epochs" in page.inner_text(".workbench-panels")
+        assert f"Trained {QUICK_EPOCHS} epochs" in page.inner_text(".workbench-panels")
         play.click()
         page.wait_for_function(f"{VIEW}.pose && {VIEW}.pose.length === {points * 3} && {VIEW}.drawn > 20", timeout=60_000)
         drawn, last = page.evaluate(f"[{VIEW}.drawn, {VIEW}.last]")

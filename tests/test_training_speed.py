@@ -10,8 +10,10 @@ import pytest
 
 import workbench as wb
 from workbench.core.model import ModelConfig
+from workbench.core.model.network import network_from_weights
 from workbench.core.training import fitting
-from workbench.core.training.validation import evaluate
+from workbench.core.training.config import LEAST_BATCHES
+from workbench.core.training.validation import evaluate, split_by_time
 
 SMALL = ModelConfig(hidden=32, dense=32, disc_hidden=32)
 
@@ -55,21 +57,40 @@ def test_the_estimate_is_printed_before_training_and_holds(cmu_dir, tmp_path, ca
 
 @pytest.mark.train
 def test_a_first_validations_one_time_cost_is_not_counted_in_every_epoch(dance_a, tmp_path, monkeypatch):
-    """On a fresh install the first validation compiles the played model's LSTM (about ten seconds, once):
+    """A first call's one-time cost (the played model's LSTM compiled, when epochs were validated with it):
     the plan of a first training on the CMU files said 163 minutes for a run of 20."""
-    calls = []
+    calls, validation_errors = [], fitting._Trainer.validation_errors
 
-    def first_slow(model, windows):
+    def first_slow(trainer, windows):
         if not calls:
             time.sleep(1.0)  # what a compile costs the first call
         calls.append(len(windows))
-        return evaluate(model, windows)
+        return validation_errors(trainer, windows)
 
-    monkeypatch.setattr(fitting, "evaluate", first_slow)
+    monkeypatch.setattr(fitting._Trainer, "validation_errors", first_slow)
     plans = []
     config = wb.TrainConfig(epochs=20, patience=0, measure_alignment=False)
     wb.train([dance_a], tmp_path, SMALL, config, progress=False, on_plan=plans.append)
     assert len(calls) > 20 and plans[0]["estimated_s"] < 10, plans[0]  # 20 epochs of the first call's second: 20 s
+
+
+@pytest.mark.train
+def test_each_epoch_validates_the_network_as_the_played_model_would(dance_a, tmp_path):
+    """The epochs are validated in torch, the card in NumPy as the model plays: the same figure."""
+    torch = pytest.importorskip("torch")
+    config = wb.TrainConfig(epochs=3, mirror=False, window_stride=1, patience=0, measure_alignment=False)
+    model = wb.train([dance_a], tmp_path, SMALL, config, progress=False)
+    c, d = split_by_time(dance_a, 8, config.val_fraction)[1]
+    windows = wb.windows(dance_a.rotations[c:d], 8)
+    trainer = fitting._Trainer(
+        network_from_weights(model.config, model.weights), config, 3, dance_a.skeleton, torch.device("cpu")
+    )
+    played = evaluate(model, windows)
+    assert trainer.validation_errors(torch.from_numpy(windows)) == pytest.approx(
+        (played["position_error_cm"], played["rotation_error_deg"]), rel=1e-4
+    )
+    best = model.card["history"][model.card["best_epoch"] - 1]  # the model is the best epoch's
+    assert best["val_position_cm"] == pytest.approx(played["position_error_cm"], rel=1e-4)
 
 
 @pytest.mark.slow
@@ -100,6 +121,27 @@ def test_a_recording_shorter_than_a_batch_trains_in_batches_of_all_its_windows(d
     card = model.card
     assert card["windows_per_epoch"] == card["training_windows"] < config.batch_size, card["training_windows"]
     assert len(card["history"]) == 2
+
+
+def test_a_training_sized_by_the_data_takes_batches_of_128_only_where_they_make_enough_of_them():
+    config = wb.TrainConfig()
+    # the benchmark's five minutes of mocap, mirrored (benchmarks/train_speed.py): a million windows in batches of 128
+    assert config.batch(25_946) == 128 and config.seen(25_946) == 1_000_000
+    assert config.max_epochs(25_946) * config.windows_per_epoch(25_946) == pytest.approx(1_000_000, rel=0.01)
+    # half a minute: batches between, still at least LEAST_BATCHES of them
+    assert 32 < config.batch(2_500) < 128 and config.seen(2_500) // config.batch(2_500) >= LEAST_BATCHES
+    # the dance clips: batches of 32, as before #40, and all the windows where there are fewer
+    assert config.batch(330) == 32 and config.batch(20) == 20
+    # epochs given: the batch given
+    assert wb.TrainConfig(epochs=3).batch(330) == 128
+
+
+@pytest.mark.train
+def test_the_card_and_the_plan_say_the_batch_a_short_recording_trained_in(dance_a, tmp_path, capsys):
+    config = wb.TrainConfig(passes=1, mirror=False, patience=0, measure_alignment=False)
+    model = wb.train([dance_a], tmp_path, SMALL, config, progress=True)
+    assert model.card["batch"] == 32 and model.card["windows_per_epoch"] % 32 == 0, model.card["windows_per_epoch"]
+    assert " an epoch in batches of 32, " in capsys.readouterr().out
 
 
 @pytest.mark.train

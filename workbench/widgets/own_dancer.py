@@ -33,8 +33,8 @@ from .common import RED, Echo, KernelThread, Line, Status
 __all__ = ["OwnDancerPanel"]
 
 #: epochs of "a quick try", with no alignment measured after it: a model that plays and answers both controls
-#: in a minute or two (five minutes of mocap: 77 s, validating 7.9 cm; models/README.md), not a good one
-QUICK_EPOCHS = 5
+#: in a minute or two (five minutes of mocap: 79 s, validating 6.2 cm; models/README.md), not a good one
+QUICK_EPOCHS = 20
 LENGTHS = (("as long as the data needs", "full"), (f"a quick try ({QUICK_EPOCHS} epochs)", "quick"))
 
 
@@ -317,7 +317,7 @@ class OwnDancerPanel(_FileReader, widgets.VBox):
             style=WIDE,
             tooltip="How long to train: until the model has learned the recording, or a quick try.",
             tooltips=[
-                "Train until the validation error stops improving: about 15 minutes for five minutes of motion, less for less.",
+                "Train until the validation error stops improving: about 7 minutes for five minutes of motion, less for less.",
                 "A few epochs, to see the whole path in a minute: the dancer will move only roughly like the recording.",
             ],
         )

@@ -10,14 +10,21 @@ from ..errors import ConfigError, number, setting, whole
 
 __all__ = ["TrainConfig", "duration_in_words"]
 
+#: a training sized by the data takes batches smaller than ``batch_size`` (down to `TrainConfig.least_batch`) where
+#: it would take fewer than this many of them: what a model learns grows with its batches more than with their
+#: size (models/README.md, *Batches of 128 over a million windows*: the bundled dance clips validated 8.6-9.0 cm in
+#: batches of 32 and 9.8-10.9 cm in the 500 batches of 128 they would have made)
+LEAST_BATCHES = 7_500
+
 
 @dataclass
 class TrainConfig:
     """How to train; saved in the model card next to the model's own config.
 
-    The defaults are sized for "record in the morning, puppeteer after lunch": five minutes of mocap,
-    mirrored, train in 12.5-13.3 minutes on the 2-core CPU of #15 and validate as well as 200 full epochs
-    (benchmarks/train_speed.py measures it; models/README.md has the figures for each default).
+    The defaults are sized for "your dancer before the coffee is cold": five minutes of mocap, mirrored,
+    train in batches of 128 over a million windows, which validate as well as the 1.6 million windows in
+    batches of 32 of before #40 in half the time (benchmarks/train_speed.py measures it; models/README.md
+    has the figures for each default).
 
     Parameters
     ----------
@@ -31,7 +38,8 @@ class TrainConfig:
     window_stride : int
         An epoch trains on one window in this many, drawn anew each epoch.
     batch_size : int
-        Windows a batch (all the training windows where there are fewer, but at least 32).
+        Windows a batch at most: fewer where a training sized by the data would take fewer than
+        `LEAST_BATCHES` batches (but at least 32), all the training windows where there are fewer.
     lr, lr_final, lr_discriminator : float
         The autoencoder's learning rate, decaying to ``lr_final`` by a cosine; the discriminator's.
     discriminator_steps : int
@@ -64,7 +72,7 @@ class TrainConfig:
     epochs: int | None = setting(None, "at most this many epochs; None: sized by the data (--passes, --windows-seen)")
     passes: int = setting(200, "with no --epochs: at most this many passes over every training window")
     windows_seen: int = setting(
-        1_600_000,
+        1_000_000,
         "with no --epochs: at most this many windows in all (models/README.md: the time it takes for five minutes of motion)",
     )
     patience: float = setting(
@@ -76,9 +84,11 @@ class TrainConfig:
         4, "an epoch trains on one window in this many, drawn anew each epoch (consecutive windows share all frames but one)"
     )
     batch_size: int = setting(
-        32, "windows a batch: larger ones cost less a window but, over a whole training, validated worse (models/README.md)"
+        128,
+        "windows a batch at most: larger ones cost less a window; a training sized by the data that would take "
+        f"fewer than {LEAST_BATCHES} batches takes smaller ones, down to 32 (models/README.md)",
     )
-    lr: float = setting(2e-3, "the autoencoder's learning rate, at the start (models/README.md: the rates tried)")
+    lr: float = setting(3e-3, "the autoencoder's learning rate, at the start (models/README.md: the rates tried)")
     lr_final: float = setting(2e-5, "the learning rate decays from --lr to this over the epochs (cosine)")
     lr_discriminator: float = setting(
         5e-4, "the discriminator's learning rate: higher made the game unstable, except with --w-penalty"
@@ -136,8 +146,16 @@ class TrainConfig:
         return min(self.batch_size, 32)
 
     def batch(self, n_windows: int) -> int:
-        """Windows a batch out of ``n_windows``: ``batch_size``, or all of them where there are fewer."""
-        return min(self.batch_size, n_windows)
+        """Windows a batch out of ``n_windows``: ``batch_size``, smaller where a training sized by the data would
+        take fewer than `LEAST_BATCHES` of them (down to `least_batch`), all of them where there are fewer."""
+        size = self.batch_size
+        if self.epochs is None:
+            size = min(size, max(self.least_batch, self.seen(n_windows) // LEAST_BATCHES))
+        return min(size, n_windows)
+
+    def seen(self, n_windows: int) -> int:
+        """The windows a training sized by the data sees: ``passes`` over ``n_windows``, at most ``windows_seen``."""
+        return min(self.passes * n_windows, self.windows_seen)
 
     def steps_per_epoch(self, n_windows: int) -> int:
         return max(1, n_windows // (self.window_stride * self.batch(n_windows)))
@@ -149,8 +167,7 @@ class TrainConfig:
         """``epochs``, or as many as pass ``passes`` times over ``n_windows`` but see at most ``windows_seen``."""
         if self.epochs is not None:
             return self.epochs
-        seen = min(self.passes * n_windows, self.windows_seen)
-        return max(1, round(seen / self.windows_per_epoch(n_windows)))
+        return max(1, round(self.seen(n_windows) / self.windows_per_epoch(n_windows)))
 
     def patience_epochs(self, n_windows: int) -> int | None:
         """Epochs without a better validation error after which training stops; None: it never stops early."""

@@ -16,12 +16,13 @@ import numpy as np
 import torch
 
 from ..errors import TrainingError
+from ..fk import forward_kinematics
 from ..model.codec import ModelConfig
 from ..model.network import AdversarialAutoencoder, autoencoder_losses, discriminator_loss, weights_of
 from ..model.trained import CHECKPOINT_NAME, Model
 from ..quat import quat_mul
 from .config import TrainConfig, duration_in_words
-from .validation import evaluate
+from .validation import evaluate, reconstruction_errors
 
 
 def _swap_joint(x: torch.Tensor, share: float, generator: torch.Generator) -> torch.Tensor:
@@ -94,6 +95,13 @@ class _Trainer:
             self.opt_d.step()
         return {**parts, "discriminator": d_loss.detach()}
 
+    def validation_errors(self, windows: torch.Tensor) -> tuple[float, float]:
+        """`reconstruction_errors` of the network as it is now on ``windows``, in torch: what `evaluate` gives
+        the model as it will play, to float32's rounding, in a sixth of the time (models/README.md)."""
+        with torch.no_grad():
+            x = windows.to(self.device, torch.float32)
+            return reconstruction_errors(self.net(x), x, lambda q: forward_kinematics(q, self.offsets, self.parents))
+
     @property
     def forcing(self) -> float:
         """How often an autoregressive decoder is fed the recording's previous frame now: from always at the
@@ -121,10 +129,9 @@ class _Trainer:
 def _seconds_per_epoch(trainer: _Trainer, skeleton, train_x, val_x, steps: int) -> float:
     """Time batches (half a second of them) and a validation on a copy of the network: what an epoch will take.
 
-    Each is timed after a first call: the first batch sets up kernels and optimizer state, and the first
-    validation builds the played model and, on a fresh install, compiles its NumPy LSTM (numba: about
-    ten seconds, once) — counted in every epoch, that made the plan of a first training seven times too
-    long (models/README.md, *The plan*)."""
+    Each is timed after a first call: the first batch sets up kernels and optimizer state, and a first
+    call's one-time cost counted in every epoch made the plan of a first training seven times too long
+    (models/README.md, *The plan*)."""
     probe = _Trainer(copy.deepcopy(trainer.net), trainer.tc, 1, skeleton, trainer.device)
     generator = torch.Generator().manual_seed(0)
     x = train_x[: trainer.tc.batch(len(train_x))]
@@ -136,9 +143,9 @@ def _seconds_per_epoch(trainer: _Trainer, skeleton, train_x, val_x, steps: int) 
     per_step = (time.perf_counter() - began) / n
     if not len(val_x):
         return steps * per_step
-    evaluate(_played(probe.net, skeleton), val_x[:1])
+    probe.validation_errors(val_x[:1])
     began = time.perf_counter()
-    evaluate(_played(probe.net, skeleton), val_x)
+    probe.validation_errors(val_x)
     return steps * per_step + time.perf_counter() - began
 
 
@@ -187,6 +194,7 @@ def _card(model, mc: ModelConfig, tc: TrainConfig, train_x, val_x, max_epochs, h
         "model_config": asdict(mc),
         "train_config": asdict(tc),
         "training_windows": int(len(train_x)),
+        "batch": tc.batch(len(train_x)),
         "windows_per_epoch": tc.windows_per_epoch(len(train_x)),
         "validation_windows": int(len(val_x)),
         "seed": tc.seed,
@@ -242,8 +250,9 @@ def _say_plan(tc: TrainConfig, windows: int, max_epochs: int, patience, estimate
     stop = f", sooner if the validation error stops improving for {patience} epoch{'s' * (patience > 1)}" if patience else ""
     measure = f" ({duration_in_words(after_s)} of it measuring the body under controls after)" if after_s else ""
     print(
-        f"training on {windows} windows, {tc.windows_per_epoch(windows)} an epoch, validated on one window in "
-        f"{tc.window_stride} after each: at most {max_epochs} epochs{stop}, {duration_in_words(estimate + after_s)}{measure}",
+        f"training on {windows} windows, {tc.windows_per_epoch(windows)} an epoch in batches of {tc.batch(windows)}, "
+        f"validated on one window in {tc.window_stride} after each: at most {max_epochs} epochs{stop}, "
+        f"{duration_in_words(estimate + after_s)}{measure}",
         flush=True,
     )
 
@@ -259,7 +268,7 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
     device = _device(tc.device)
     net = AdversarialAutoencoder(mc).to(device)
     trainer = _Trainer(net, tc, max_epochs, skeleton, device)
-    val_check = val_x[:: tc.window_stride]  # validation windows overlap as training windows do
+    val_check = torch.from_numpy(val_x[:: tc.window_stride])  # validation windows overlap as training windows do
     history, epoch, wall = [], 0, 0.0
     best = {"epoch": 0, "val_position_cm": math.inf, "model": None}
 
@@ -298,8 +307,7 @@ def _fit(skeleton, mc: ModelConfig, tc: TrainConfig, train_x, val_x, out: Path, 
         epoch += 1
         row = {"epoch": epoch, **losses}
         if len(val_check):
-            metrics = evaluate(_played(net, skeleton), val_check)
-            row["val_position_cm"], row["val_rotation_deg"] = metrics["position_error_cm"], metrics["rotation_error_deg"]
+            row["val_position_cm"], row["val_rotation_deg"] = trainer.validation_errors(val_check)
         if row.get("val_position_cm", -math.inf) < best["val_position_cm"] or not len(val_check):
             best = {
                 "epoch": epoch,

@@ -7,14 +7,16 @@ training (random splits of overlapping windows leak).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import MotionFileError, TrainingError
 from ..model.trained import Model
 from ..motion.motion import Motion
-from ..quat import quat_angle
+from ..quat import namespace, quat_angle
 
-__all__ = ["evaluate", "split_by_time"]
+__all__ = ["evaluate", "reconstruction_errors", "split_by_time"]
 
 
 def split_by_time(motion: Motion, seq_len: int, val_fraction: float) -> tuple[tuple[int, int], tuple[int, int]]:
@@ -33,6 +35,16 @@ def split_by_time(motion: Motion, seq_len: int, val_fraction: float) -> tuple[tu
     return (0, cut), (cut, motion.n_frames)
 
 
+def reconstruction_errors(decoded, windows, positions) -> tuple[float, float]:
+    """The mean position error (cm, every point, relative to the root; ``positions``: the skeleton's forward
+    kinematics) and the mean rotation error (degrees, every joint) of ``decoded`` windows against the recorded
+    ``windows``: the one formula of `evaluate` (NumPy, the model as it plays) and of the training's validation
+    after each epoch (torch, the network as it trains)."""
+    xp = namespace(decoded, windows)
+    pos_err = xp.mean(xp.linalg.vector_norm(positions(decoded) - positions(windows), axis=-1))
+    return float(pos_err), float(xp.mean(quat_angle(decoded, windows))) * 180 / math.pi
+
+
 def evaluate(model: Model, motion_windows: np.ndarray) -> dict:
     """Metrics of the autoencoded windows: mean position error (cm, every point, relative to the root),
     mean rotation error (degrees, every joint), and the latents' mean and standard deviation per dimension."""
@@ -40,12 +52,11 @@ def evaluate(model: Model, motion_windows: np.ndarray) -> dict:
         raise TrainingError(f"no windows of {model.config.seq_len} frames to evaluate")
     z = model.encode(motion_windows)
     out = model.decode(z)
-    pos_err = np.linalg.norm(model.positions(out) - model.positions(motion_windows), axis=-1).mean()
-    rot_err = np.degrees(quat_angle(out, motion_windows)).mean()
+    pos_err, rot_err = reconstruction_errors(out, motion_windows, model.positions)
     return {
         "windows": int(len(motion_windows)),
-        "position_error_cm": float(pos_err),
-        "rotation_error_deg": float(rot_err),
+        "position_error_cm": pos_err,
+        "rotation_error_deg": rot_err,
         "latent_mean": [round(float(v), 4) for v in z.mean(0)],
         "latent_std": [round(float(v), 4) for v in z.std(0)],
     }
