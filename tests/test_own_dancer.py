@@ -181,11 +181,12 @@ def test_quick_training_runs_in_its_own_process_and_play_swaps_the_workbenchs_sk
         assert panel.cancel_button.disabled is False and panel.train_button.disabled
         assert bench.engine.running  # the dancer goes on while it trains
         assert panel.wait(120) == "done", panel.status.value
-        assert panel.run.plan["max_epochs"] == QUICK_EPOCHS and len(panel.run.history) == QUICK_EPOCHS
+        trained = len(panel.run.history)  # all of them, or fewer where the validation error stopped improving
+        assert panel.run.plan["max_epochs"] == QUICK_EPOCHS and QUICK_EPOCHS / 2 < trained <= QUICK_EPOCHS
         assert "the model is in" in panel.progress.value
         assert "<polyline" in panel.curves.value and "validation error (cm)" in panel.curves.value
         words = panel.result.value
-        assert f"Trained {QUICK_EPOCHS} epochs" in words and " cm from where the recording has them" in words and "°" in words
+        assert f"Trained {trained} epochs" in words and " cm from where the recording has them" in words and "°" in words
         assert "A quick try is not played under the controls" in words, words  # the measure is left out
         card = json.loads((panel.run.out / "card.json").read_text())
         assert "engine" not in card and "--no-measure-alignment" in card["command"]

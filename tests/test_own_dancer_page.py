@@ -4,6 +4,7 @@ draws the new skeleton and keeps drawing. And a view on the page told to follow 
 the new skeleton in place."""
 
 import os
+import re
 import shutil
 from dataclasses import replace
 
@@ -48,7 +49,8 @@ def test_upload_train_quickly_and_play_a_dancer_of_another_skeleton(tmp_path, cm
         assert page.evaluate(f"{VIEW}.drawn") > 20  # and the dancer goes on
         play = page.locator(".workbench-own-play")
         play.wait_for(state="visible", timeout=120_000)
-        assert f"Trained {QUICK_EPOCHS} epochs" in page.inner_text(".workbench-panels")
+        trained = re.search(r"Trained (\d+) epochs", page.inner_text(".workbench-panels"))
+        assert trained and QUICK_EPOCHS / 2 < int(trained[1]) <= QUICK_EPOCHS, page.inner_text(".workbench-panels")
         play.click()
         page.wait_for_function(f"{VIEW}.pose && {VIEW}.pose.length === {points * 3} && {VIEW}.drawn > 20", timeout=60_000)
         drawn, last = page.evaluate(f"[{VIEW}.drawn, {VIEW}.last]")

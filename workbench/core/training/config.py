@@ -22,9 +22,9 @@ class TrainConfig:
     """How to train; saved in the model card next to the model's own config.
 
     The defaults are sized for "your dancer before the coffee is cold": five minutes of mocap, mirrored,
-    train in batches of 128 over a million windows, which validate as well as the 1.6 million windows in
-    batches of 32 of before #40 in half the time (benchmarks/train_speed.py measures it; models/README.md
-    has the figures for each default).
+    train in batches of 128 over a million windows: 6.9 minutes on a 2-core laptop, against 20.5 for the 1.6
+    million windows in batches of 32 of before #40, validating within their spread (benchmarks/train_speed.py
+    measures it; models/README.md has the figures for each default).
 
     Parameters
     ----------

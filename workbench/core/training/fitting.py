@@ -97,7 +97,8 @@ class _Trainer:
 
     def validation_errors(self, windows: torch.Tensor) -> tuple[float, float]:
         """`reconstruction_errors` of the network as it is now on ``windows``, in torch: what `evaluate` gives
-        the model as it will play, to float32's rounding, in a sixth of the time (models/README.md)."""
+        the model as it will play, to float32's rounding, in less time (an epoch of five minutes of mocap: 2.31
+        against 2.77 s; models/README.md, *Batches of 128 over a million windows*)."""
         with torch.no_grad():
             x = windows.to(self.device, torch.float32)
             return reconstruction_errors(self.net(x), x, lambda q: forward_kinematics(q, self.offsets, self.parents))
