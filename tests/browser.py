@@ -28,11 +28,15 @@ FLAGS = [
     "--disable-sync",
     "--no-first-run",
 ]
-#: console errors that are not ours: Voila's page asks a CDN for FontAwesome, unreachable here
 #: the hosts a page of the workbench may ask anything of: this computer
 LOCAL = ("127.0.0.1", "localhost", "::1")
 #: console errors of pages that are not ours (JupyterLab's own, as it looks for news offline)
 FOREIGN = ("ERR_NAME_NOT_RESOLVED",)
+#: anywidget (0.9.21-0.11) gives a widget's code 2 s to load and then logs this, loaded or not (its runtime's
+#: ``AbortSignal.timeout(2e3)``): on a machine busy with the whole suite it came twice in two full runs. A
+#: time of the machine, not an error of the page, so it goes to ``page.late_widgets``; a widget it leaves
+#: deaf fails the tests' own checks (a view that stops drawing, a sound that stops)
+LATE_WIDGET = "[anywidget] Failed to initialize model."
 
 
 def free_port() -> int:
@@ -133,7 +137,7 @@ def lab_server(home: Path, timeout: float = 120.0):
 
 @contextmanager
 def chromium_page(home: Path, extra_flags=()):
-    """A fresh headless Chromium page; ``page.problems`` collects console errors and page errors."""
+    """A fresh headless Chromium page; ``page.problems`` collects console errors and page errors (but `LATE_WIDGET`)."""
     from playwright.sync_api import sync_playwright
 
     if not shutil.which(CHROMIUM):
@@ -142,10 +146,13 @@ def chromium_page(home: Path, extra_flags=()):
         browser = p.chromium.launch(executable_path=CHROMIUM, args=[*FLAGS, *extra_flags])
         try:
             page = browser.new_page(viewport={"width": 1400, "height": 900})
-            page.problems, page.away = [], []  # console and page errors; requests to any host but this computer's
-            page.on(
-                "console", lambda m: m.type == "error" and not any(f in m.text for f in FOREIGN) and page.problems.append(m.text)
-            )
+            page.problems, page.away, page.late_widgets = [], [], []  # errors; requests off this computer; LATE_WIDGET
+
+            def console(message):
+                if message.type == "error" and not any(f in message.text for f in FOREIGN):
+                    (page.late_widgets if LATE_WIDGET in message.text else page.problems).append(message.text)
+
+            page.on("console", console)
             page.on(
                 "request",
                 lambda r: (
