@@ -32,8 +32,8 @@ FLAGS = [
 LOCAL = ("127.0.0.1", "localhost", "::1")
 #: console errors of pages that are not ours (JupyterLab's own, as it looks for news offline)
 FOREIGN = ("ERR_NAME_NOT_RESOLVED",)
-#: anywidget (0.9.21-0.11) gives a widget's code 2 s to load and then logs this, loaded or not (its runtime's
-#: ``AbortSignal.timeout(2e3)``): on a machine busy with the whole suite it came twice in two full runs. A
+#: anywidget (0.9.21-0.11) gives a widget's code 2 s to load and logs this if it has not, though it may load after (its runtime's
+#: ``AbortSignal.timeout(2e3)``): on a machine busy with the whole suite it came twice in one of two full runs. A
 #: time of the machine, not an error of the page, so it goes to ``page.late_widgets``; a widget it leaves
 #: deaf fails the tests' own checks (a view that stops drawing, a sound that stops)
 LATE_WIDGET = "[anywidget] Failed to initialize model."
