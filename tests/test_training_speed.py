@@ -10,7 +10,6 @@ import pytest
 
 import workbench as wb
 from workbench.core.model import ModelConfig
-from workbench.core.model.network import network_from_weights
 from workbench.core.training import fitting
 from workbench.core.training.config import LEAST_BATCHES
 from workbench.core.training.validation import evaluate, split_by_time
@@ -82,9 +81,7 @@ def test_each_epoch_validates_the_network_as_the_played_model_would(dance_a, tmp
     model = wb.train([dance_a], tmp_path, SMALL, config, progress=False)
     c, d = split_by_time(dance_a, 8, config.val_fraction)[1]
     windows = wb.windows(dance_a.rotations[c:d], 8)
-    trainer = fitting._Trainer(
-        network_from_weights(model.config, model.weights), config, 3, dance_a.skeleton, torch.device("cpu")
-    )
+    trainer = fitting._Trainer(model.network(), config, 3, dance_a.skeleton, torch.device("cpu"))
     played = evaluate(model, windows)
     assert trainer.validation_errors(torch.from_numpy(windows)) == pytest.approx(
         (played["position_error_cm"], played["rotation_error_deg"]), rel=1e-4
