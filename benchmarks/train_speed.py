@@ -1,7 +1,7 @@
 """Training time and validation error: the default settings against the loop of before #40 (batches of 32).
 
     python benchmarks/train_speed.py [--minutes-of-data 5] [--windows-seen N] [--means B:LR:T,...]
-                                     [--no-before] [--seed 0] [--out DIR]
+                                     [--w-steady W] [--no-before] [--seed 0] [--out DIR]
 
 The data is what a workshop brings: five minutes of 50 fps mocap of one 31-joint skeleton, built from the
 two CMU recordings this machine has (01_01.bvh, 01_03.bvh, Debian's assimp-testmodels, 60 s together).
@@ -17,7 +17,10 @@ of the LSTM's gates at that batch. Then each run trains the project's way (`wb.t
 clip held out for validation) and reports its wall time (loading the windows to the model written),
 epochs and the validation errors of the model it writes, from `wb.evaluate` on the whole validation
 split; the default's line says when it first validated as well as the loop of before #40 ended.
-``--means`` adds runs of other batch sizes, learning rates and threads, each on its own.
+Beside each run, the training's own measure of the body under a held joint and a reach without the
+alignment (the largest of its figures, #16's goal 1.5) and the share the card aligns at for it.
+``--means`` adds runs of other batch sizes, learning rates and threads, each on its own; ``--w-steady`` one
+with the steady loss (models/README.md, *A body that stays smooth under control*).
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ import torch
 
 import workbench as wb
 from workbench.core.motion import FPS
+from workbench.core.performance.perform import TREMBLES, worst_tremor
 from workbench.core.training.fitting import _Trainer
 
 CMU = Path("/usr/share/assimp/models/BVH")
@@ -108,16 +112,18 @@ def matmul_gflops(mc: wb.ModelConfig, batch: int, threads: int) -> float:
 BEFORE_40 = {"batch_size": 32, "lr": 2e-3, "threads": 1, "windows_seen": 1_600_000}
 
 
-def run(label: str, clips, config: wb.TrainConfig, out: Path) -> dict:
+def run(label: str, clips, config: wb.TrainConfig, out: Path, model_config: wb.ModelConfig | None = None) -> dict:
     """Train, resuming from the checkpoint a stopped benchmark left in ``out``; the card's figures and, for
     every epoch, the wall time and validation error. The wall time is this call's (preparing the windows to
-    the model written) plus the epochs of the calls before."""
+    the model written) plus the epochs of the calls before. ``tremor``: the training's own measure of the
+    body under the controls without the alignment (`perform.alignment_for`), the largest of its figures."""
     checkpoint = out / label / "checkpoint.pt"
     earlier = torch.load(checkpoint, weights_only=True)["wall_s"] if checkpoint.is_file() else 0.0
     began, epochs, plans = time.perf_counter(), [], []
     model = wb.train(
         clips,
         out / label,
+        model_config=model_config,
         train_config=config,
         resume=checkpoint.is_file(),
         command=f"benchmarks/train_speed.py ({label})",
@@ -139,6 +145,8 @@ def run(label: str, clips, config: wb.TrainConfig, out: Path) -> dict:
         "val_cm": metrics["position_error_cm"],
         "val_deg": metrics["rotation_error_deg"],
         "by_time": epochs,
+        "tremor": worst_tremor(card["engine"]["acceleration_ratio"]) if "engine" in card else None,
+        "align": card.get("engine", {}).get("align"),
     }
 
 
@@ -156,6 +164,11 @@ def main():
         "--means",
         default="",
         help="more runs beside the two, each BATCH:LR:THREADS (e.g. 128:4e-3:2,256:6e-3:2): each means on its own",
+    )
+    parser.add_argument(
+        "--w-steady",
+        type=float,
+        help="one more run, the default settings with the steady loss at this weight (ModelConfig.w_steady)",
     )
     parser.add_argument(
         "--no-before", action="store_true", help="leave out the loop of before #40 (run only where the defaults differ from it)"
@@ -201,17 +214,28 @@ def main():
         configs[f"batch {batch}, lr {lr}, {threads} threads"] = wb.TrainConfig(
             batch_size=int(batch), lr=float(lr), threads=int(threads), seed=args.seed, **cap
         )
+    model_configs = {}
+    if args.w_steady:
+        label = f"steady loss {args.w_steady:g}"
+        configs[label], model_configs[label] = wb.TrainConfig(seed=args.seed, **cap), wb.ModelConfig(w_steady=args.w_steady)
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
         for label, config in configs.items():
-            r = run(label, clips, config, Path(args.out or tmp))
+            r = run(label, clips, config, Path(args.out or tmp), model_configs.get(label))
             runs.append(r)
             print(
                 f"{label}: {r['wall_s'] / 60:.1f} min ({r['wall_s']:.0f} s; the plan said {r['estimate_s']:.0f} s), "
                 f"{r['epochs']} of at most {r['max_epochs']} epochs of {r['windows_per_epoch']} windows "
                 f"({r['per_epoch_s']:.2f} s each), the best at epoch {r['best_epoch']}: validation {r['val_cm']:.2f} cm, "
                 f"{r['val_deg']:.2f} deg; load average {os.getloadavg()[0]:.2f}"
-                + (" (resumed after a stop)" if r["resumed"] else ""),
+                + (" (resumed after a stop)" if r["resumed"] else "")
+                + (
+                    f"; under the controls, without the alignment, up to {r['tremor']:.2f} times the recording's "
+                    f"acceleration (goal at most {TREMBLES:g}): "
+                    + (f"the card aligns it at {r['align']}" if r["align"] else "no alignment")
+                    if r["tremor"] is not None
+                    else ""
+                ),
                 flush=True,
             )
     new = runs[0]

@@ -349,6 +349,54 @@ def test_training_with_the_blend_loss_trains_on_sequences_of_three_windows(dance
     assert "engine" not in model.card and model.align is None, "measure_alignment=False: the card names no alignment"
 
 
+def test_holding_a_joint_holds_one_joint_of_each_pair_at_one_orientation_of_the_batch(dance_windows):
+    """What joint orientation control does to the engine's windows, done to pairs of training windows: one
+    joint (not the root) at one orientation in every frame of both, taken from a frame of the batch."""
+    from workbench.core.model.network import hold_a_joint
+
+    pairs = torch.stack([dance_windows[:40], dance_windows[4:44]], dim=1)  # (40, 2, 8, J, 4)
+    held = hold_a_joint(pairs, dance_windows, torch.Generator().manual_seed(3))
+    changed = (held != pairs).any(-1).any(2).any(1)  # (40, J): which joints differ in either window
+    assert (changed.sum(1) <= 1).all() and changed.sum() > 30 and not changed[:, 0].any()
+    frames = dance_windows.flatten(0, 1)  # every frame of the batch
+    for b in range(40):
+        joint = int(changed[b].nonzero()[0]) if changed[b].any() else None
+        if joint is None:
+            continue
+        orientation = held[b, 0, 0, joint]
+        assert torch.equal(held[b, :, :, joint], orientation.expand(2, 8, 4)), "one orientation in every frame of both"
+        assert (frames[:, joint] == orientation).all(-1).any(), "an orientation the batch has"
+
+
+def test_the_steady_loss_sees_two_windows_that_disagree_where_they_overlap(dance_a):
+    """Two windows a hop apart: no loss when each decodes to the recording, a loss when the second is late by
+    a frame (as when a shifted latent moves each window its own way)."""
+    from workbench.core.model.network import overlap_disagreement
+
+    config = ModelConfig(w_steady=1.0)
+    sequences = torch.from_numpy(wb.windows(dance_a.rotations, config.training_frames + 1)[::9].copy())
+    offsets, parents = torch.as_tensor(dance_a.skeleton.offsets), dance_a.skeleton.parents
+    agree = torch.stack([sequences[:, :8], sequences[:, config.hop : config.hop + 8]], dim=1)
+    assert config.training_frames == 12 and overlap_disagreement(config, agree, offsets, parents) < 1e-20
+    late = agree.clone()
+    late[:, 1] = sequences[:, config.hop + 1 : config.hop + 9]
+    assert overlap_disagreement(config, late, offsets, parents) > 1e-3
+
+
+@pytest.mark.train
+def test_training_with_the_steady_loss_trains_on_pairs_of_windows(dance_a, tmp_path):
+    model = wb.train(
+        [dance_a],
+        tmp_path,
+        ModelConfig(hidden=32, dense=32, disc_hidden=32, w_steady=1.0),
+        wb.TrainConfig(epochs=2, mirror=False, batch_size=8, window_stride=1, patience=0, measure_alignment=False),
+        progress=False,
+    )
+    assert model.card["training_windows"] == 69 - 12 + 1  # the training frames [0, 69) in sequences of 12
+    assert all(row["steady"] > 0 for row in model.card["history"])
+    assert ModelConfig(w_steady=1.0, w_blend=1.0).training_frames == 16  # the blend's three windows hold the pair
+
+
 def test_the_autoregressive_decoder_feeds_each_frame_the_previous_pose_the_recordings_when_forced(dance_windows):
     """Forced always, each frame is decoded from the recording's previous frame: a change to the recording's
     frame 3 changes the output from frame 4 on, never before; fed its own poses, the recording does not matter."""

@@ -34,7 +34,7 @@ class ModelConfig:
     latent_dim, hidden, lstm_layers, dense, disc_hidden : int
         The latent vector's dimensions, LSTM units per layer, LSTM layers, the dense layers' units, the
         discriminator's hidden units.
-    w_rotation, w_position, w_norm, w_prior, w_penalty, w_moments, w_blend, w_iterate : float
+    w_rotation, w_position, w_norm, w_prior, w_penalty, w_moments, w_blend, w_iterate, w_steady : float
         The losses' weights (0 leaves a loss out); each field's help says what its loss measures.
     position_scale_cm, blend_scale_cm : float
         The position and blend losses are mean squared errors in units of these.
@@ -78,6 +78,12 @@ class ModelConfig:
         "weight of the loss on a second pass: each decoded window is autoencoded again and "
         "compared with the recording, so that iterating (enc > 1) stays near the motion",
     )
+    w_steady: float = setting(
+        0.0,
+        "weight of the loss on two windows a hop apart under a control: one joint held at one orientation "
+        "in both and one latent shift added to both, their decoded overlap compared, so that consecutive "
+        "windows agree while a joint is held or reaches",
+    )
     joint_weights: tuple[float, ...] | None = setting(None, "per joint, for the rotation loss; None: all 1")
     decoder: str = setting(
         "repeat",
@@ -102,6 +108,7 @@ class ModelConfig:
                         "w_moments",
                         "w_blend",
                         "w_iterate",
+                        "w_steady",
                     )
                 },
                 **{name: number(0.0, above=True) for name in ("position_scale_cm", "blend_scale_cm")},
@@ -127,8 +134,9 @@ class ModelConfig:
 
     @property
     def training_frames(self) -> int:
-        """Frames of a training sequence: one window, or with the blend loss three windows a hop apart."""
-        return self.seq_len + 2 * self.hop if self.w_blend > 0 else self.seq_len
+        """Frames of a training sequence: one window; with the blend loss three windows a hop apart, with the
+        steady loss alone two."""
+        return self.seq_len + (2 if self.w_blend > 0 else 1 if self.w_steady > 0 else 0) * self.hop
 
 
 def weight_shapes(config: ModelConfig) -> dict[str, tuple[int, ...]]:

@@ -114,12 +114,16 @@ def autoencoder_losses(
     (teacher forcing), else its own. With ``w_blend``, each sequence is three windows a hop apart, all three trained on, and the
     blend loss compares the acceleration of their blend (`blend_loss`) with the recording's. With
     ``w_iterate``, the decoded windows go through the network a second time and that output's losses
-    (rotation, position and, with ``w_blend``, blend) are added, weighted as the first pass's.
+    (rotation, position and, with ``w_blend``, blend) are added, weighted as the first pass's. With
+    ``w_steady``, each sequence is (at least) two windows a hop apart: the first is trained on, and some
+    pairs run under a control for `steady_loss`.
     """
     c = model.config
     sequences = x
     if c.w_blend > 0:
         x = torch.stack([x[:, k * c.hop : k * c.hop + c.seq_len] for k in range(3)], dim=1).flatten(0, 1)
+    else:
+        x = x[:, : c.seq_len]
     z = model.encode(x)
     raw = model.decode_raw(z, x, forcing, generator)
     q = F.normalize(raw, dim=-1)
@@ -152,7 +156,56 @@ def autoencoder_losses(
         blend = blend_loss(c, q.unflatten(0, (-1, 3)), sequences, offsets, parents)
         total = total + c.w_blend * blend
         parts["blend"] = blend.detach()
+    if c.w_steady > 0:
+        steady = steady_loss(model, sequences, z.detach(), offsets, parents, generator)
+        total = total + c.w_steady * steady
+        parts["steady"] = steady.detach()
     return total, parts, z
+
+
+#: the share of a batch's sequences that `steady_loss` runs under a control: an eighth validated worse (models/README.md,
+#: *A body that stays smooth under control*)
+STEADY_SHARE = 0.25
+
+
+def steady_loss(model: AdversarialAutoencoder, sequences, z, offsets, parents, generator=None) -> torch.Tensor:
+    """`overlap_disagreement` of two windows a hop apart, decoded as the engine decodes them under a control.
+
+    The first `STEADY_SHARE` of ``sequences (B, S, J, 4)`` (a batch comes shuffled) each gives its first two
+    windows, with one joint held in both (`hold_a_joint`), as joint orientation control writes it in; one
+    shift is added to both encodings: the difference of two of the batch's encodings ``z (B, D)`` times a
+    random share, as position control adds the difference of two places' encodings. Where the two decodings
+    disagree on the frames they share, the stream trembles at the hop rate under that control (docs/design.md
+    §4); a model trained on each window alone never sees it.
+    """
+    c = model.config
+    n = max(2, round(len(sequences) * STEADY_SHARE))
+    pairs = torch.stack([sequences[:n, : c.seq_len], sequences[:n, c.hop : c.hop + c.seq_len]], dim=1)
+    pairs = hold_a_joint(pairs, sequences, generator)
+    picks = torch.randint(0, len(z), (2, n), generator=generator).to(z.device)
+    shift = (z[picks[0]] - z[picks[1]]) * torch.rand(n, 1, generator=generator).to(z)
+    latents = model.encode(pairs.flatten(0, 1)).unflatten(0, (n, 2)) + shift[:, None]
+    return overlap_disagreement(c, model.decode(latents.flatten(0, 1)).unflatten(0, (n, 2)), offsets, parents)
+
+
+def hold_a_joint(pairs: torch.Tensor, batch: torch.Tensor, generator=None) -> torch.Tensor:
+    """``pairs (n, 2, L, J, 4)`` with one joint of each pair (not the root) at one orientation in every frame of
+    both windows: the orientation that joint has in a random frame of ``batch (B, S, J, 4)``."""
+    n, n_joints = len(pairs), pairs.shape[-2]
+    joint = torch.randint(1, n_joints, (n,), generator=generator)
+    donor = torch.randint(0, len(batch), (n,), generator=generator)
+    frame = torch.randint(0, pairs.shape[2], (n,), generator=generator)
+    held = batch[donor, frame, joint]  # (n, 4)
+    mine = F.one_hot(joint, n_joints).bool().to(pairs.device)[:, None, None, :, None]
+    return torch.where(mine, held[:, None, None, None, :], pairs)
+
+
+def overlap_disagreement(c: ModelConfig, decoded: torch.Tensor, offsets, parents) -> torch.Tensor:
+    """Mean squared distance, in units of ``position_scale_cm``, between the points of ``decoded (n, 2, L, J, 4)``,
+    windows a hop apart, on the frames they share: where the stream blends them."""
+    shared = torch.stack([decoded[:, 0, c.seq_len - c.hop :], decoded[:, 1, : c.hop]], dim=1)
+    points = forward_kinematics(shared, offsets, parents)
+    return (((points[:, 0] - points[:, 1]) / c.position_scale_cm) ** 2).sum(-1).mean()
 
 
 def blend_loss(c: ModelConfig, decoded: torch.Tensor, sequences: torch.Tensor, offsets, parents) -> torch.Tensor:
