@@ -1,7 +1,7 @@
 """Training time and validation error: the default settings against the loop of before #40 (batches of 32).
 
     python benchmarks/train_speed.py [--minutes-of-data 5] [--windows-seen N] [--means B:LR:T,...]
-                                     [--w-steady W] [--no-before] [--seed 0] [--out DIR]
+                                     [--w-steady W] [--no-before] [--page] [--seed 0] [--out DIR]
 
 The data is what a workshop brings: five minutes of 50 fps mocap of one 31-joint skeleton, built from the
 two CMU recordings this machine has (01_01.bvh, 01_03.bvh, Debian's assimp-testmodels, 60 s together).
@@ -19,6 +19,8 @@ epochs and the validation errors of the model it writes, from `wb.evaluate` on t
 split; the default's line says when it first validated as well as the loop of before #40 ended.
 Beside each run, the training's own measure of the body under a held joint and a reach without the
 alignment (the largest of its figures, #16's goal 1.5) and the share the card aligns at for it.
+``--page`` trains with the workbench page open beside it, dancing with its sound on (`soak.page_beside`),
+and prints what the page drew and whether its sound ran dry: the plan must hold there too (#40).
 ``--means`` adds runs of other batch sizes, learning rates and threads, each on its own; ``--w-steady`` one
 with the steady loss (models/README.md, *A body that stays smooth under control*).
 """
@@ -29,10 +31,12 @@ import argparse
 import os
 import tempfile
 import time
+from contextlib import ExitStack
 from dataclasses import replace
 from pathlib import Path
 
 import torch
+from soak import page_beside
 
 import workbench as wb
 from workbench.core.motion import FPS
@@ -174,6 +178,9 @@ def main():
         "--no-before", action="store_true", help="leave out the loop of before #40 (run only where the defaults differ from it)"
     )
     parser.add_argument(
+        "--page", action="store_true", help="train with the workbench page open beside, dancing with its sound on"
+    )
+    parser.add_argument(
         "--seed",
         type=int,
         default=0,
@@ -219,7 +226,8 @@ def main():
         label = f"steady loss {args.w_steady:g}"
         configs[label], model_configs[label] = wb.TrainConfig(seed=args.seed, **cap), wb.ModelConfig(w_steady=args.w_steady)
     runs = []
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, ExitStack() as beside:
+        page = beside.enter_context(page_beside(Path(tmp))) if args.page else None
         for label, config in configs.items():
             r = run(label, clips, config, Path(args.out or tmp), model_configs.get(label))
             runs.append(r)
@@ -238,6 +246,8 @@ def main():
                 ),
                 flush=True,
             )
+            if page is not None:
+                print(f"  the page beside it, since it opened: {page()}", flush=True)
     new = runs[0]
     print(f"goal, at most 8 min: {new['wall_s'] / 60:.1f} min, {'met' if new['wall_s'] <= 480 else 'NOT met'}")
     if before:
