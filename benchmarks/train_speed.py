@@ -59,10 +59,11 @@ def workshop_data(minutes: float) -> list[wb.Motion]:
     return clips
 
 
-def batch_ms(clips, batch_sizes, threads=(1, 2)) -> dict:
-    """Milliseconds of one training batch (both players) for each batch size and thread count."""
-    x = torch.from_numpy(wb.windows(clips[0].rotations, 8)).float()
-    config = wb.ModelConfig(n_joints=clips[0].skeleton.n_joints)
+def batch_ms(clips, batch_sizes, threads=(1, 2), w_steady: float = 0.0) -> dict:
+    """Milliseconds of one training batch (both players) for each batch size and thread count, with the
+    steady loss at ``w_steady``."""
+    config = wb.ModelConfig(n_joints=clips[0].skeleton.n_joints, w_steady=w_steady)
+    x = torch.from_numpy(wb.windows(clips[0].rotations, config.training_frames)).float()
     before, out = torch.get_num_threads(), {}
     torch.set_flush_denormal(True)  # as training does (workbench.core.training.fitting.fit)
     for n in threads:
@@ -210,6 +211,12 @@ def main():
     for (b, n), ms in sorted(times.items()):
         rate = b / ms * 1e3
         print(f"| {b} | {n} | {ms:.1f} | {rate:.0f} | {rate * work / 1e9:.1f} | {matmul_gflops(mc, b, n):.0f} |", flush=True)
+    if args.w_steady:
+        steady = batch_ms(clips, (128,), (1,), args.w_steady)[128, 1]
+        again = batch_ms(clips, (128,), (1,))[128, 1]
+        print(
+            f"with the steady loss at {args.w_steady:g}: {steady:.1f} ms a batch of 128 on one thread, {again:.1f} without it, measured after"
+        )
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", flush=True)
     cap = {"windows_seen": args.windows_seen} if args.windows_seen else {}
     configs = {"default settings": wb.TrainConfig(seed=args.seed, **cap)}
