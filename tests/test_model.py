@@ -359,10 +359,8 @@ def test_holding_a_joint_holds_one_joint_of_each_pair_at_one_orientation_of_the_
     changed = (held != pairs).any(-1).any(2).any(1)  # (40, J): which joints differ in either window
     assert (changed.sum(1) <= 1).all() and changed.sum() > 30 and not changed[:, 0].any()
     frames = dance_windows.flatten(0, 1)  # every frame of the batch
-    for b in range(40):
-        joint = int(changed[b].nonzero()[0]) if changed[b].any() else None
-        if joint is None:
-            continue
+    rows, joints = changed.nonzero(as_tuple=True)
+    for b, joint in zip(rows.tolist(), joints.tolist()):
         orientation = held[b, 0, 0, joint]
         assert torch.equal(held[b, :, :, joint], orientation.expand(2, 8, 4)), "one orientation in every frame of both"
         assert (frames[:, joint] == orientation).all(-1).any(), "an orientation the batch has"
