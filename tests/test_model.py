@@ -336,16 +336,18 @@ def test_the_blend_loss_sees_overlapping_windows_that_disagree(dance_a):
 
 
 @pytest.mark.train
-def test_training_with_the_blend_loss_trains_on_sequences_of_three_windows(dance_a, tmp_path):
+@pytest.mark.parametrize("loss, frames", [("blend", 16), ("steady", 12)])
+def test_training_with_a_loss_over_windows_a_hop_apart_trains_on_sequences_that_hold_them(dance_a, tmp_path, loss, frames):
+    """The blend loss's three windows (16 frames), the steady loss's two (12)."""
     model = wb.train(
         [dance_a],
         tmp_path,
-        ModelConfig(hidden=32, dense=32, disc_hidden=32, w_blend=1.0),
+        ModelConfig(hidden=32, dense=32, disc_hidden=32, **{f"w_{loss}": 1.0}),
         wb.TrainConfig(epochs=2, mirror=False, batch_size=8, window_stride=1, patience=0, measure_alignment=False),
         progress=False,
     )
-    assert model.card["training_windows"] == 69 - 16 + 1  # the training frames [0, 69) in sequences of 16
-    assert all(row["blend"] > 0 for row in model.card["history"])
+    assert model.card["training_windows"] == 69 - frames + 1  # the training frames [0, 69) in sequences of that length
+    assert all(row[loss] > 0 for row in model.card["history"])
     assert "engine" not in model.card and model.align is None, "measure_alignment=False: the card names no alignment"
 
 
@@ -376,23 +378,10 @@ def test_the_steady_loss_sees_two_windows_that_disagree_where_they_overlap(dance
     offsets, parents = torch.as_tensor(dance_a.skeleton.offsets), dance_a.skeleton.parents
     agree = torch.stack([sequences[:, :8], sequences[:, config.hop : config.hop + 8]], dim=1)
     assert config.training_frames == 12 and overlap_disagreement(config, agree, offsets, parents) < 1e-20
+    assert ModelConfig(w_steady=1.0, w_blend=1.0).training_frames == 16  # the blend's three windows hold the pair
     late = agree.clone()
     late[:, 1] = sequences[:, config.hop + 1 : config.hop + 9]
     assert overlap_disagreement(config, late, offsets, parents) > 1e-3
-
-
-@pytest.mark.train
-def test_training_with_the_steady_loss_trains_on_pairs_of_windows(dance_a, tmp_path):
-    model = wb.train(
-        [dance_a],
-        tmp_path,
-        ModelConfig(hidden=32, dense=32, disc_hidden=32, w_steady=1.0),
-        wb.TrainConfig(epochs=2, mirror=False, batch_size=8, window_stride=1, patience=0, measure_alignment=False),
-        progress=False,
-    )
-    assert model.card["training_windows"] == 69 - 12 + 1  # the training frames [0, 69) in sequences of 12
-    assert all(row["steady"] > 0 for row in model.card["history"])
-    assert ModelConfig(w_steady=1.0, w_blend=1.0).training_frames == 16  # the blend's three windows hold the pair
 
 
 def test_the_autoregressive_decoder_feeds_each_frame_the_previous_pose_the_recordings_when_forced(dance_windows):
