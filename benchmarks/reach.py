@@ -7,13 +7,14 @@ For a model and its recordings (the shipped model on dance_a and dance_b by defa
 targets at random within 10 cm of a recorded position of the joint, each played from one of several
 playhead ranges (the whole recording, or a part of 40 frames that need not hold it), and ``--beyond``
 targets 30–60 cm out from the joint's recorded positions. Each target is set after a second of plain
-dancing and held for three; the stream is measured from one second after it was set. For each means
-(the paper's reach, the grip, with png 20 and fewer neighbours), prints: the median over targets of the
-joint's median distance to its target (goal ≤ 10 cm), how many targets beyond reach end no farther than
-the nearest recorded position plus 10 cm (goal: all), realism (the nearest-recorded-pose distance against
-the plain stream's over the same frames; goal ≤ 1.5x), smoothness (#16's acceleration against the
-recording's; goal ≤ 1.5x) and the step's p50 and p99 (goal ≤ 8 ms), with the p99 against the paper's in
-the same run. The figures are in docs/results.md, *The reach*.
+dancing and held for three. For each means (the paper's reach, the grip, with png 20 and fewer
+neighbours), prints: the median over targets of the joint's median distance to its target from one
+second after it was set (goal ≤ 10 cm), how many targets beyond reach end no farther than the nearest
+recorded position plus 10 cm (goal: all), realism (the nearest-recorded-pose distance against the plain
+stream's over the same frames, the whole hold; goal ≤ 1.5x) and the same from one second after the target
+was set (the body's passage to the reach left out), smoothness (#16's acceleration against the
+recording's, the whole hold; goal ≤ 1.5x) and the step's p50 and p99 (goal ≤ 8 ms), with the p99 against
+the paper's in the same run. The figures are in docs/results.md, *The reach*.
 """
 
 from __future__ import annotations
@@ -75,7 +76,7 @@ def played(model, motion, joint, target, frames, method=None, png=20):
 def measure(model, motions, joint, n_near, n_far, means=MEANS, seed=0):
     rows = {}
     for method, png in means:
-        near, far, realism, smooth, times = [], [], [], [], []
+        near, far, realism, settled, smooth, times = [], [], [], [], [], []
         for motion in motions:
             rng = np.random.default_rng(seed)
             point = motion.skeleton.index(joint)
@@ -91,6 +92,7 @@ def measure(model, motions, joint, n_near, n_far, means=MEANS, seed=0):
                     if kind == "near":
                         near.append(distance)
                         realism.append(nearest_pose_cm(positions, motion) / nearest_pose_cm(plain, motion))
+                        settled.append(nearest_pose_cm(positions[SETTLE:], motion) / nearest_pose_cm(plain[SETTLE:], motion))
                         smooth.append(smoothness(positions, motion)["acceleration_ratio"])
                     else:
                         far.append(distance <= np.linalg.norm(recorded - target, axis=1).min() + 10)
@@ -100,6 +102,7 @@ def measure(model, motions, joint, n_near, n_far, means=MEANS, seed=0):
             near_p90=np.percentile(near, 90),
             far=(sum(far), len(far)),
             realism=np.mean(realism),
+            settled=np.mean(settled),
             smooth=np.mean(smooth),
             p50=np.percentile(times, 50),
             p99=np.percentile(times, 99),
@@ -127,12 +130,13 @@ def main() -> int:
     base = rows[args.means[0]]["p99"]
     print(f"model {args.model or 'models/default'}, {', '.join(m.source for m in motions)}, the {args.joint}")
     print(
-        "| means | png | to target, median (p90) | beyond reach within +10 cm | realism | smoothness | step p50 / p99 | p99 vs paper |"
+        "| means | png | to target, median (p90) | beyond reach within +10 cm | realism (from 1 s after) | smoothness "
+        "| step p50 / p99 | p99 vs paper |"
     )
     print("|---|---|---|---|---|---|---|---|")
     for (method, png), r in rows.items():
         print(
-            f"| {method} | {png} | {r['near']:.1f} cm ({r['near_p90']:.1f}) | {r['far'][0]} of {r['far'][1]} | {r['realism']:.2f}x | "
+            f"| {method} | {png} | {r['near']:.1f} cm ({r['near_p90']:.1f}) | {r['far'][0]} of {r['far'][1]} | {r['realism']:.2f}x ({r['settled']:.2f}x) | "
             f"{r['smooth']:.2f}x | {r['p50']:.2f} / {r['p99']:.2f} ms | {r['p99'] / base:.2f}x |"
         )
     return 0

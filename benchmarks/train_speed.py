@@ -1,7 +1,7 @@
 """Training time and validation error: the default settings against the loop of before #40 (batches of 32).
 
     python benchmarks/train_speed.py [--minutes-of-data 5] [--windows-seen N] [--means B:LR:T,...]
-                                     [--w-steady W] [--no-before] [--page] [--seed 0] [--out DIR]
+                                     [--w-steady W [--w-position P]] [--no-before] [--page] [--seed 0] [--out DIR]
 
 The data is what a workshop brings: five minutes of 50 fps mocap of one 31-joint skeleton, built from the
 two CMU recordings this machine has (01_01.bvh, 01_03.bvh, Debian's assimp-testmodels, 60 s together).
@@ -22,7 +22,8 @@ alignment (the largest of its figures, #16's goal 1.5) and the share the card al
 ``--page`` trains with the workbench page open beside it, dancing with its sound on (`soak.page_beside`),
 and prints what the page drew and whether its sound ran dry: the plan must hold there too (#40).
 ``--means`` adds runs of other batch sizes, learning rates and threads, each on its own; ``--w-steady`` one
-with the steady loss (models/README.md, *A body that stays smooth under control*).
+with the steady loss, its position loss at ``--w-position`` (models/README.md, *A body that stays smooth
+under control*).
 """
 
 from __future__ import annotations
@@ -176,6 +177,11 @@ def main():
         help="one more run, the default settings with the steady loss at this weight (ModelConfig.w_steady)",
     )
     parser.add_argument(
+        "--w-position",
+        type=float,
+        help="the position loss's weight in the steady loss's run (models/README.md recommends 1.5 beside it)",
+    )
+    parser.add_argument(
         "--no-before", action="store_true", help="leave out the loop of before #40 (run only where the defaults differ from it)"
     )
     parser.add_argument(
@@ -230,8 +236,10 @@ def main():
         )
     model_configs = {}
     if args.w_steady:
-        label = f"steady loss {args.w_steady:g}"
-        configs[label], model_configs[label] = wb.TrainConfig(seed=args.seed, **cap), wb.ModelConfig(w_steady=args.w_steady)
+        position = {"w_position": args.w_position} if args.w_position else {}
+        label = f"steady loss {args.w_steady:g}" + (f", position loss {args.w_position:g}" if position else "")
+        configs[label] = wb.TrainConfig(seed=args.seed, **cap)
+        model_configs[label] = wb.ModelConfig(w_steady=args.w_steady, **position)
     runs = []
     with tempfile.TemporaryDirectory() as tmp, ExitStack() as beside:
         page = beside.enter_context(page_beside(Path(tmp))) if args.page else None
