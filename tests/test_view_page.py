@@ -202,7 +202,7 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
         return camera, x, y, before, depth, screen, away, arm, off, usable
 
     camera, x, y, before, depth, screen, away, arm, off, usable = look()
-    for _ in range(4):  # where the held playhead left the body with no such spot in reach, hold it elsewhere
+    for _ in range(8):  # where the held playhead left the body with no such spot in reach, hold it elsewhere
         if usable.any():
             break
         playhead_speed(page, 1)
