@@ -246,21 +246,24 @@ def test_landmarks_once_a_second_still_steer_and_stay_smooth(engine, seen):
 
 
 def test_a_flood_of_landmarks_never_freezes_the_dancer(engine, seen):
-    """Thirty thousand frames from another thread as fast as they come (some two seconds' worth), while the
-    engine plays live: the dancer's frames go on (a loop that never waits takes its share of Python's one
-    lock, here some 25-30 frames/s are left of 50), frames that came too close together are dropped, and
-    the last target is the last frame's."""
+    """Thirty thousand frames or more from another thread as fast as they come, for two seconds at least,
+    while the engine plays live: the dancer's frames go on (a loop that never waits takes its share of
+    Python's one lock, here some 25-30 frames/s are left of 50), frames that came too close together are
+    dropped, and the last target is the last frame's."""
     camera = CameraPuppeteer(engine, steady_hz=None)
-    frames = []
+    frames, sent = [], []
     engine.add_listener(lambda index, rotations, positions: frames.append(time.monotonic()))
     engine.start()
     try:
         time.sleep(0.5)
         done = threading.Event()
 
-        def flood():
-            for k in range(30_000):
+        def flood():  # two seconds at least: a quick machine sends the thirty thousand in a third of one
+            k = 0
+            while k < 30_000 or time.monotonic() - began < 2.0:
                 camera.on_landmarks(seen[k % len(seen)], t=k * 1e-3)
+                k += 1
+            sent.append(k)
             done.set()
 
         began, count = time.monotonic(), len(frames)
@@ -272,8 +275,8 @@ def test_a_flood_of_landmarks_never_freezes_the_dancer(engine, seen):
         engine.stop()
     camera.check()  # the newest frame steers (the panel checks four times a second)
     last = CameraPuppeteer(engine, steady_hz=None)
-    last.on_landmarks(seen[29_999 % len(seen)], t=0)
-    assert camera.frames == 30_000 and camera.dropped > 25_000
+    last.on_landmarks(seen[(sent[0] - 1) % len(seen)], t=0)
+    assert camera.frames == sent[0] and camera.dropped > 0.8 * sent[0]
     np.testing.assert_allclose(target(engine, "left_hand"), last.latest)
 
 
