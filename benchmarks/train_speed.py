@@ -236,7 +236,7 @@ def main():
         )
     model_configs = {}
     if args.w_steady:
-        position = {"w_position": args.w_position} if args.w_position else {}
+        position = {} if args.w_position is None else {"w_position": args.w_position}
         label = f"steady loss {args.w_steady:g}" + (f", position loss {args.w_position:g}" if position else "")
         configs[label] = wb.TrainConfig(seed=args.seed, **cap)
         model_configs[label] = wb.ModelConfig(w_steady=args.w_steady, **position)
