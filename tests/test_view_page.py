@@ -130,6 +130,9 @@ def test_dragging_the_red_ball_moves_the_reach_target_within_200_ms(page, dance_
 
     point, target = until(page, moved, what="the engine's target to follow the drag")
     assert point == hand
+    page.wait_for_timeout(500)  # the panel has shown the target, and its z slider's page sent back its snap of it
+    ((_, *settled),) = np.reshape(last_target(page)["targetsReceived"], (-1, 4))
+    assert abs(settled[2] - round(settled[2])) > 1e-4, f"the engine's target came back rounded by the panel: {settled}"
     said = f"({target[0]:.0f}, {target[1]:.0f}, {target[2]:.0f})"
     until(page, lambda: said in reaching_line(page).replace("\u2212", "-"), what=f"the reach line to say {said}")
     until(  # the ball is drawn where the engine has it

@@ -318,6 +318,40 @@ def test_playhead_controls_refuse_a_range_shorter_than_a_window_and_switch_clips
     assert engine.controls.playhead.increment == 0
 
 
+def test_a_sliders_page_snapping_a_value_shown_there_is_not_taken_for_a_move(engine, dance_a):
+    """ipywidgets' slider views send back the value the kernel set, snapped to the slider's step, a few ms
+    later (float noise too, on a value already on it). Taken for a person's move, it set a camera's,
+    sensor's or MIDI's newer value back to a rounded copy of an older one. Here the page's snap is set as
+    the comm sets it, outside the panel's own showing; a person's move is a step or more."""
+    reach = ReachControls(engine, joint="left_hand")
+    engine.set_reach("left_hand", (30.0, 40.0, -12.37))  # a camera's target
+    engine.set_reach("left_hand", (30.0, 40.0, -14.81))  # and its next, before the page's snap of the first came back
+    assert reach.z.value == pytest.approx(-14.81)
+    reach.z.value = -12.0  # the page's snap of the first
+    reach.z.value = -15.0  # and of the second
+    assert engine.controls.reaches[0].target[2] == pytest.approx(-14.81)
+    reach.z.value = -13.0  # a person, a step on
+    assert engine.controls.reaches[0].target[2] == -13.0
+
+    sliders = EulerSliders(engine)
+    engine.set_orientation("right_shoulder", euler=(10.3, 0.0, -120.2))  # a sensor's
+    quat, shown = engine.controls.orientation.quat.copy(), sliders.sliders[0].value
+    sliders.sliders[0].value = shown + 1e-12  # the page's float noise on a whole degree
+    assert np.array_equal(engine.controls.orientation.quat, quat)
+    sliders.sliders[0].value = shown + 5.0
+    assert not np.array_equal(engine.controls.orientation.quat, quat)
+
+    instrument = wb.Instrument(dance_a.skeleton)
+    controls = InstrumentControls(instrument)
+    slider = controls.sliders["t60"]  # logarithmic: snapped in the exponent
+    instrument.set_parameter("t60", 2.345)  # a MIDI knob's
+    exponent = slider.min + round((np.log10(2.345) - slider.min) / slider.step) * slider.step
+    slider.value = 10**exponent
+    assert instrument.parameter("t60") == pytest.approx(2.345)
+    slider.value = 4.0
+    assert instrument.parameter("t60") == pytest.approx(4.0)
+
+
 def test_instrument_controls_play_the_parameter_table(dance_a):
     instrument = wb.Instrument(dance_a.skeleton)
     controls = InstrumentControls(instrument)

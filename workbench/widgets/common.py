@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import asyncio
 import html
+import math
 import threading
+from collections import deque
 from pathlib import Path
 
 import ipywidgets as widgets
@@ -136,14 +138,33 @@ class Repeat:
 class Echo:
     """Marks the time a widget sets its own values (showing the engine's state, or undoing a refused
     change): what its observers see meanwhile is its own echo, not a person's change. ``with self.echo:``
-    around the setting, ``if self.echo: return`` in the observers; it nests. Kernel thread only, as
-    every widget (docs/design.md, Threads)."""
+    around the setting, ``if self.echo.hears(change): return`` in the observers; it nests. Kernel thread
+    only, as every widget (docs/design.md, Threads)."""
+
+    #: how many of the values last set here on a slider its page may still send back snapped
+    KEPT = 16
 
     def __init__(self):
         self._depth = 0
+        self._shown: dict = {}  # slider -> the values last set on it here
 
     def __bool__(self) -> bool:
         return self._depth > 0
+
+    def hears(self, change=None) -> bool:
+        """Whether ``change`` is an echo: made while the widget sets its values, or a slider's page sending
+        back one of the values set here (`KEPT`) snapped to the slider's step. ipywidgets' slider views do
+        that a few ms later, in order, so that during a stream of values the snap of an older one comes
+        after newer ones; taken for a person's move, it set the engine back to a rounded copy of a target
+        that a camera had moved on from (docs/results.md). Snapped: within half a step (in the exponent, for
+        a log slider); a person's move is a step or more."""
+        owner = change["owner"] if change else None
+        slider = isinstance(owner, (widgets.FloatSlider, widgets.FloatLogSlider))
+        if self._depth > 0:
+            if slider:
+                self._shown.setdefault(owner, deque(maxlen=self.KEPT)).append(change["new"])
+            return True
+        return slider and any(_within_half_a_step(owner, value, change["new"]) for value in self._shown.get(owner, ()))
 
     def __enter__(self) -> "Echo":
         self._depth += 1
@@ -151,6 +172,14 @@ class Echo:
 
     def __exit__(self, *exc) -> None:
         self._depth -= 1
+
+
+def _within_half_a_step(slider, a: float, b: float) -> bool:
+    if isinstance(slider, widgets.FloatLogSlider):
+        if a <= 0 or b <= 0:
+            return False
+        a, b = math.log(a, slider.base), math.log(b, slider.base)
+    return abs(a - b) <= slider.step / 2 + 1e-9
 
 
 class Line(widgets.HTML):

@@ -68,7 +68,7 @@ class EulerSliders(widgets.VBox):
         return tuple(s.value for s in self.sliders)
 
     def _apply(self, change=None) -> None:
-        if self.echo:
+        if self.echo.hears(change):
             return
         with self.echo:  # what the engine tells its watchers now is this change itself
             if self.active.value:

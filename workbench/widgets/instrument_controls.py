@@ -94,7 +94,9 @@ class InstrumentControls(widgets.VBox):
                     tooltip=p.tooltip,
                     **common,
                 )
-            slider.observe(lambda change, name=name: self._set(instrument.set_parameter, name, change["new"]), "value")
+            slider.observe(
+                lambda change, name=name: self._set(instrument.set_parameter, name, change["new"], change=change), "value"
+            )
             self.sliders[name] = slider
         self.kind = widgets.ToggleButtons(
             options=KIND_LABELS,
@@ -135,8 +137,8 @@ class InstrumentControls(widgets.VBox):
         kernel = KernelThread()
         instrument.watch(lambda inst: kernel.call_latest(self._show, self._show, inst))
 
-    def _set(self, action, *args) -> None:
-        if not self.echo:
+    def _set(self, action, *args, change=None) -> None:
+        if not self.echo.hears(change):
             self.status.run(action, *args)
 
     def _show(self, instrument) -> None:

@@ -128,7 +128,7 @@ class ReachControls(widgets.VBox):
         self._apply()
 
     def _apply(self, change=None) -> None:
-        if self.echo:
+        if self.echo.hears(change):
             return
         with self.echo:
             self.pad.active = self.active.value
