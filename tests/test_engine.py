@@ -297,6 +297,43 @@ def test_live_clock_runs_at_50_fps_on_its_own_thread(model, dance_b):
     assert 40 <= len(indices) <= 56, len(indices)
 
 
+def test_the_steps_lead_follows_how_long_the_steps_take():
+    """A step begins twice its recent steps' 95th percentile (and 5 ms) before its first frame is due, within
+    the clock's bounds; until enough steps are known, as early as ever (one frame still to go)."""
+    from workbench.core.engine.live_clock import LiveClock, _Run
+
+    least, most = LiveClock.LEAD_S
+    run = _Run()
+    assert run.lead() == most
+    run.took.extend([0.030] * 4 + [0.001] * 96)
+    assert run.lead() == least  # quick steps (the first few warming up): as late as the clock allows
+    run.took.extend([0.008] * 50)
+    assert run.lead() == pytest.approx(2 * 0.008 + 0.005)
+    run.took.extend([0.030] * 10)
+    assert run.lead() == most  # a machine busy elsewhere: as early as the old rule
+
+
+def test_the_live_step_is_computed_shortly_before_its_frames_are_due(model, dance_b):
+    """A control reaches the frames of the next step, so the later a step is computed the sooner the dancer
+    answers: on a machine whose steps are quick, a step's first frame leaves well within 30 ms of the step's
+    end (the old rule, a step when one frame was left, sent it about 40 ms after), and no frame is late."""
+    engine = wb.Engine(model, dance_b)
+    ended, sent = {}, {}
+    engine.step_listeners.add(lambda frames, motion: ended.setdefault(frames.first, time.perf_counter()))
+    engine.add_listener(lambda index, rotations, positions: sent.setdefault(index, time.perf_counter()))
+    engine.start()
+    try:
+        assert wait_for(lambda: len(sent) > 100)
+        late = engine.late_frames
+        assert wait_for(lambda: len(sent) > 200)
+        assert engine.late_frames - late <= 2
+    finally:
+        engine.stop()
+    firsts = sorted(ended)[30:-2]  # once the lead knows the steps
+    waits = [sent[f] - ended[f] for f in firsts if f in sent]
+    assert len(waits) > 10 and np.median(waits) < 0.030, np.median(waits)
+
+
 def test_latent_offset_and_random_walk_change_the_motion(model, dance_b):
     plain = plain_stream(model, dance_b, 40).positions
     engine = wb.Engine(model, dance_b, seed=1)

@@ -1,10 +1,13 @@
 """The engine's live clock: one frame every 20 ms on a thread of its own, fed by a stepper thread.
 
-The stepper computes the next step while the last frame of the current one is still to go, so a slow
-step (the machine busy elsewhere) has three frame slots before a frame leaves late, and the listeners
-never wait for the model. A step that fails holds the last pose (`Engine.held`), so the view and the
-sound go on; after a stall shorter than ``CATCH_UP_S`` the clock catches up (sound buffers downstream
-stay whole), after a longer one it starts again from now.
+The stepper computes each step as late as it safely can: when the first frame it would make is due
+within its lead, twice what its recent steps took (95th percentile) and a little more, within
+``LEAD_S``. A control set now reaches the frames of the next step; the later that step is computed, the
+sooner the dancer answers (a camera or a sensor steering it: docs/results.md). A machine busy elsewhere
+makes the steps longer and the lead with them, up to the stepper's old rule (one frame still to go).
+The listeners never wait for the model. A step that fails holds the last pose (`Engine.held`), so the
+view and the sound go on; after a stall shorter than ``CATCH_UP_S`` the clock catches up (sound buffers
+downstream stay whole), after a longer one it starts again from now.
 """
 
 from __future__ import annotations
@@ -13,6 +16,8 @@ import gc
 import threading
 import time
 from collections import deque
+
+import numpy as np
 
 from ..errors import StillRunningError
 from ..motion.motion import FPS
@@ -28,6 +33,19 @@ class _Run:
         self.stop = threading.Event()
         self.ready: deque = deque()  # frames computed, not yet sent: (index, rotations, positions)
         self.fed = threading.Condition()
+        self.due = time.perf_counter()  # when the clock sends its next frame (the first of ready, or the next made)
+        #: s from when each recent step should have begun (its lead before its first frame was due, or the last
+        #: step's end if later) to its frames ready: the step and the stepper's waking late
+        self.took: deque = deque(maxlen=100)
+
+    def lead(self) -> float:
+        """How long before its first frame is due a step begins: twice the 95th percentile of the last 100
+        steps (8 s; the stepper's own waking included) and 5 ms, within `LiveClock.LEAD_S`; the most until 25
+        steps are known. A percentile below the top leaves out the first steps' warming up."""
+        least, most = LiveClock.LEAD_S
+        if len(self.took) < 25:
+            return most
+        return min(most, max(least, 2 * float(np.percentile(self.took, 95)) + 0.005))
 
     def wake(self) -> None:
         with self.fed:
@@ -38,6 +56,8 @@ class LiveClock:
     """Start / stop / running for one engine's two live threads; `stop` joins them."""
 
     CATCH_UP_S = 0.5
+    #: s: the least and the most a step begins before its first frame is due (the most: one frame still to go)
+    LEAD_S = (0.010, 0.040)
     #: how long `start` waits for the threads of a stop whose join gave up (a step still under way)
     STILL_RUNNING_S = 10.0
     _frozen = 0  # clocks running with the loaded objects out of the collector's sight (gc.freeze)
@@ -104,12 +124,17 @@ class LiveClock:
                 gc.unfreeze()  # engines let go of since (Workbench.play) can be collected again
 
     def _run_stepper(self, run: _Run) -> None:
-        """Keep the queue fed: the next step as soon as no more than one frame is left in it."""
-        engine, pose = self.engine, None  # the last frame computed: held if a step fails
+        """Keep the queue fed: the next step when its first frame is due within the lead (`_Run.lead`)."""
+        engine, pose, period = self.engine, None, 1.0 / FPS  # pose: the last frame computed, held if a step fails
+        done = time.perf_counter()  # when the last step's frames were ready
         while not run.stop.is_set():
             with run.fed:
-                while len(run.ready) > 1 and not run.stop.is_set():
-                    run.fed.wait()
+                while not run.stop.is_set():
+                    lead = run.lead()
+                    due = run.due + len(run.ready) * period  # when the clock would send this step's first frame
+                    if due - time.perf_counter() <= lead:
+                        break
+                    run.fed.wait(due - lead - time.perf_counter())
             if run.stop.is_set():
                 return
             try:
@@ -120,6 +145,8 @@ class LiveClock:
                 frames = engine.held(pose)
                 run.stop.wait(len(frames) / FPS / 2)  # a step that keeps failing must not spin
             with run.fed:
+                began, done = max(due - lead, done), time.perf_counter()  # when it should have begun, at the earliest
+                run.took.append(done - began)
                 run.ready.extend((frames.first + k, frames.rotations[k], frames.positions[k]) for k in range(len(frames)))
                 run.fed.notify_all()
 
@@ -133,6 +160,7 @@ class LiveClock:
                 if run.stop.is_set():
                     return
                 index, rotations, positions = run.ready.popleft()
+                run.due = deadline + period  # the next frame's turn
                 run.fed.notify_all()
             if time.perf_counter() - deadline > period:  # this frame missed its 20 ms slot
                 engine.late_frames += 1
@@ -140,6 +168,7 @@ class LiveClock:
             deadline += period
             late = time.perf_counter() - deadline
             if late > self.CATCH_UP_S:  # fell far behind (a long stall): start again from now
-                deadline = time.perf_counter()
+                with run.fed:
+                    deadline = run.due = time.perf_counter()
             else:
                 run.stop.wait(max(0.0, -late))
