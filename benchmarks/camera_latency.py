@@ -25,7 +25,7 @@ read on the page's clock, and its parts are the way to the kernel and back (the 
 included) and drawing.
 
 Prints each part's median, the tracker's pictures per second (alone and beside the dancer), the share of
-pictures in which the wrist was found, the view's frames per second and its cushion, the sound's buffer
+pictures in which the wrist was found, the view's frames per second, those it skipped and its cushion, the sound's buffer
 (what is queued in the page, sampled twice a second) and its underruns; the last line is the JSON object
 of them. ``--chunk-frames`` and ``--delay-ms`` serve the app's page with the view set otherwise.
 """
@@ -128,10 +128,12 @@ def chain(log, arrived, shown) -> dict:
     wrist_side = side_of(seen[:, 2], (seen[:, 2].min() + seen[:, 2].max()) / 2)
     z_middle = (arrived[:, 3].min() + arrived[:, 3].max()) / 2
     arrived_side, shown_side = side_of(arrived[:, 3], z_middle), side_of(shown[:, 3], z_middle)
-    # which target side goes with which wrist side: the one the most arrivals after the wrist's show
-    later = np.searchsorted(arrived[:, 0], seen[:, 1])
-    ok = later < len(arrived)
-    same = np.mean(wrist_side[ok] == arrived_side[np.minimum(later[ok], len(arrived) - 1)]) >= 0.5
+    # which target side goes with which wrist side: the one the target has most often settled on 300 ms
+    # after a picture (the view logs a target only when it moves, so the first arrival after a picture in
+    # a hold is already the next swing's)
+    settled = np.searchsorted(arrived[:, 0], seen[:, 1] + 300, side="right") - 1
+    ok = settled >= 0
+    same = np.mean(wrist_side[ok] == arrived_side[settled[ok]]) >= 0.5
     parts = {"tracking": [], "to the kernel and back": [], "drawing": [], "the whole chain": []}
     for k in np.flatnonzero(wrist_side[1:] != wrist_side[:-1]) + 1:
         want = wrist_side[k] == same  # the target side that answers this step
@@ -192,7 +194,7 @@ def open_section(page, title):
     return page.locator(".jupyter-widget-Collapse").filter(has=page.locator(".jupyter-widget-Collapse-header", has_text=title))
 
 
-LIVE = "[window.__workbench_views[0].drawn, performance.now(), window.__workbench_sounds[0].underruns]"
+LIVE = "[window.__workbench_views[0].drawn, performance.now(), window.__workbench_sounds[0].underruns, window.__workbench_views[0].skipped]"
 
 
 def watch(page, seconds: float) -> dict:
@@ -249,6 +251,7 @@ def camera_run(page, seconds: float) -> dict:
         "tracked_share": float(np.mean(recent[:, 4] >= MIN_SCORE)) if len(recent) else 0.0,
         "view_fps": (end[0] - start[0]) / span,
         "underruns": end[2] - start[2],
+        "view_skipped": end[3] - start[3],
         **watched,
         "backend": camera["backend"],
         "threads": camera["threads"],
@@ -281,6 +284,7 @@ def sensor_run(page, sim, hold: float, seconds: float) -> dict:
         "steps": parts["steps"],
         "view_fps": (end[0] - start[0]) / span,
         "underruns": end[2] - start[2],
+        "view_skipped": end[3] - start[3],
         **watched,
         "seconds": span,
     }
@@ -299,8 +303,8 @@ def main() -> int:
     parser.add_argument("--video", help="what the fake camera plays (.y4m or .mjpeg); default: the astronaut stepping")
     parser.add_argument("--sensor", action="store_true", help="the sensor's way instead: a simulated BNO055 turning")
     parser.add_argument("--seconds", type=float, default=20.0)
-    parser.add_argument("--chunk-frames", type=int, help="frames the view sends at a time (the app's: 4)")
-    parser.add_argument("--delay-ms", type=float, help="how far behind their arrival the page plays them (the app's: 100)")
+    parser.add_argument("--chunk-frames", type=int, help="frames the view sends at a time (the app's: 1)")
+    parser.add_argument("--delay-ms", type=float, help="how far behind their arrival the page plays them (the app's: 60)")
     args = parser.parse_args()
     home = Path(tempfile.mkdtemp(prefix="camera-latency-"))
     video = Path(args.video) if args.video else home / "person.y4m"
@@ -351,7 +355,8 @@ def report(result: dict) -> None:
             f"{100 * result['tracked_share']:.0f} % of pictures"
         )
     print(
-        f"the view {result['view_fps']:.1f} frames/s, its cushion {result['view_cushion_ms']:.0f} ms (median); the sound "
+        f"the view {result['view_fps']:.1f} frames/s ({result['view_skipped']} skipped: two due within one animation frame), "
+        f"its cushion {result['view_cushion_ms']:.0f} ms (median); the sound "
         f"{result['sound_buffer_ms']:.0f} ms queued (median, at most {result['sound_buffer_max_ms']:.0f}), "
         f"{result['underruns']} underruns"
     )

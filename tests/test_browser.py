@@ -217,7 +217,9 @@ def test_the_views_jitter_buffer_holds_its_cushion_and_finds_it_again_after_a_st
 
     import psutil
 
-    delay = 60.0  # DancerView.delay_ms
+    from workbench.widgets import DancerView
+
+    delay = DancerView.delay_ms.default_value
 
     def cushions(n=6):
         values = []

@@ -111,14 +111,17 @@ def test_smoothing_steadies_a_trembling_wrist_and_follows_a_move(engine, seen):
         smooth.append(target(engine, "left_hand"))
     assert np.std(np.array(smooth)[30:], axis=0)[1:].max() < 0.5 * np.std(np.array(targets_raw)[30:], axis=0)[1:].max()
     moved = frames[-1].copy()
-    moved[WRIST, 1] -= 100  # a quick move up: followed within half a second
+    moved[WRIST, 1] -= 100  # a quick move up: more than half of it in the first picture, all of it within half a second
+    first = []
     for k in range(15):
         camera.on_landmarks(moved, t=3 + k / 30)
+        first = first or [target(engine, "left_hand")[1]]
     raw.on_landmarks(moved, t=0)
     camera.check(3.5)
     assert camera.holding
     shoulders = camera._dancer["shoulders"] / np.linalg.norm(moved[5, :2] - moved[6, :2])
     assert target(engine, "left_hand")[1] - smooth[-1][1] > 0.9 * 100 * shoulders
+    assert first[0] - smooth[-1][1] > 0.5 * (target(engine, "left_hand")[1] - smooth[-1][1])
 
 
 def test_one_euro_is_steady_still_and_quick_moving():

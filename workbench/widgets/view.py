@@ -2,8 +2,9 @@
 hands-on control: the page's drags and clicks set the engine's controls.
 
 An engine listener packs every frame (50 fps, on the engine's clock) and sends them ``chunk_frames`` at
-a time as one binary message (see ``js/view.js`` for the layout); the browser plays them out on its own
-50 fps clock a little behind their arrival, because messages reach it in bursts. Drawn in
+a time as one binary message (see ``js/view.js`` for the layout; one a message, so that a frame waits for
+no later one: four a message made the dancer answer a camera 60 ms later, docs/results.md); the browser
+plays them out on its own 50 fps clock a little behind their arrival, because messages reach it in bursts. Drawn in
 the browser with three.js, bundled at build time, so the view needs nothing from outside hosts.
 What a person does in the view comes back as a message on the kernel's thread (`move_target`, `turn`,
 `select`); the panels show the result through their engine watchers, as they show OSC's or MIDI's.
@@ -94,7 +95,8 @@ class DancerView(anywidget.AnyWidget):
     _esm = bundle("view.js")
     frames = traitlets.Bytes(b"").tag(sync=True)
     # the page's jitter buffer: the frame of the last second that came latest waits between half this and this
-    delay_ms = traitlets.Float(60.0).tag(sync=True)
+    # (with a frame a message, 40 rather than 60 took 20 ms off the camera's way and skipped no more frames)
+    delay_ms = traitlets.Float(40.0).tag(sync=True)
     bones = traitlets.List(traitlets.Int()).tag(sync=True)
     n_points = traitlets.Int(0).tag(sync=True)
     radii = traitlets.List(traitlets.Float()).tag(sync=True)  # cm, per point
@@ -125,7 +127,7 @@ class DancerView(anywidget.AnyWidget):
     # without loading the view's code again (see `Workbench._loaded`)
     dancer = traitlets.Int(0).tag(sync=True)
 
-    def __init__(self, engine, instrument=None, ghost: bool = True, chunk_frames: int = 4, **kwargs):
+    def __init__(self, engine, instrument=None, ghost: bool = True, chunk_frames: int = 1, **kwargs):
         kwargs.setdefault("layout", widgets.Layout(flex="3 1 420px", min_width="240px"))  # grows; never pushes the panels off
         self.ghost, self.chunk_frames = ghost, chunk_frames
         offset = kwargs.get("ghost_offset", self.ghost_offset)  # its default, before the widget is made

@@ -62,8 +62,9 @@ MODES = ("position", "orientation")
 UP = np.array([0.0, 1.0, 0.0])
 #: s: frames closer together than this steer only by the newest of them (a tracker gives 30 to 60 a second)
 MIN_INTERVAL = 1 / 120
-#: the smoothing a camera starts with (`OneEuro`'s ``steady_hz`` and ``quick``), the panel's sliders too
-STEADY_HZ, QUICK = 1.0, 0.02
+#: the smoothing a camera starts with (`OneEuro`'s ``steady_hz`` and ``quick``), the panel's sliders too; at
+#: quick 0.02 a swing of the wrist crossed half its way one tracked picture late (docs/results.md)
+STEADY_HZ, QUICK = 1.0, 0.05
 SCALES = ("shoulders", "torso")
 
 
