@@ -23,7 +23,7 @@ from workbench.widgets import (
     SensorPanel,
     Workbench,
 )
-from workbench.widgets.common import KernelThread
+from workbench.widgets.common import Echo, KernelThread
 from workbench.widgets.problem_line import ProblemLine
 
 
@@ -318,7 +318,7 @@ def test_playhead_controls_refuse_a_range_shorter_than_a_window_and_switch_clips
     assert engine.controls.playhead.increment == 0
 
 
-def test_a_sliders_page_snapping_a_value_shown_there_is_not_taken_for_a_move(engine, dance_a):
+def test_a_sliders_page_snapping_a_value_shown_there_is_not_taken_for_a_move(engine, dance_a, monkeypatch):
     """ipywidgets' slider views send back the value the kernel set, snapped to the slider's step, a few ms
     later (float noise too, on a value already on it). Taken for a person's move, it set a camera's,
     sensor's or MIDI's newer value back to a rounded copy of an older one. Here the page's snap is set as
@@ -332,6 +332,10 @@ def test_a_sliders_page_snapping_a_value_shown_there_is_not_taken_for_a_move(eng
     assert engine.controls.reaches[0].target[2] == pytest.approx(-14.81)
     reach.z.value = -13.0  # a person, a step on
     assert engine.controls.reaches[0].target[2] == -13.0
+    monkeypatch.setattr(Echo, "KEPT_S", 0.0)  # a moment later
+    reach.z.value = -12.0  # back to where the camera had it: a person's move now
+    assert engine.controls.reaches[0].target[2] == -12.0
+    monkeypatch.undo()
 
     sliders = EulerSliders(engine)
     engine.set_orientation("right_shoulder", euler=(10.3, 0.0, -120.2))  # a sensor's

@@ -8,6 +8,7 @@ import asyncio
 import html
 import math
 import threading
+import time
 from collections import deque
 from pathlib import Path
 
@@ -141,30 +142,34 @@ class Echo:
     around the setting, ``if self.echo.hears(change): return`` in the observers; it nests. Kernel thread
     only, as every widget (docs/design.md, Threads)."""
 
-    #: how many of the values last set here on a slider its page may still send back snapped
-    KEPT = 16
+    #: how many of the values last set here on a slider, and for how long (s), its page may still send back snapped
+    KEPT, KEPT_S = 16, 1.0
 
     def __init__(self):
         self._depth = 0
-        self._shown: dict = {}  # slider -> the values last set on it here
+        self._shown: dict = {}  # slider -> (time, value) of the values last set on it here
 
     def __bool__(self) -> bool:
         return self._depth > 0
 
     def hears(self, change=None) -> bool:
         """Whether ``change`` is an echo: made while the widget sets its values, or a slider's page sending
-        back one of the values set here (`KEPT`) snapped to the slider's step. ipywidgets' slider views do
+        back one of the values set here (`KEPT`, within `KEPT_S`) snapped to the slider's step. ipywidgets' slider views do
         that a few ms later, in order, so that during a stream of values the snap of an older one comes
         after newer ones; taken for a person's move, it set the engine back to a rounded copy of a target
         that a camera had moved on from (docs/results.md). Snapped: within half a step (in the exponent, for
-        a log slider); a person's move is a step or more."""
+        a log slider); a person's move is a step or more, and later a move back to such a value too."""
         owner = change["owner"] if change else None
         slider = isinstance(owner, (widgets.FloatSlider, widgets.FloatLogSlider))
+        now = time.monotonic()
         if self._depth > 0:
             if slider:
-                self._shown.setdefault(owner, deque(maxlen=self.KEPT)).append(change["new"])
+                self._shown.setdefault(owner, deque(maxlen=self.KEPT)).append((now, change["new"]))
             return True
-        return slider and any(_within_half_a_step(owner, value, change["new"]) for value in self._shown.get(owner, ()))
+        return slider and any(
+            now - at <= self.KEPT_S and _within_half_a_step(owner, value, change["new"])
+            for at, value in self._shown.get(owner, ())
+        )
 
     def __enter__(self) -> "Echo":
         self._depth += 1
