@@ -128,9 +128,9 @@ class LiveClock:
         engine, pose, period = self.engine, None, 1.0 / FPS  # pose: the last frame computed, held if a step fails
         done = time.perf_counter()  # when the last step's frames were ready
         while not run.stop.is_set():
+            lead = run.lead()  # it changes with each step only
             with run.fed:
                 while not run.stop.is_set():
-                    lead = run.lead()
                     due = run.due + len(run.ready) * period  # when the clock would send this step's first frame
                     if due - time.perf_counter() <= lead:
                         break
