@@ -303,8 +303,12 @@ def main() -> int:
     parser.add_argument("--video", help="what the fake camera plays (.y4m or .mjpeg); default: the astronaut stepping")
     parser.add_argument("--sensor", action="store_true", help="the sensor's way instead: a simulated BNO055 turning")
     parser.add_argument("--seconds", type=float, default=20.0)
-    parser.add_argument("--chunk-frames", type=int, help="frames the view sends at a time (the app's: 1)")
-    parser.add_argument("--delay-ms", type=float, help="how far behind their arrival the page plays them (the app's: 60)")
+    parser.add_argument(
+        "--chunk-frames", type=int, help="frames the view sends at a time (the app's: 1, DancerView's chunk_frames)"
+    )
+    parser.add_argument(
+        "--delay-ms", type=float, help="how far behind their arrival the page plays them (the app's: 40, DancerView.delay_ms)"
+    )
     args = parser.parse_args()
     home = Path(tempfile.mkdtemp(prefix="camera-latency-"))
     video = Path(args.video) if args.video else home / "person.y4m"
