@@ -164,6 +164,21 @@ def test_a_finger_drags_the_red_ball_as_the_mouse_does(page):
     )
 
 
+def reach_for_where_it_is(page, point: int) -> None:
+    """Let the reach go (the panel's tick) and click ``point`` again: its ball is then where it is drawn now
+    (earlier drags can have left the ball where the dancer, held elsewhere, cannot get)."""
+    page.get_by_text("reach for a target (position control)").click()
+    page.locator(".workbench-panels .widget-checkbox", has_text="reach for a target").locator("input").uncheck()
+    until(page, lambda: len(view_stats(page)["targetsReceived"]) == 0, what="the reach let go")
+    page.get_by_text("hold a joint (orientation control)").click()  # the panel open as the page opened
+    click_point(page, point)
+    until(
+        page,
+        lambda: (lambda s: list(s["targetsReceived"][:1]) == [point] and len(s["screen"]["targets"]) == 1)(view_stats(page)),
+        what="the reach taken again, its ball drawn",
+    )
+
+
 def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_hand_gets_there(page, dance_a):
     """A press 25 px from the ball takes hold of it (the camera does not turn), the ball moves on the plane
     facing the camera through it (its depth kept within 5 cm), it stays where the right hand was recorded,
@@ -205,12 +220,13 @@ def test_a_drag_begun_near_the_ball_moves_only_the_ball_at_its_depth_and_the_han
         return camera, x, y, before, depth, screen, away, arm, off, usable
 
     camera, x, y, before, depth, screen, away, arm, off, usable = look()
-    for _ in range(8):  # where the held playhead left the body with no such spot in reach, hold it elsewhere
+    for _ in range(8):  # where the body or the ball left no such spot in reach, hold the dancer elsewhere, the ball at its hand
         if usable.any():
             break
         playhead_speed(page, 1)
         page.wait_for_timeout(700)  # a stretch of the dance, then held again
         playhead_speed(page, 0)
+        reach_for_where_it_is(page, hand)
         camera, x, y, before, depth, screen, away, arm, off, usable = look()
     assert usable.any(), f"no recorded place of the hand at the ball's depth in sight and in reach ({off.min():.1f} cm off)"
     k = np.where(usable, away, np.inf).argmin()
