@@ -17,12 +17,15 @@ them. Then, on the page's clock:
   arriving in the page (the message, the mapping and its smoothing, the engine's next step, the frames'
   batching on their way back: ``--chunk-frames``);
 - drawing: from that frame's arrival to its drawing (the view's jitter buffer, ``--delay-ms``);
-- the whole chain: from the step to the first drawn frame with the target across.
+- the ball drawn: from the step to the first drawn frame with the target (the red ball) across;
+- the hand after the ball: from there to the first drawn frame with the dancer's hand across (the
+  engine's step and the grip's own lag);
+- the whole chain: from the step to the hand drawn across, the dancer answering.
 
 ``--sensor``: a simulated BNO055 on a pseudo-terminal in this process, connected in the sensor panel and
 driving, turns 40° to one side and the other of ahead every 1.5 s; a turn's time is the simulator's,
 read on the page's clock, and its parts are the way to the kernel and back (the sensor's reading
-included) and drawing.
+included), drawing, the ball and the hand.
 
 Prints each part's median, the tracker's pictures per second (alone and beside the dancer), the share of
 pictures in which the wrist was found, the view's frames per second, those it skipped and its cushion, the sound's buffer
@@ -49,6 +52,15 @@ from browser import app_server, chromium_page, voila_server  # noqa: E402
 W, H, FPS = 320, 240, 30
 MIN_SCORE = 0.3  # the panel's: a keypoint seen from this confidence up
 TURNED_ABOUT = (76, 97)  # px, in her 200 × 200 picture: the point she is turned about, by her right shoulder's collar
+#: each part's name as printed, and its key in the JSON object (the sensor's way has no tracking)
+PARTS = {
+    "tracking": "tracking_ms",
+    "to the kernel and back": "to_kernel_and_back_ms",
+    "drawing": "drawing_ms",
+    "the ball drawn": "ball_ms",
+    "the hand after the ball": "hand_after_ball_ms",
+    "the whole chain": "median_ms",
+}
 RIGHT_SHOULDER = (42, 100)  # px, in the same picture: her right shoulder, as MoveNet finds it where she fills its input
 
 
@@ -119,46 +131,82 @@ def side_of(values, middle):
     return np.asarray(values) > middle
 
 
-def chain(log, arrived, shown) -> dict:
+class Answers:
+    """Where the target (the ball) and its joint (the hand) were drawn answering a target that arrived in the
+    page: the first drawn frame from the arrival on with the ball across, and from there the first with the
+    hand across (the middle is the target's own, between the places it swings between; the grip puts the
+    hand on the target)."""
+
+    def __init__(self, arrived, shown, joint_shown):
+        self.arrived, self.shown, self.joint = (np.asarray(a, dtype=float).reshape(-1, 4) for a in (arrived, shown, joint_shown))
+        middle = (self.arrived[:, 3].min() + self.arrived[:, 3].max()) / 2 if len(self.arrived) else 0.0
+        self.arrived_side, self.shown_side, self.joint_side = (
+            side_of(a[:, 3], middle) for a in (self.arrived, self.shown, self.joint)
+        )
+
+    def __len__(self):
+        return min(len(self.arrived), len(self.shown))
+
+    def drawn(self, a: int, want: bool):
+        """The times the ball and the hand were first drawn across toward ``want`` after arrival ``a`` (None if never)."""
+        d = np.flatnonzero((self.shown[:, 0] >= self.arrived[a, 0]) & (self.shown_side == want))
+        if not len(d):
+            return None
+        h = np.flatnonzero((self.joint[:, 0] >= self.shown[d[0], 0]) & (self.joint_side == want))
+        return self.shown[d[0], 0], self.joint[h[0], 0] if len(h) else None
+
+
+def add_answer(parts, step, a, drawn) -> None:
+    """Append one step's ball and hand (``drawn``, from `Answers.drawn`) to ``parts``, from ``step`` (ms) and
+    the arrival's time ``a``."""
+    ball, hand = drawn
+    parts["drawing"].append(ball - a)
+    parts["the ball drawn"].append(ball - step)
+    if hand is not None:
+        parts["the hand after the ball"].append(hand - ball)
+        parts["the whole chain"].append(hand - step)
+
+
+def medians(parts) -> dict:
+    return {"steps": len(parts["the ball drawn"]), **{name: float(np.median(v)) if v else None for name, v in parts.items()}}
+
+
+def chain(log, arrived, shown, joint_shown) -> dict:
     """The parts' times (ms) for every step of the person that the tracker saw; see the module's text."""
-    log, arrived, shown = (np.asarray(a, dtype=float).reshape(-1, n) for a, n in ((log, 5), (arrived, 4), (shown, 4)))
+    log = np.asarray(log, dtype=float).reshape(-1, 5)
+    answers = Answers(arrived, shown, joint_shown)
     seen = log[log[:, 4] >= MIN_SCORE]
-    if len(seen) < 4 or len(arrived) < 2 or len(shown) < 2:
+    if len(seen) < 4 or len(answers) < 2:
         return {"steps": 0}
+    arrived, arrived_side = answers.arrived, answers.arrived_side
     wrist_side = side_of(seen[:, 2], (seen[:, 2].min() + seen[:, 2].max()) / 2)
-    z_middle = (arrived[:, 3].min() + arrived[:, 3].max()) / 2
-    arrived_side, shown_side = side_of(arrived[:, 3], z_middle), side_of(shown[:, 3], z_middle)
     # which target side goes with which wrist side: the one the target has most often settled on 300 ms
     # after a picture (the view logs a target only when it moves, so the first arrival after a picture in
     # a hold is already the next swing's)
     settled = np.searchsorted(arrived[:, 0], seen[:, 1] + 300, side="right") - 1
     ok = settled >= 0
     same = np.mean(wrist_side[ok] == arrived_side[settled[ok]]) >= 0.5
-    parts = {"tracking": [], "to the kernel and back": [], "drawing": [], "the whole chain": []}
+    parts = {name: [] for name in PARTS}
     for k in np.flatnonzero(wrist_side[1:] != wrist_side[:-1]) + 1:
         want = wrist_side[k] == same  # the target side that answers this step
         moved = (seen[k - 1, 0] + seen[k, 0]) / 2
         a = np.flatnonzero((arrived[:, 0] > seen[k, 1]) & (arrived_side == want))
-        if not len(a):
-            continue
-        d = np.flatnonzero((shown[:, 0] >= arrived[a[0], 0]) & (shown_side == want))
-        if not len(d):
+        drawn = answers.drawn(a[0], want) if len(a) else None
+        if drawn is None:
             continue
         parts["tracking"].append(seen[k, 1] - seen[k, 0])
         parts["to the kernel and back"].append(arrived[a[0], 0] - seen[k, 1])
-        parts["drawing"].append(shown[d[0], 0] - arrived[a[0], 0])
-        parts["the whole chain"].append(shown[d[0], 0] - moved)
-    return {"steps": len(parts["the whole chain"]), **{name: float(np.median(v)) if v else None for name, v in parts.items()}}
+        add_answer(parts, moved, arrived[a[0], 0], drawn)
+    return medians(parts)
 
 
-def sensor_chain(steps, arrived, shown) -> dict:
+def sensor_chain(steps, arrived, shown, joint_shown) -> dict:
     """The parts' times (ms) for every turn of the simulated sensor: ``steps`` its times on the page's clock."""
-    arrived, shown = (np.asarray(a, dtype=float).reshape(-1, 4) for a in (arrived, shown))
-    if len(arrived) < 2 or len(shown) < 2:
+    answers = Answers(arrived, shown, joint_shown)
+    if len(answers) < 2:
         return {"steps": 0}
-    z_middle = (arrived[:, 3].min() + arrived[:, 3].max()) / 2
-    arrived_side, shown_side = side_of(arrived[:, 3], z_middle), side_of(shown[:, 3], z_middle)
-    parts = {"to the kernel and back": [], "drawing": [], "the whole chain": []}
+    arrived, arrived_side = answers.arrived, answers.arrived_side
+    parts = {name: [] for name in PARTS if name != "tracking"}
     for step, following in zip(steps, [*steps[1:], np.inf]):
         before = np.flatnonzero(arrived[:, 0] <= step)
         within = np.flatnonzero((arrived[:, 0] > step) & (arrived[:, 0] < following))
@@ -168,13 +216,12 @@ def sensor_chain(steps, arrived, shown) -> dict:
         if arrived_side[before[-1]] == want:
             continue  # the target did not cross
         a = within[arrived_side[within] == want][0]
-        d = np.flatnonzero((shown[:, 0] >= arrived[a, 0]) & (shown_side == want))
-        if not len(d):
+        drawn = answers.drawn(a, want)
+        if drawn is None:
             continue
         parts["to the kernel and back"].append(arrived[a, 0] - step)
-        parts["drawing"].append(shown[d[0], 0] - arrived[a, 0])
-        parts["the whole chain"].append(shown[d[0], 0] - step)
-    return {"steps": len(parts["the whole chain"]), **{name: float(np.median(v)) if v else None for name, v in parts.items()}}
+        add_answer(parts, step, arrived[a, 0], drawn)
+    return medians(parts)
 
 
 def page_clock(page) -> float:
@@ -213,7 +260,7 @@ def watch(page, seconds: float) -> dict:
     }
 
 
-VIEW = "({arrived: window.__workbench_views[0].arrived, shown: window.__workbench_views[0].shown})"
+VIEW = "(({arrived, shown, jointShown}) => ({arrived, shown, jointShown}))(window.__workbench_views[0])"
 
 
 def camera_run(page, seconds: float) -> dict:
@@ -236,14 +283,11 @@ def camera_run(page, seconds: float) -> dict:
     view = page.evaluate(VIEW)
     log = np.asarray(camera["log"], dtype=float).reshape(-1, 5)
     recent = log[(log[:, 0] >= start[1]) & (log[:, 0] <= end[1])]
-    parts = chain(recent, view["arrived"], view["shown"])
+    parts = chain(recent, view["arrived"], view["shown"], view["jointShown"])
     span = (end[1] - start[1]) / 1000
     alone_fps = (alone_end[0] - alone[0]) / ((alone_end[1] - alone[1]) / 1000)
     return {
-        "median_ms": parts.get("the whole chain"),
-        "tracking_ms": parts.get("tracking"),
-        "to_kernel_and_back_ms": parts.get("to the kernel and back"),
-        "drawing_ms": parts.get("drawing"),
+        **{key: parts.get(name) for name, key in PARTS.items()},
         "steps": parts["steps"],
         "tracking_fps": len(recent) / span,
         "tracker_alone_fps": alone_fps,
@@ -275,12 +319,12 @@ def sensor_run(page, sim, hold: float, seconds: float) -> dict:
     view = page.evaluate(VIEW)
     began = 1000 * sim._started + shift  # the simulator's time 0 on the page's clock
     turns = [began + 1000 * hold * k for k in range(int((end[1] - began) / (1000 * hold)) + 1)]
-    parts = sensor_chain([t for t in turns if start[1] <= t <= end[1] - 1000 * hold], view["arrived"], view["shown"])
+    parts = sensor_chain(
+        [t for t in turns if start[1] <= t <= end[1] - 1000 * hold], view["arrived"], view["shown"], view["jointShown"]
+    )
     span = (end[1] - start[1]) / 1000
     return {
-        "median_ms": parts.get("the whole chain"),
-        "to_kernel_and_back_ms": parts.get("to the kernel and back"),
-        "drawing_ms": parts.get("drawing"),
+        **{key: parts.get(name) for name, key in PARTS.items() if name != "tracking"},
         "steps": parts["steps"],
         "view_fps": (end[0] - start[0]) / span,
         "underruns": end[2] - start[2],
@@ -333,14 +377,6 @@ def main() -> int:
     result.update(way="sensor" if args.sensor else "camera", chunk_frames=args.chunk_frames, delay_ms=args.delay_ms)
     report(result)
     return 0
-
-
-PARTS = {
-    "tracking": "tracking_ms",
-    "to the kernel and back": "to_kernel_and_back_ms",
-    "drawing": "drawing_ms",
-    "the whole chain": "median_ms",
-}
 
 
 def report(result: dict) -> None:

@@ -256,19 +256,24 @@ function draw(model, el) {
   };
 
   // where each target went, on its way: [time, x, y, z] of the first target when it arrived in a frame and
-  // when that frame was drawn, each time it moved (benchmarks/camera_latency.py times the camera's chain)
-  const moves = (log, targets, now) => {
+  // when that frame was drawn, and of its joint when drawn, each time it moved (benchmarks/camera_latency.py
+  // times the camera's chain to the ball and to the hand)
+  const moves = (log, place, now) => {
     const last = log[log.length - 1];
-    if (targets.length >= 4 && (!last || Math.hypot(targets[1] - last[1], targets[2] - last[2], targets[3] - last[3]) > 0.5)) {
-      log.push([now, targets[1], targets[2], targets[3]]);
-      if (log.length > 2000) log.shift();
+    if (place && (!last || Math.hypot(place[0] - last[1], place[1] - last[2], place[2] - last[3]) > 0.5)) {
+      log.push([now, ...place]);
+      if (log.length > 3000) log.shift();
     }
   };
+  const firstTarget = (f) => (f.targets.length >= 4 ? f.targets.subarray(1, 4) : null);
+  const itsJoint = (f) => (f.targets.length >= 4 ? f.dancer.subarray(f.targets[0] * 3, f.targets[0] * 3 + 3) : null);
   stats.arrived = [];
   stats.shown = [];
+  stats.jointShown = [];
 
   const apply = (f, now) => {
-    moves(stats.shown, f.targets, now);
+    moves(stats.shown, firstTarget(f), now);
+    moves(stats.jointShown, itsJoint(f), now);
     view.points = f.dancer;
     if (model.get("simple")) stick.update(f.dancer);
     else { body.update(f.dancer); shadow.update(f.dancer); }
@@ -327,7 +332,7 @@ function draw(model, el) {
       if (arrivals.length > 50) arrivals.shift();
       stats.received++;
       stats.targetsReceived = Array.from(f.targets); // the engine's targets as the kernel sent them last
-      moves(stats.arrived, f.targets, now);
+      moves(stats.arrived, firstTarget(f), now);
     }
     if (!frames.length) return;
     stats.cushion = cushion();

@@ -334,6 +334,51 @@ def test_the_live_step_is_computed_shortly_before_its_frames_are_due(model, danc
     assert len(waits) > 10 and np.median(waits) < 0.030, np.median(waits)
 
 
+def test_a_frame_leaves_gripped_onto_the_target_of_the_moment_it_leaves(model, dance_a):
+    """A step's frames wait up to a hop to leave; a gripping hand's target moved meanwhile (a camera moves it
+    at every picture) is the one the frame's hand is put on (`Frames.as_it_leaves`), the rest of the body as
+    the step made it; an unmoved target leaves the step's own frame."""
+    engine = wb.Engine(model, dance_a)
+    hand = dance_a.skeleton.index("right_hand")
+    engine.set_reach("right_hand", (25, 30, 35))
+    engine.render(40)  # the grip has taken hold
+    frames = engine.step()
+    assert frames.grips is not None
+    rotations, positions = frames.as_it_leaves(2, engine.controls)
+    assert np.shares_memory(rotations, frames.rotations) and np.shares_memory(positions, frames.positions)  # as made
+    engine.set_reach("right_hand", (25, 30, 15))
+    rotations, positions = frames.as_it_leaves(2, engine.controls)
+    assert np.linalg.norm(frames.positions[2, hand] - (25, 30, 35)) < 1
+    assert np.linalg.norm(positions[hand] - (25, 30, 15)) < 1
+    legs = [dance_a.skeleton.index(j) for j in ("left_knee", "right_knee", "left_ankle", "right_ankle")]
+    assert np.allclose(positions[legs], frames.positions[2, legs])
+
+
+def test_a_moved_target_reaches_the_very_next_frames_that_leave(model, dance_a):
+    """Live, the hand answers a moved target in the first or second frame that leaves after it is set (the
+    first may have left as it was set), not at the next step: the step's frames wait up to a hop."""
+    engine = wb.Engine(model, dance_a)
+    hand = dance_a.skeleton.index("right_hand")
+    sides = np.array([(25.0, 30.0, 35.0), (25.0, 30.0, 15.0)])
+    sent = []
+    engine.add_listener(lambda index, rotations, positions: sent.append(positions[hand].copy()))
+    engine.set_reach("right_hand", sides[0])
+    engine.start()
+    try:
+        assert wait_for(lambda: len(sent) > 50)
+        answered = []
+        for k in range(1, 13):
+            time.sleep(0.05 + 0.013 * k)  # at every point of a step
+            n = len(sent)
+            engine.set_reach("right_hand", sides[k % 2])
+            assert wait_for(lambda: len(sent) >= n + 2)
+            nearer = [np.linalg.norm(p - sides[k % 2]) < np.linalg.norm(p - sides[1 - k % 2]) for p in sent[n : n + 2]]
+            answered.append(nearer[-1])
+    finally:
+        engine.stop()
+    assert all(answered), answered
+
+
 def test_latent_offset_and_random_walk_change_the_motion(model, dance_b):
     plain = plain_stream(model, dance_b, 40).positions
     engine = wb.Engine(model, dance_b, seed=1)

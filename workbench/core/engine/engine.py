@@ -24,14 +24,26 @@ from ..fk import forward_kinematics
 from ..model.trained import Model
 from ..motion.blend import HopNotch, StreamBlender
 from ..motion.motion import Motion
+from ..motion.skeleton import Skeleton
 from ..problems import Callbacks
 from . import step as maths
-from .controls import Controls
+from .controls import Controls, Reach
 from .limb import limb_chain, put_limb_end
 from .live_clock import LiveClock
 from .store import ControlStore
 
-__all__ = ["Engine", "Frames"]
+__all__ = ["Engine", "Frames", "Grips"]
+
+
+@dataclass(frozen=True)
+class Grips:
+    """What a step's grip did (`Engine._gripped`), kept so that the live clock can grip each frame again onto
+    the targets of the moment it leaves (`Frames.as_it_leaves`): ``ungripped (H, J, 4)`` the step's frames
+    before the grip; ``limbs`` each gripping (or letting go) reach, its limb's chain and its weight a frame."""
+
+    skeleton: Skeleton
+    ungripped: np.ndarray
+    limbs: tuple[tuple[Reach, tuple[int, int], np.ndarray], ...]
 
 
 @dataclass(frozen=True)
@@ -40,7 +52,8 @@ class Frames:
 
     ``rotations (H, J, 4)`` local unit quaternions; ``positions (H, P, 3)`` cm relative to the root,
     world axes; ``first`` the stream index of the first of them; ``playhead`` the recording frame the
-    step's window started at; ``controls`` the controls the step used; ``step_ms`` how long it took.
+    step's window started at; ``controls`` the controls the step used; ``step_ms`` how long it took;
+    ``grips`` what its grip did (None where no limb grips).
     """
 
     first: int
@@ -49,9 +62,26 @@ class Frames:
     playhead: int
     controls: Controls
     step_ms: float
+    grips: Grips | None = None
 
     def __len__(self):
         return len(self.rotations)
+
+    def as_it_leaves(self, k: int, controls: Controls) -> tuple[np.ndarray, np.ndarray]:
+        """Frame ``k`` (rotations, positions) as the live clock sends it under ``controls``: where a gripping
+        reach's target has moved since the step (a camera or a drag moves it at every picture), the limb is
+        gripped onto the target of now, by the step's own weight, so that the hand answers at the next frame
+        rather than at the next step, up to a hop later (docs/results.md, *The live path taken apart*). A reach
+        let go since keeps its last target (the next steps let it go)."""
+        grips = self.grips
+        now = {r.point: r for r in controls.reaches if not r.by_difference}
+        if grips is None or all(now.get(reach.point, reach) is reach for reach, _, _ in grips.limbs):
+            return self.rotations[k], self.positions[k]
+        rotations, skeleton = grips.ungripped[k : k + 1], grips.skeleton
+        for reach, chain, ramp in grips.limbs:
+            target = now.get(reach.point, reach).target
+            rotations = put_limb_end(rotations, skeleton, reach.point, chain, target, ramp[k : k + 1])
+        return rotations[0], forward_kinematics(rotations, skeleton.offsets, skeleton.parents)[0]
 
     @classmethod
     def join(cls, steps: list["Frames"], n_frames: int | None = None) -> "Frames":
@@ -194,14 +224,16 @@ class Engine(ControlStore):
         sequence = maths.decode(self._codec, c, z, motion.skeleton)
         if self.align is not None:
             sequence = self._aligned(c, sequence, plain)
-        rotations = self._gripped(c, self._notch(self._blender.push(sequence)), motion.skeleton)
+        blended = self._notch(self._blender.push(sequence))
+        rotations, limbs = self._gripped(c, blended, motion.skeleton)
         positions = forward_kinematics(rotations, motion.skeleton.offsets, motion.skeleton.parents)
         self.playhead_frame = start
         ms = (time.perf_counter() - began) * 1e3
         self.step_times_ms.append(ms)
         self.steps += 1
         self.max_step_ms = max(self.max_step_ms, ms)
-        frames = Frames(self._emitted, rotations, positions, start, c, ms)
+        grips = Grips(motion.skeleton, blended, limbs) if limbs else None
+        frames = Frames(self._emitted, rotations, positions, start, c, ms, grips)
         self._emitted += len(rotations)
         self.step_listeners(frames, motion)
         return frames
@@ -237,14 +269,15 @@ class Engine(ControlStore):
         self._plain_blender.push(plain_sequence)
         return sequence
 
-    def _gripped(self, c: Controls, rotations: np.ndarray, skeleton) -> np.ndarray:
+    def _gripped(self, c: Controls, rotations: np.ndarray, skeleton) -> tuple[np.ndarray, tuple]:
         """The stream's frames with the limb of each gripping reach (a hand's or a foot's) turned onto its target
         (`limb.put_limb_end`) by a weight that rises to ``sca`` (within [0, 1]) from the step the reach began,
         so that the limb takes hold within a few steps, and falls as fast toward the last target when it is
         let go (a limb dropped at once jumped half a metre in a frame), or pushed away (a negative sca,
-        which leaves the moving to the latent difference: `Reach.by_difference`)."""
+        which leaves the moving to the latent difference: `Reach.by_difference`). Also what it did a limb
+        (`Grips.limbs`)."""
         gripping = {r.point: r for r in c.reaches if not r.by_difference}
-        grips = {}
+        grips, limbs = {}, []
         for point in {**self._grips, **gripping}:
             chain = limb_chain(skeleton, point)
             reach, before = self._grips.get(point, (None, 0.0))
@@ -255,8 +288,9 @@ class Engine(ControlStore):
             ramp = np.linspace(before, weight, len(rotations) + 1)[1:]  # frame by frame: the hand never jumps at a step's edge
             rotations = put_limb_end(rotations, skeleton, point, chain, reach.target, ramp)
             grips[point] = reach, weight
+            limbs.append((reach, chain, ramp))
         self._grips = grips
-        return rotations
+        return rotations, tuple(limbs)
 
     def held(self, pose) -> Frames:
         """One hop of ``pose`` (rotations, positions; None: the recording's first) again, numbered on: what

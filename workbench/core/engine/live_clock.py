@@ -3,9 +3,10 @@
 The stepper computes each step as late as it safely can: when the first frame it would make is due
 within its lead, twice what its recent steps took (95th percentile) and a little more, within
 ``LEAD_S``. A control set now reaches the frames of the next step; the later that step is computed, the
-sooner the dancer answers (a camera or a sensor steering it: docs/results.md). A machine busy elsewhere
-makes the steps longer and the lead with them, up to the stepper's old rule (one frame still to go).
-The listeners never wait for the model. A step that fails holds the last pose (`Engine.held`), so the
+sooner the dancer answers (a camera or a sensor steering it: docs/results.md). A gripping reach's moved
+target reaches the next frame that leaves: the clock grips each frame again as it sends it
+(`Frames.as_it_leaves`). A machine busy elsewhere makes the steps longer and the lead with them, up to
+the stepper's old rule (one frame still to go). The listeners never wait for the model. A step that fails holds the last pose (`Engine.held`), so the
 view and the sound go on; after a stall shorter than ``CATCH_UP_S`` the clock catches up (sound buffers
 downstream stay whole), after a longer one it starts again from now.
 """
@@ -31,7 +32,7 @@ class _Run:
 
     def __init__(self):
         self.stop = threading.Event()
-        self.ready: deque = deque()  # frames computed, not yet sent: (index, rotations, positions)
+        self.ready: deque = deque()  # frames computed, not yet sent: (a step's Frames, which of them)
         self.fed = threading.Condition()
         self.due = time.perf_counter()  # when the clock sends its next frame (the first of ready, or the next made)
         #: s from when each recent step should have begun (its lead before its first frame was due, or the last
@@ -147,7 +148,7 @@ class LiveClock:
             with run.fed:
                 began, done = max(due - lead, done), time.perf_counter()  # when it should have begun, at the earliest
                 run.took.append(done - began)
-                run.ready.extend((frames.first + k, frames.rotations[k], frames.positions[k]) for k in range(len(frames)))
+                run.ready.extend((frames, k) for k in range(len(frames)))
                 run.fed.notify_all()
 
     def _run_clock(self, run: _Run) -> None:
@@ -159,12 +160,17 @@ class LiveClock:
                     run.fed.wait()
                 if run.stop.is_set():
                     return
-                index, rotations, positions = run.ready.popleft()
+                frames, k = run.ready.popleft()
                 run.due = deadline + period  # the next frame's turn
                 run.fed.notify_all()
             if time.perf_counter() - deadline > period:  # this frame missed its 20 ms slot
                 engine.late_frames += 1
-            engine.listeners(index, rotations, positions)
+            try:
+                rotations, positions = frames.as_it_leaves(k, engine.controls)
+            except Exception as exc:  # the step's own grip, then: the frame goes on time
+                engine.problems.report("the dancer's grip", exc)
+                rotations, positions = frames.rotations[k], frames.positions[k]
+            engine.listeners(frames.first + k, rotations, positions)
             deadline += period
             late = time.perf_counter() - deadline
             if late > self.CATCH_UP_S:  # fell far behind (a long stall): start again from now
