@@ -71,7 +71,7 @@ class Frames:
         """Frame ``k`` (rotations, positions) as the live clock sends it under ``controls``: where a gripping
         reach's target has moved since the step (a camera or a drag moves it at every picture), the limb is
         gripped onto the target of now, by the step's own weight, so that the hand answers at the next frame
-        rather than at the next step, up to a hop later (docs/results.md, *The live path taken apart*). A reach
+        rather than at the next step, up to a hop later (docs/results.md, *The hand with the ball*). A reach
         let go since keeps its last target (the next steps let it go)."""
         grips = self.grips
         now = {r.point: r for r in controls.reaches if not r.by_difference}
@@ -274,8 +274,8 @@ class Engine(ControlStore):
         (`limb.put_limb_end`) by a weight that rises to ``sca`` (within [0, 1]) from the step the reach began,
         so that the limb takes hold within a few steps, and falls as fast toward the last target when it is
         let go (a limb dropped at once jumped half a metre in a frame), or pushed away (a negative sca,
-        which leaves the moving to the latent difference: `Reach.by_difference`). Also what it did a limb
-        (`Grips.limbs`)."""
+        which leaves the moving to the latent difference: `Reach.by_difference`). Returned with what it did to
+        each limb (`Grips.limbs`)."""
         gripping = {r.point: r for r in c.reaches if not r.by_difference}
         grips, limbs = {}, []
         for point in {**self._grips, **gripping}:

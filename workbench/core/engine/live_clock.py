@@ -6,9 +6,10 @@ within its lead, twice what its recent steps took (95th percentile) and a little
 sooner the dancer answers (a camera or a sensor steering it: docs/results.md). A gripping reach's moved
 target reaches the next frame that leaves: the clock grips each frame again as it sends it
 (`Frames.as_it_leaves`). A machine busy elsewhere makes the steps longer and the lead with them, up to
-the stepper's old rule (one frame still to go). The listeners never wait for the model. A step that fails holds the last pose (`Engine.held`), so the
-view and the sound go on; after a stall shorter than ``CATCH_UP_S`` the clock catches up (sound buffers
-downstream stay whole), after a longer one it starts again from now.
+the stepper's old rule (one frame still to go). The listeners never wait for the model. A step that
+fails holds the last pose (`Engine.held`), so the view and the sound go on; after a stall shorter than
+``CATCH_UP_S`` the clock catches up (sound buffers downstream stay whole), after a longer one it starts
+again from now.
 """
 
 from __future__ import annotations
