@@ -463,6 +463,25 @@ def test_a_failing_step_holds_the_last_pose_and_the_clock_goes_on(model, dance_a
     assert all(np.array_equal(a, held[0]) for a in held)  # the pose was held while the step failed
 
 
+def test_a_grip_failing_as_a_frame_leaves_sends_the_steps_own_frame(model, dance_a, monkeypatch):
+    engine = wb.Engine(model, dance_a)
+    hand = dance_a.skeleton.index("right_hand")
+    sent = []
+    engine.add_listener(lambda index, rotations, positions: sent.append((index, positions[hand].copy())))
+    engine.set_reach("right_hand", (25, 30, 35))
+    monkeypatch.setattr(wb.Frames, "as_it_leaves", lambda self, k, controls: 1 / 0)
+    engine.start()
+    try:
+        assert wait_for(lambda: len(sent) > 60)
+    finally:
+        engine.stop()
+    indices = [i for i, _ in sent]
+    assert indices == list(range(indices[0], indices[0] + len(indices)))  # every frame left, on time or caught up
+    assert np.linalg.norm(sent[-1][1] - (25, 30, 35)) < 1  # gripped by the step
+    (problem,) = engine.problems.latest()
+    assert problem.where == "the dancer's grip" and "ZeroDivisionError" in problem.message
+
+
 def test_offline_rendering_and_the_live_clock_cannot_run_at_once(model, dance_a):
     """Two steppers would share the blender, the playhead and the random walk: the second is refused."""
     from workbench.core.errors import ClockError
