@@ -251,8 +251,9 @@ def test_landmarks_once_a_second_still_steer_and_stay_smooth(engine, seen):
 def test_a_flood_of_landmarks_never_freezes_the_dancer(engine, seen):
     """Thirty thousand frames or more from another thread as fast as they come, for two seconds at least,
     while the engine plays live: the dancer's frames go on (a loop that never waits takes its share of
-    Python's one lock, here some 25-30 frames/s are left of 50), frames that came too close together are
-    dropped, and the last target is the last frame's."""
+    Python's one lock; with the clock's switch interval, `LiveClock.SWITCH_S`, 39-50 frames/s of 50 were
+    left here, at Python's own 11-50), frames that came too close together are dropped, and the last target
+    is the last frame's."""
     camera = CameraPuppeteer(engine, steady_hz=None)
     frames, sent = [], []
     engine.add_listener(lambda index, rotations, positions: frames.append(time.monotonic()))
@@ -273,7 +274,7 @@ def test_a_flood_of_landmarks_never_freezes_the_dancer(engine, seen):
         threading.Thread(target=flood, daemon=True).start()
         assert done.wait(60)
         seconds = time.monotonic() - began
-        assert (len(frames) - count) / seconds > 15, ((len(frames) - count) / seconds, seconds)
+        assert (len(frames) - count) / seconds > 25, ((len(frames) - count) / seconds, seconds)
     finally:
         engine.stop()
     camera.check()  # the newest frame steers (the panel checks four times a second)

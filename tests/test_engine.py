@@ -1,6 +1,7 @@
 """The engine on the shipped model and the bundled dance clips: controls do what the paper says."""
 
 import logging
+import sys
 import threading
 import time
 import types
@@ -9,6 +10,7 @@ import numpy as np
 import pytest
 
 import workbench as wb
+from workbench.core.engine.live_clock import LiveClock
 from workbench.core.engine.step import encode as encode_passes
 from workbench.core.quat import quat_angle
 
@@ -288,10 +290,12 @@ def test_live_clock_runs_at_50_fps_on_its_own_thread(model, dance_b):
     engine = wb.Engine(model, dance_b)
     got = []
     engine.add_listener(lambda index, rot, pos: got.append((index, time.perf_counter())))
+    switch = sys.getswitchinterval()
     engine.start()
     time.sleep(1.0)
+    assert sys.getswitchinterval() == min(switch, LiveClock.SWITCH_S)  # a busy thread beside it hands over soon
     engine.stop()
-    assert not engine.running
+    assert not engine.running and sys.getswitchinterval() == switch
     indices = [i for i, _ in got]
     assert indices == list(range(len(indices)))
     assert 40 <= len(indices) <= 56, len(indices)
@@ -300,7 +304,7 @@ def test_live_clock_runs_at_50_fps_on_its_own_thread(model, dance_b):
 def test_the_steps_lead_follows_how_long_the_steps_take():
     """A step begins twice its recent steps' 95th percentile (and 5 ms) before its first frame is due, within
     the clock's bounds; until enough steps are known, as early as ever (one frame still to go)."""
-    from workbench.core.engine.live_clock import LiveClock, _Run
+    from workbench.core.engine.live_clock import _Run
 
     least, most = LiveClock.LEAD_S
     run = _Run()
@@ -511,7 +515,6 @@ def test_sca_goes_beyond_one_within_its_range(model, dance_a):
 def test_a_step_longer_than_the_stop_never_runs_beside_the_next_start(model, dance_a, monkeypatch):
     """A step that outlives stop()'s 2 s join: the next start waits for it, so one stepper feeds the dancer
     (its frames follow on, none twice), and refuses while it would wait longer than STILL_RUNNING_S."""
-    from workbench.core.engine.live_clock import LiveClock
     from workbench.core.errors import StillRunningError
 
     engine, slow, in_step = wb.Engine(model, dance_a), threading.Event(), threading.Event()

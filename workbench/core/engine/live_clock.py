@@ -15,6 +15,7 @@ again from now.
 from __future__ import annotations
 
 import gc
+import sys
 import threading
 import time
 from collections import deque
@@ -62,8 +63,13 @@ class LiveClock:
     LEAD_S = (0.010, 0.040)
     #: how long `start` waits for the threads of a stop whose join gave up (a step still under way)
     STILL_RUNNING_S = 10.0
-    _frozen = 0  # clocks running with the loaded objects out of the collector's sight (gc.freeze)
-    _frozen_lock = threading.Lock()
+    #: s: how often Python hands its lock from a thread that never waits to one that asks, while a clock runs.
+    #: At Python's own 5 ms a busy thread beside the clock (a flood of landmarks, a long cell) kept it that long
+    #: at each of a frame's turns, and the dancer fell to 11–50 frames/s, at 1 ms 39–50 (docs/results.md).
+    SWITCH_S = 0.001
+    _running = 0  # clocks running: meanwhile the loaded objects are out of the collector's sight (gc.freeze)
+    _running_lock = threading.Lock()
+    _switch_was = 0.005  # Python's switch interval before the first of them started
 
     def __init__(self, engine):
         self.engine = engine
@@ -83,7 +89,8 @@ class LiveClock:
     def start(self) -> None:
         """Start both threads; returns at once. Everything loaded so far (the model, the libraries, the notebook's
         objects) is moved out of the garbage collector's sight (`gc.freeze`, until the last clock stops): a
-        full collection over it takes about 0.2 s, long enough to make frames late and sound stutter.
+        full collection over it takes about 0.2 s, long enough to make frames late and sound stutter. Until
+        then too, Python switches threads every ``SWITCH_S`` at the most.
 
         A stop whose join gave up leaves its threads to end by themselves; a start waits for them (at most
         ``STILL_RUNNING_S``), so that two steppers never feed one dancer, and refuses if they live on."""
@@ -97,10 +104,13 @@ class LiveClock:
                     f"the dancer's last step ({thread.name}) has not ended after "
                     f"{self.STILL_RUNNING_S:.0f} s; start it again once it has"
                 )
-        with LiveClock._frozen_lock:
+        with LiveClock._running_lock:
             gc.collect()
             gc.freeze()
-            LiveClock._frozen += 1
+            if LiveClock._running == 0:
+                LiveClock._switch_was = sys.getswitchinterval()
+                sys.setswitchinterval(min(LiveClock._switch_was, self.SWITCH_S))
+            LiveClock._running += 1
         run = self._run = _Run()
         self._threads = [
             threading.Thread(target=self._run_stepper, args=(run,), name="workbench-stepper", daemon=True),
@@ -120,10 +130,11 @@ class LiveClock:
         for thread in self._threads:
             thread.join(timeout=2.0)
         self._threads = [t for t in self._threads if t.is_alive()]
-        with LiveClock._frozen_lock:
-            LiveClock._frozen -= 1
-            if LiveClock._frozen == 0:
+        with LiveClock._running_lock:
+            LiveClock._running -= 1
+            if LiveClock._running == 0:
                 gc.unfreeze()  # engines let go of since (Workbench.play) can be collected again
+                sys.setswitchinterval(LiveClock._switch_was)
 
     def _run_stepper(self, run: _Run) -> None:
         """Keep the queue fed: the next step when its first frame is due within the lead (`_Run.lead`)."""
