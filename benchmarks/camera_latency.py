@@ -52,6 +52,7 @@ from browser import app_server, chromium_page, voila_server  # noqa: E402
 W, H, FPS = 320, 240, 30
 MIN_SCORE = 0.3  # the panel's: a keypoint seen from this confidence up
 TURNED_ABOUT = (76, 97)  # px, in her 200 × 200 picture: the point she is turned about, by her right shoulder's collar
+RIGHT_SHOULDER = (42, 100)  # px, in the same picture: her right shoulder, as MoveNet finds it where she fills its input
 #: each part's name as printed, and its key in the JSON object (the sensor's way has no tracking)
 PARTS = {
     "tracking": "tracking_ms",
@@ -61,7 +62,6 @@ PARTS = {
     "the hand after the ball": "hand_after_ball_ms",
     "the whole chain": "median_ms",
 }
-RIGHT_SHOULDER = (42, 100)  # px, in the same picture: her right shoulder, as MoveNet finds it where she fills its input
 
 
 def person_video(
