@@ -329,3 +329,22 @@ def test_the_panel_steers_the_joint_chosen_from_the_pages_frames_and_says_a_refu
         assert engine.controls.orientation is None and panel.puppeteer.status.startswith("let go")
     finally:
         panel.close()
+
+
+def test_the_latency_benchmark_times_the_chain_to_the_hand_not_to_the_ball():
+    """`benchmarks/camera_latency.py`'s parts for one turn of the sensor, from the view's logs: the target
+    arrives across (z from -10 to +10 cm) 50 ms after the turn, the ball is drawn across 40 ms later, and the
+    hand, drawn on its way, crosses the target's middle 60 ms after the ball."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+    from camera_latency import sensor_chain
+
+    arrived = [(0, 0, 0, -10), (100, 0, 0, 10)]
+    shown = [(10, 0, 0, -10), (140, 0, 0, 10)]
+    hand = [(10, 0, 0, -9), (140, 0, 0, -2), (200, 0, 0, 9)]
+    parts = sensor_chain([50], arrived, shown, hand)
+    assert parts["steps"] == 1
+    assert parts["to the kernel and back"] == 50 and parts["drawing"] == 40 and parts["the ball drawn"] == 90
+    assert parts["the hand after the ball"] == 60 and parts["the whole chain"] == 150
