@@ -359,8 +359,8 @@ def test_a_frame_leaves_gripped_onto_the_target_of_the_moment_it_leaves(model, d
 
 
 def test_a_moved_target_reaches_the_very_next_frames_that_leave(model, dance_a):
-    """Live, the hand answers a moved target in the first or second frame that leaves after it is set (the
-    first may have left as it was set), not at the next step: the step's frames wait up to a hop."""
+    """Live, the hand answers a moved target in the second frame that leaves after it is set (the first may
+    have been gripped as it was set), not at the next step: the step's frames wait up to a hop."""
     engine = wb.Engine(model, dance_a)
     hand = dance_a.skeleton.index("right_hand")
     sides = np.array([(25.0, 30.0, 35.0), (25.0, 30.0, 15.0)])
@@ -373,11 +373,11 @@ def test_a_moved_target_reaches_the_very_next_frames_that_leave(model, dance_a):
         answered = []
         for k in range(1, 13):
             time.sleep(0.05 + 0.013 * k)  # at every point of a step
-            n = len(sent)
             engine.set_reach("right_hand", sides[k % 2])
+            n = len(sent)  # frames to leave from now on: the second was gripped after the set
             assert wait_for(lambda: len(sent) >= n + 2)
-            nearer = [np.linalg.norm(p - sides[k % 2]) < np.linalg.norm(p - sides[1 - k % 2]) for p in sent[n : n + 2]]
-            answered.append(nearer[-1])
+            second = sent[n + 1]
+            answered.append(np.linalg.norm(second - sides[k % 2]) < np.linalg.norm(second - sides[1 - k % 2]))
     finally:
         engine.stop()
     assert all(answered), answered
