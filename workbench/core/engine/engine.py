@@ -74,8 +74,10 @@ class Frames:
         rather than at the next step, up to a hop later (docs/results.md, *The hand with the ball*). A reach
         let go since keeps its last target (the next steps let it go)."""
         grips = self.grips
+        if grips is None:  # most frames: nothing to look up
+            return self.rotations[k], self.positions[k]
         now = {r.point: r for r in controls.reaches if not r.by_difference}
-        if grips is None or all(now.get(reach.point, reach) is reach for reach, _, _ in grips.limbs):
+        if all(now.get(reach.point, reach) is reach for reach, _, _ in grips.limbs):
             return self.rotations[k], self.positions[k]
         rotations, skeleton = grips.ungripped[k : k + 1], grips.skeleton
         for reach, chain, ramp in grips.limbs:
