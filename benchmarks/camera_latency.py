@@ -28,7 +28,8 @@ read on the page's clock, and its parts are the way to the kernel and back (the 
 included), drawing, the ball and the hand.
 
 Prints each part's median, the tracker's pictures per second (alone and beside the dancer), the share of
-pictures in which the wrist was found, the view's frames per second, those it skipped and its cushion, the sound's buffer
+pictures in which the wrist was found, the view's frames per second, those it skipped, those that came after their
+turn and its cushion, the sound's buffer
 (what is queued in the page, sampled twice a second) and its underruns; the last line is the JSON object
 of them. ``--chunk-frames`` and ``--delay-ms`` serve the app's page with the view set otherwise.
 """
@@ -241,7 +242,7 @@ def open_section(page, title):
     return page.locator(".jupyter-widget-Collapse").filter(has=page.locator(".jupyter-widget-Collapse-header", has_text=title))
 
 
-LIVE = "[window.__workbench_views[0].drawn, performance.now(), window.__workbench_sounds[0].underruns, window.__workbench_views[0].skipped]"
+LIVE = "[window.__workbench_views[0].drawn, performance.now(), window.__workbench_sounds[0].underruns, window.__workbench_views[0].skipped, window.__workbench_views[0].late]"
 
 
 def watch(page, seconds: float) -> dict:
@@ -296,6 +297,7 @@ def camera_run(page, seconds: float) -> dict:
         "view_fps": (end[0] - start[0]) / span,
         "underruns": end[2] - start[2],
         "view_skipped": end[3] - start[3],
+        "view_late": end[4] - start[4],
         **watched,
         "backend": camera["backend"],
         "threads": camera["threads"],
@@ -329,6 +331,7 @@ def sensor_run(page, sim, hold: float, seconds: float) -> dict:
         "view_fps": (end[0] - start[0]) / span,
         "underruns": end[2] - start[2],
         "view_skipped": end[3] - start[3],
+        "view_late": end[4] - start[4],
         **watched,
         "seconds": span,
     }
@@ -351,7 +354,7 @@ def main() -> int:
         "--chunk-frames", type=int, help="frames the view sends at a time (the app's: 1, DancerView's chunk_frames)"
     )
     parser.add_argument(
-        "--delay-ms", type=float, help="how far behind their arrival the page plays them (the app's: 40, DancerView.delay_ms)"
+        "--delay-ms", type=float, help="how far behind their arrival the page plays them (the app's: 20, DancerView.delay_ms)"
     )
     args = parser.parse_args()
     home = Path(tempfile.mkdtemp(prefix="camera-latency-"))
@@ -395,7 +398,8 @@ def report(result: dict) -> None:
             f"{100 * result['tracked_share']:.0f} % of pictures"
         )
     print(
-        f"the view {result['view_fps']:.1f} frames/s ({result['view_skipped']} skipped: two due within one animation frame), "
+        f"the view {result['view_fps']:.1f} frames/s ({result['view_skipped']} skipped: two due within one animation frame; "
+        f"{result['view_late']} came after their turn), "
         f"its cushion {result['view_cushion_ms']:.0f} ms (median); the sound "
         f"{result['sound_buffer_ms']:.0f} ms queued (median, at most {result['sound_buffer_max_ms']:.0f}), "
         f"{result['underruns']} underruns"

@@ -154,7 +154,7 @@ function draw(model, el) {
     region.dots.points.visible = model.get("show_region") && region.point >= 0 && region.point === view.reaching;
   };
 
-  const stats = { received: 0, drawn: 0, skipped: 0, last: -1, started: performance.now(), sent: 0, strikes: 0,
+  const stats = { received: 0, drawn: 0, skipped: 0, late: 0, last: -1, started: performance.now(), sent: 0, strikes: 0,
                   project: (xyz) => toScreen(new THREE.Vector3(...xyz)) }; // where a point (cm) is on the canvas now
   (window.__workbench_views = window.__workbench_views || []).push(stats);
   let dirty = true;
@@ -327,6 +327,7 @@ function draw(model, el) {
       const due = anchor && anchor.time + (f.index - anchor.index) * FRAME_MS;
       // (re)start the clock on the first frame, after a gap, a jump, or when it has drifted too far
       if (!anchor || due < now - 4 * FRAME_MS || due > now + delay + 10 * FRAME_MS) anchor = { index: f.index, time: now + delay };
+      else if (due < now) stats.late++; // came after its turn: drawn at once, a little out of step
       queue.push(f);
       arrivals.push([f.index, now]);
       if (arrivals.length > 50) arrivals.shift();

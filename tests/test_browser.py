@@ -211,7 +211,7 @@ def test_the_jitter_buffer_on_a_clock_of_its_own(page):
 def test_the_views_jitter_buffer_holds_its_cushion_and_finds_it_again_after_a_stall(page):
     """The frame of the last second that came latest waits between half the view's delay and the delay
     before its turn (held there by playing 5 % faster or slower): so the dancer answers no later than it
-    must. After the kernel stops for 0.4 s (its frames then come late, and then all at once) the cushion
+    must, and hardly a frame comes after its turn. After the kernel stops for 0.4 s (its frames then come late, and then all at once) the cushion
     is back in that band within 10 s."""
     import signal
 
@@ -232,6 +232,12 @@ def test_the_views_jitter_buffer_holds_its_cushion_and_finds_it_again_after_a_st
         return sum(delay / 2 - 15 <= c <= delay + 15 for c in values) >= 5
 
     until(page, lambda: held(cushions()), timeout=10, what=f"the view's cushion within {delay / 2:.0f}-{delay:.0f} ms")
+    late = "[window.__workbench_views[0].late, window.__workbench_views[0].received]"
+    before = page.evaluate(late)
+    page.wait_for_timeout(4000)
+    after = page.evaluate(late)
+    came, received = after[0] - before[0], after[1] - before[1]
+    assert received > 100 and came <= 0.05 * received, f"{came} of {received} frames came after their turn"
     (kernel,) = [p for p in psutil.Process().children(recursive=True) if "ipykernel" in " ".join(p.cmdline())]
     kernel.send_signal(signal.SIGSTOP)
     time.sleep(0.4)

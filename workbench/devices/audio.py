@@ -31,10 +31,10 @@ __all__ = ["AudioError", "LiveSound"]
 class LiveSound:
     """Feeds an `Instrument` from an `Engine`'s live frames and plays it on the sound card.
 
-    The default ``latency``, 100 ms, is what the sound waits in the card, about as long as a frame waits
-    in the page's picture between its arrival and its turn (`DancerView.delay_ms`'s 30-60 ms, and up to
-    60 ms more for the frames that came early in their message), so that sound and a projected page stay
-    in step, and longer than nearly every stall measured beside a browser and a training. Each frame fills
+    The default ``latency``, 100 ms, is what the sound waits in the card, about as long as a frame takes
+    from the engine's clock to the page's picture (the way there, then its wait in the page's jitter buffer,
+    `DancerView.delay_ms`: about 55 ms in all, 80 beside the camera, docs/results.md), so that sound and a
+    projected page stay in step, and longer than nearly every stall measured beside a browser and a training. Each frame fills
     the card up to that; the rest of it waits for the next. ``underruns``
     counts the times the card ran dry (PortAudio's ``output_underflow``); each is heard, as is sound
     dropped (``dropped_samples``) that waited longer than ``max_latency`` for room in the card.
