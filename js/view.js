@@ -190,6 +190,9 @@ function draw(model, el) {
   presets.forEach((b, i) => b.addEventListener("click", () => setCamera(["front", "side", "top", "orbit"][i])));
   resetCamera.addEventListener("click", () => setCamera("home"));
 
+  // the canvas's size on the page (CSS pixels), as `fit` set it: read there, not from the page at every
+  // frame, where reading it makes the browser lay the page out again whenever a panel has changed
+  let shown = [0, 0];
   const staged = () => document.fullscreenElement !== null && document.fullscreenElement.contains(root);
   const fit = () => {
     root.classList.toggle("staged", staged());
@@ -206,6 +209,7 @@ function draw(model, el) {
     // at most 640 x 480 drawn pixels, scaled up to the box: a computer without a GPU draws every pixel itself
     renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2, Math.sqrt((640 * 480) / (width * height))));
     renderer.setSize(width, height);
+    shown = [width, height];
     for (const sprites of [body, ghostBody, filters.dots, glows.dots, trail.dots, region.dots]) sprites.fit(height * renderer.getPixelRatio(), camera.fov);
     camera.aspect = width / height;
     camera.updateProjectionMatrix();
@@ -252,7 +256,7 @@ function draw(model, el) {
   let glowing = 0;
   const toScreen = (p) => {
     const q = p.clone().project(camera);
-    return [(q.x + 1) / 2 * canvas.clientWidth, (1 - q.y) / 2 * canvas.clientHeight];
+    return [(q.x + 1) / 2 * shown[0], (1 - q.y) / 2 * shown[1]];
   };
 
   // where each target went, on its way: [time, x, y, z] of the first target when it arrived in a frame and
