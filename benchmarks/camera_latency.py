@@ -30,8 +30,8 @@ included), drawing, the ball and the hand.
 Prints each part's median, the tracker's pictures per second (alone and beside the dancer), the share of
 pictures in which the wrist was found, the view's frames per second, those it skipped, those that came after their
 turn and its cushion, the sound's buffer
-(what is queued in the page, sampled twice a second) and its underruns; the last line is the JSON object
-of them. ``--chunk-frames`` and ``--delay-ms`` serve the app's page with the view set otherwise.
+(what is queued in the page, sampled twice a second) and its underruns, and from a trace of 3 s after
+the run what the page's own thread did (`page_threads`); the last line is the JSON object of them. ``--chunk-frames`` and ``--delay-ms`` serve the app's page with the view set otherwise.
 """
 
 from __future__ import annotations
@@ -264,6 +264,44 @@ def watch(page, seconds: float) -> dict:
 VIEW = "(({arrived, shown, jointShown}) => ({arrived, shown, jointShown}))(window.__workbench_views[0])"
 
 
+def page_threads(events) -> dict:
+    """From a Chromium trace's events: the share of the time the page's thread (``CrRendererMain``) was in
+    a task, and in the copy of the view's WebGL picture back from the GPU process (``GLES2::ReadPixels``:
+    a browser that composites in software copies every drawn picture, and the page's thread waits for the
+    drawing meanwhile; a message from the kernel that comes then waits too), that copy's mean ms, and the
+    compositor's mean ms a frame of the page (``Display::DrawAndSwap``)."""
+    names = {(e["pid"], e["tid"]): e["args"]["name"] for e in events if e.get("ph") == "M" and e.get("name") == "thread_name"}
+    spans = [e for e in events if e.get("ph") == "X" and "dur" in e]
+    if not spans:
+        return {}
+    total = max(e["ts"] + e["dur"] for e in spans) - min(e["ts"] for e in spans)
+
+    def timed(thread, name):
+        """The ``name`` events of ``thread`` (the busiest of that name, as a page's renderer is): their ms."""
+        by = {}
+        for e in spans:
+            if e["name"] == name and names.get((e["pid"], e["tid"])) == thread:
+                by.setdefault((e["pid"], e["tid"]), []).append(e["dur"] / 1000)
+        return max(by.values(), key=sum, default=[])
+
+    tasks, copies = timed("CrRendererMain", "ThreadControllerImpl::RunTask"), timed("CrRendererMain", "GLES2::ReadPixels")
+    frames = timed("VizCompositorThread", "Display::DrawAndSwap")
+    return {
+        "page_thread_busy": sum(tasks) * 1000 / total,
+        "page_thread_copying": sum(copies) * 1000 / total,
+        "webgl_copy_ms": float(np.mean(copies)) if copies else None,
+        "compositor_ms": float(np.mean(frames)) if frames else None,
+    }
+
+
+def trace_page(page, seconds: float = 3.0) -> dict:
+    """`page_threads` of a trace of ``seconds`` (taken after the measured run: tracing slows the page)."""
+    browser = page.context.browser
+    browser.start_tracing(page=page, categories=["toplevel", "gpu", "viz", "cc"])
+    page.wait_for_timeout(1000 * seconds)
+    return page_threads(json.loads(browser.stop_tracing())["traceEvents"])
+
+
 def camera_run(page, seconds: float) -> dict:
     """The camera panel started (the right wrist steering, mirrored), the tracker alone first (the dancer
     paused: no frames to draw, no sound), then the whole chain for ``seconds``."""
@@ -282,6 +320,7 @@ def camera_run(page, seconds: float) -> dict:
     end = page.evaluate(LIVE)
     camera = page.evaluate("window.__workbench_cameras[0]")
     view = page.evaluate(VIEW)
+    threads = trace_page(page)
     log = np.asarray(camera["log"], dtype=float).reshape(-1, 5)
     recent = log[(log[:, 0] >= start[1]) & (log[:, 0] <= end[1])]
     parts = chain(recent, view["arrived"], view["shown"], view["jointShown"])
@@ -299,6 +338,7 @@ def camera_run(page, seconds: float) -> dict:
         "view_skipped": end[3] - start[3],
         "view_late": end[4] - start[4],
         **watched,
+        **threads,
         "backend": camera["backend"],
         "threads": camera["threads"],
         "seconds": span,
@@ -319,6 +359,7 @@ def sensor_run(page, sim, hold: float, seconds: float) -> dict:
     end = page.evaluate(LIVE)
     shift = page_clock(page)
     view = page.evaluate(VIEW)
+    threads = trace_page(page)
     began = 1000 * sim._started + shift  # the simulator's time 0 on the page's clock
     turns = [began + 1000 * hold * k for k in range(int((end[1] - began) / (1000 * hold)) + 1)]
     parts = sensor_chain(
@@ -333,6 +374,7 @@ def sensor_run(page, sim, hold: float, seconds: float) -> dict:
         "view_skipped": end[3] - start[3],
         "view_late": end[4] - start[4],
         **watched,
+        **threads,
         "seconds": span,
     }
 
@@ -404,6 +446,14 @@ def report(result: dict) -> None:
         f"{result['sound_buffer_ms']:.0f} ms queued (median, at most {result['sound_buffer_max_ms']:.0f}), "
         f"{result['underruns']} underruns"
     )
+    if result.get("page_thread_busy") is not None:
+        copy = result["webgl_copy_ms"]
+        print(
+            f"the page's thread in a task {100 * result['page_thread_busy']:.0f} % of the time, "
+            f"{100 * result['page_thread_copying']:.0f} % in the copy of the view's picture "
+            f"({'-' if copy is None else f'{copy:.1f}'} ms a frame); the compositor "
+            f"{result['compositor_ms'] or 0:.1f} ms a frame (a trace of 3 s after the run)"
+        )
     print(json.dumps(result))
 
 

@@ -348,3 +348,30 @@ def test_the_latency_benchmark_times_the_chain_to_the_hand_not_to_the_ball():
     assert parts["steps"] == 1
     assert parts["to the kernel and back"] == 50 and parts["drawing"] == 40 and parts["the ball drawn"] == 90
     assert parts["the hand after the ball"] == 60 and parts["the whole chain"] == 150
+
+
+def test_the_latency_benchmark_reads_the_pages_thread_from_a_trace():
+    """`benchmarks/camera_latency.py`'s summary of a Chromium trace: over 100 ms, the page's thread in tasks
+    for 60 ms, 30 of them copying the view's picture in two copies; the compositor's two frames 4 and 6 ms.
+    A worker's tasks and another process's thread of the same name with fewer tasks are not counted."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+    from camera_latency import page_threads
+
+    def thread(pid, tid, name):
+        return {"ph": "M", "name": "thread_name", "pid": pid, "tid": tid, "args": {"name": name}}
+
+    def task(pid, tid, name, ts, dur):
+        return {"ph": "X", "pid": pid, "tid": tid, "name": name, "ts": ts * 1000, "dur": dur * 1000}
+
+    events = [thread(1, 1, "CrRendererMain"), thread(1, 2, "DedicatedWorker thread"), thread(2, 1, "CrRendererMain")]
+    events += [thread(3, 5, "VizCompositorThread")]
+    events += [task(1, 1, "ThreadControllerImpl::RunTask", 0, 40), task(1, 1, "GLES2::ReadPixels", 5, 20)]
+    events += [task(1, 1, "ThreadControllerImpl::RunTask", 60, 20), task(1, 1, "GLES2::ReadPixels", 62, 10)]
+    events += [task(1, 2, "ThreadControllerImpl::RunTask", 0, 100), task(2, 1, "ThreadControllerImpl::RunTask", 0, 5)]
+    events += [task(3, 5, "Display::DrawAndSwap", 10, 4), task(3, 5, "Display::DrawAndSwap", 70, 6)]
+    seen = page_threads(events)
+    assert seen["page_thread_busy"] == pytest.approx(0.6) and seen["page_thread_copying"] == pytest.approx(0.3)
+    assert seen["webgl_copy_ms"] == pytest.approx(15) and seen["compositor_ms"] == pytest.approx(5)
