@@ -211,8 +211,8 @@ def test_the_jitter_buffer_on_a_clock_of_its_own(page):
 def test_the_views_jitter_buffer_holds_its_cushion_and_finds_it_again_after_a_stall(page):
     """The frame of the last second that came latest waits between half the view's delay and the delay
     before its turn (held there by playing 5 % faster or slower): so the dancer answers no later than it
-    must, and hardly a frame comes after its turn. After the kernel stops for 0.4 s (its frames then come late, and then all at once) the cushion
-    is back in that band within 10 s."""
+    must, and hardly a frame comes after its turn. After the kernel stops for 0.4 s (its frames then come
+    late, and then all at once) the cushion is back in that band within 10 s."""
     import signal
 
     import psutil

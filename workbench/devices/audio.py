@@ -34,10 +34,10 @@ class LiveSound:
     The default ``latency``, 100 ms, is what the sound waits in the card, about as long as a frame takes
     from the engine's clock to the page's picture (the way there, then its wait in the page's jitter buffer,
     `DancerView.delay_ms`: about 55 ms in all, 80 beside the camera, docs/results.md), so that sound and a
-    projected page stay in step, and longer than nearly every stall measured beside a browser and a training. Each frame fills
-    the card up to that; the rest of it waits for the next. ``underruns``
-    counts the times the card ran dry (PortAudio's ``output_underflow``); each is heard, as is sound
-    dropped (``dropped_samples``) that waited longer than ``max_latency`` for room in the card.
+    projected page stay in step, and longer than nearly every stall measured beside a browser and a training.
+    Each frame fills the card up to that; the rest of it waits for the next. ``underruns`` counts the times
+    the card ran dry (PortAudio's ``output_underflow``); each is heard, as is sound dropped
+    (``dropped_samples``) that waited longer than ``max_latency`` for room in the card.
     """
 
     what = "the sound card"  # where its failures are reported (`Engine.problems`)

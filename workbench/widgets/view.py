@@ -96,7 +96,7 @@ class DancerView(anywidget.AnyWidget):
     frames = traitlets.Bytes(b"").tag(sync=True)
     # the page's jitter buffer: the frame of the last second that came latest waits between half this and this
     # (a frame a message: 40 rather than 60, then 20 rather than 40, each took 15-20 ms off the camera's way and
-    # skipped no more frames; at 20 a frame in 300 or fewer comes after its turn, docs/results.md)
+    # skipped no more frames; at 20 a frame in 250 or fewer comes after its turn, docs/results.md)
     delay_ms = traitlets.Float(20.0).tag(sync=True)
     bones = traitlets.List(traitlets.Int()).tag(sync=True)
     n_points = traitlets.Int(0).tag(sync=True)
