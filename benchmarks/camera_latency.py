@@ -28,10 +28,11 @@ read on the page's clock, and its parts are the way to the kernel and back (the 
 included), drawing, the ball and the hand.
 
 Prints each part's median, the tracker's pictures per second (alone and beside the dancer), the share of
-pictures in which the wrist was found, the view's frames per second, those it skipped, those that came after their
-turn and its cushion, the sound's buffer
-(what is queued in the page, sampled twice a second) and its underruns, and from a trace of 3 s after
-the run what the page's own thread did (`page_threads`); the last line is the JSON object of them. ``--chunk-frames`` and ``--delay-ms`` serve the app's page with the view set otherwise.
+pictures in which the wrist was found, the view's frames per second, those it skipped, those that came
+after their turn and its cushion, the sound's buffer (what is queued in the page, sampled twice a second)
+and its underruns, and from a trace of 3 s after the run what the page's own thread did (`page_threads`);
+the last line is the JSON object of them. ``--chunk-frames`` and ``--delay-ms`` serve the app's page with
+the view set otherwise.
 """
 
 from __future__ import annotations
@@ -245,6 +246,26 @@ def open_section(page, title):
 LIVE = "[window.__workbench_views[0].drawn, performance.now(), window.__workbench_sounds[0].underruns, window.__workbench_views[0].skipped, window.__workbench_views[0].late]"
 
 
+def played(page, seconds: float) -> tuple:
+    """`LIVE` before and after `watch`ing for ``seconds``, and what the view and the sound did meanwhile."""
+    start = page.evaluate(LIVE)
+    watched = watch(page, seconds)
+    end = page.evaluate(LIVE)
+    span = (end[1] - start[1]) / 1000
+    return (
+        start,
+        end,
+        {
+            "view_fps": (end[0] - start[0]) / span,
+            "underruns": end[2] - start[2],
+            "view_skipped": end[3] - start[3],
+            "view_late": end[4] - start[4],
+            **watched,
+            "seconds": span,
+        },
+    )
+
+
 def watch(page, seconds: float) -> dict:
     """Every half second for ``seconds``: the sound's buffer (what is queued in the page: the live
     instrument's latency there) and the view's cushion (the least wait of the last second's frames)."""
@@ -315,33 +336,25 @@ def camera_run(page, seconds: float) -> dict:
     alone_end = page.evaluate("[window.__workbench_cameras[0].frames, performance.now(), window.__workbench_cameras[0].times]")
     playing.click()  # the dancer again
     page.wait_for_timeout(2000)
-    start = page.evaluate(LIVE)
-    watched = watch(page, seconds)
-    end = page.evaluate(LIVE)
+    start, end, figures = played(page, seconds)
     camera = page.evaluate("window.__workbench_cameras[0]")
     view = page.evaluate(VIEW)
     threads = trace_page(page)
     log = np.asarray(camera["log"], dtype=float).reshape(-1, 5)
     recent = log[(log[:, 0] >= start[1]) & (log[:, 0] <= end[1])]
     parts = chain(recent, view["arrived"], view["shown"], view["jointShown"])
-    span = (end[1] - start[1]) / 1000
     alone_fps = (alone_end[0] - alone[0]) / ((alone_end[1] - alone[1]) / 1000)
     return {
         **{key: parts.get(name) for name, key in PARTS.items()},
         "steps": parts["steps"],
-        "tracking_fps": len(recent) / span,
+        "tracking_fps": len(recent) / figures["seconds"],
         "tracker_alone_fps": alone_fps,
         "tracker_alone_ms": float(np.median(alone_end[2][-max(int(alone_end[0] - alone[0]), 1) :])),
         "tracked_share": float(np.mean(recent[:, 4] >= MIN_SCORE)) if len(recent) else 0.0,
-        "view_fps": (end[0] - start[0]) / span,
-        "underruns": end[2] - start[2],
-        "view_skipped": end[3] - start[3],
-        "view_late": end[4] - start[4],
-        **watched,
+        **figures,
         **threads,
         "backend": camera["backend"],
         "threads": camera["threads"],
-        "seconds": span,
     }
 
 
@@ -354,9 +367,7 @@ def sensor_run(page, sim, hold: float, seconds: float) -> dict:
     section.get_by_text(f"connected to {sim.port}").wait_for(timeout=20_000)
     section.get_by_role("checkbox", name=re.compile("sensor drives")).check()
     page.wait_for_timeout(2000)
-    start = page.evaluate(LIVE)
-    watched = watch(page, seconds)
-    end = page.evaluate(LIVE)
+    start, end, figures = played(page, seconds)
     shift = page_clock(page)
     view = page.evaluate(VIEW)
     threads = trace_page(page)
@@ -365,17 +376,11 @@ def sensor_run(page, sim, hold: float, seconds: float) -> dict:
     parts = sensor_chain(
         [t for t in turns if start[1] <= t <= end[1] - 1000 * hold], view["arrived"], view["shown"], view["jointShown"]
     )
-    span = (end[1] - start[1]) / 1000
     return {
         **{key: parts.get(name) for name, key in PARTS.items() if name != "tracking"},
         "steps": parts["steps"],
-        "view_fps": (end[0] - start[0]) / span,
-        "underruns": end[2] - start[2],
-        "view_skipped": end[3] - start[3],
-        "view_late": end[4] - start[4],
-        **watched,
+        **figures,
         **threads,
-        "seconds": span,
     }
 
 
@@ -447,12 +452,12 @@ def report(result: dict) -> None:
         f"{result['underruns']} underruns"
     )
     if result.get("page_thread_busy") is not None:
-        copy = result["webgl_copy_ms"]
+        copy, compositor = (result[key] for key in ("webgl_copy_ms", "compositor_ms"))
         print(
             f"the page's thread in a task {100 * result['page_thread_busy']:.0f} % of the time, "
             f"{100 * result['page_thread_copying']:.0f} % in the copy of the view's picture "
             f"({'-' if copy is None else f'{copy:.1f}'} ms a frame); the compositor "
-            f"{result['compositor_ms'] or 0:.1f} ms a frame (a trace of 3 s after the run)"
+            f"{'-' if compositor is None else f'{compositor:.1f}'} ms a frame (a trace of 3 s after the run)"
         )
     print(json.dumps(result))
 
