@@ -12,6 +12,7 @@ import pytest
 import workbench as wb
 from workbench.core.engine.live_clock import LiveClock
 from workbench.core.engine.step import encode as encode_passes
+from workbench.core.motion.motion import windows
 from workbench.core.quat import quat_angle
 
 
@@ -249,6 +250,38 @@ def test_index_cache_is_reused_and_invalidated_by_model_or_recording(model, danc
     changed = wb.Model(model.config, weights, model.skeleton)
     assert not wb.LatentIndex(changed, dance_b, "right_hand").from_cache
     assert len(first) == dance_b.n_frames - 7
+    assert np.array_equal(again.drawn_error, first.drawn_error)
+    assert np.array_equal(again.drawn_positions, first.drawn_positions)
+
+
+def test_an_index_cached_without_what_the_model_draws_is_built_again(model, dance_b, tmp_path, monkeypatch):
+    """A cache file written before the index kept its decodings' figures is rebuilt, not half read."""
+    monkeypatch.setenv("PUPPETEER_CACHE", str(tmp_path))
+    built = wb.LatentIndex(model, dance_b, "left_hand")
+    np.savez(built.path, encodings=built.encodings, positions=built.positions)
+    again = wb.LatentIndex(model, dance_b, "left_hand")
+    assert not again.from_cache and np.allclose(again.drawn_error, built.drawn_error)
+    assert wb.LatentIndex(model, dance_b, "left_hand").from_cache
+
+
+def test_the_grip_takes_the_window_the_model_draws_best_with_the_hand_there(model, dance_b):
+    """Worked out again here from the model's own decodings: of the windows nearest the target by the
+    recorded hand, the one whose decoding lies nearest the recording, with its hand nearest the target."""
+    index = wb.LatentIndex(model, dance_b, "right_hand", cache=False)
+    recorded = windows(dance_b.rotations, model.config.seq_len)
+    decoded = model.positions(model.decode(index.encodings))
+    error = np.sqrt(((decoded - model.positions(recorded)) ** 2).sum(-1).mean(-1)).mean(-1)
+    hand = decoded[:, :, index.point].mean(axis=1)
+    rng = np.random.default_rng(3)
+    chose_other = 0
+    for k in rng.integers(len(index), size=10):
+        target = index.positions[k] + rng.normal(scale=4.0, size=3)
+        _, near = index.tree.query(target, k=index.GRIP_CANDIDATES)
+        cost = index.LIMB_WEIGHT * np.linalg.norm(hand[near] - target, axis=1) + error[near]
+        assert np.allclose(index.grip_encoding(target, 1), index.encodings[near[np.argmin(cost)]])
+        assert np.allclose(index.grip_encoding(target, 3), index.encodings[near[np.argsort(cost)[:3]]].mean(0))
+        chose_other += np.argmin(cost) != 0
+    assert chose_other > 0  # not merely the nearest recorded window
 
 
 def test_first_reaches_from_several_threads_build_the_index_once(model, dance_b, tmp_path):

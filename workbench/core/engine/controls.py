@@ -116,7 +116,7 @@ REACH_METHODS = {
     "grip": "the body takes a pose the dancer was recorded in with that hand or foot there, and the arm or leg takes hold",
     "paper": "the paper's method: the latent difference alone moves the body toward the target",
 }
-#: a new reach's png by method: the grip's body takes the pose of the one recorded window nearest the target, the
+#: a new reach's png by method: the grip's body takes the pose of one recorded window near the target, the
 #: most like the recording (docs/results.md, *The reach*), and its limb gets the joint there; the paper's 20
 DEFAULT_PNG = {"grip": 1, "paper": 20}
 

@@ -100,9 +100,9 @@ def reach_shift(controls: Controls, indices: dict, window: np.ndarray, skeleton)
 
 
 def grip_pose(controls: Controls, indices: dict) -> tuple[np.ndarray, float] | None:
-    """What the gripping reaches ask of the body: the mean encoding of the ``png`` recorded windows whose
-    joint lies nearest each target (averaged over the reaches), and the share of it to take (their mean
-    sca, at most 1); None when no joint grips.
+    """What the gripping reaches ask of the body: the mean encoding of the ``png`` recorded windows near each
+    target that the model draws best with the joint there (`LatentIndex.grip_encoding`; averaged over the
+    reaches), and the share of it to take (their mean sca, at most 1); None when no joint grips.
 
     The body takes a pose the dancer was recorded in with that hand (foot) there, and the limb finishes
     the way (`limb.put_limb_end`): on a model of several minutes of mocap the paper's difference, glided
@@ -111,7 +111,7 @@ def grip_pose(controls: Controls, indices: dict) -> tuple[np.ndarray, float] | N
     grips = [r for r in controls.reaches if not r.by_difference]
     if not grips:
         return None
-    pose = np.mean([indices[r.point].mean_encoding(r.target, r.png) for r in grips], axis=0)
+    pose = np.mean([indices[r.point].grip_encoding(r.target, r.png) for r in grips], axis=0)
     return pose, float(np.mean([min(r.sca, 1.0) for r in grips]))
 
 

@@ -144,8 +144,9 @@ class ControlStore:
     ) -> None:
         """Pull ``joint`` toward ``target`` (x, y, z) cm relative to the root; docs/design.md §5.
 
-        With ``method="grip"`` (the default) the body takes the pose of the ``png`` recorded windows whose
-        joint lies nearest the target, ``sca`` (within [0, 1]) of the way, and a hand or a foot then takes
+        With ``method="grip"`` (the default) the body takes the pose of the ``png`` recorded windows near the
+        target that the model draws best with the joint there (`LatentIndex.grip_encoding`), ``sca`` (within
+        [0, 1]) of the way, and a hand or a foot then takes
         hold of it (`core/engine/limb.py`). ``"paper"`` is the paper's method (`REACH_METHODS`): the ``png``
         nearest windows are averaged around the current and the target position, and their latent
         difference, times ``sca`` (±`MAX_SCA`), is added to the step's encoding. Several joints may reach at
