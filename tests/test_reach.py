@@ -156,6 +156,22 @@ def test_the_gripping_body_takes_a_pose_it_was_recorded_in_and_gives_the_dance_b
     assert np.linalg.norm(np.diff(after[:20], axis=0), axis=-1).max() < fastest  # an arm let go at once: 53 cm
 
 
+def test_the_gripping_body_arrives_within_a_quarter_second_and_then_holds_still(model, dance_a):
+    """The body passes to the recorded pose in `Engine.PASSAGE` steps, in a straight line, where a pole's tail
+    kept it moving for half a second: from the seventh step on (the blender's and the notch's overlap
+    after the third) the body before the limb moves by less than a quarter of a centimetre a step (the
+    pole's: up to 4 cm), and by the last step less than 0.05 cm."""
+    hand = dance_a.skeleton.index("right_hand")
+    skeleton = dance_a.skeleton
+    for frame in (10, 40, 70):
+        engine = wb.Engine(model, dance_a)
+        engine.render(40)
+        engine.set_reach("right_hand", dance_a.positions()[frame, hand] + (5.0, 0.0, 0.0))
+        bodies = [wb.forward_kinematics(engine.step().grips.ungripped, skeleton.offsets, skeleton.parents) for _ in range(10)]
+        moved = [np.linalg.norm(b - a, axis=-1).max() for a, b in zip(bodies, bodies[1:])]
+        assert moved[0] > 10 and max(moved[6:]) < 0.25 and moved[-1] < 0.05, (frame, np.round(moved, 2))
+
+
 def test_a_bad_method_is_refused_by_name(model, dance_a):
     engine = wb.Engine(model, dance_a)
     with pytest.raises(wb.ControlError, match="method must be one of 'grip', 'paper', got 'teleport'"):

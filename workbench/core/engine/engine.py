@@ -149,9 +149,18 @@ class Engine(ControlStore):
     #: step to step (`step.glide`; about 0.16 s to settle; None: the paper's controls alone)
     GLIDE = 0.6
 
-    #: the pole by which a gripping reach's body takes its recorded pose (`_posed`) and its limb takes hold of
-    #: the target (`_gripped`), step by step, and lets go: as the glide's
+    #: the pole by which a gripping reach's limb and body let go, step by step: as the glide's
     GRIP = 0.6
+
+    #: the steps in which a gripping reach's limb takes hold of the target (`_gripped`), in a straight ramp:
+    #: slower than the body's passage, so that the arm turns mostly once the body has come, and done within
+    #: 0.64 s (docs/results.md, *The grip's window*)
+    TAKE_HOLD = 8
+
+    #: the steps in which a gripping reach's body passes to the recorded pose it asks for (`_posed`): in a
+    #: straight line, so that it is done in 0.24 s where the pole's tail took half a second, no faster at
+    #: the start (docs/results.md, *The grip's window*)
+    PASSAGE = 3
 
     def __init__(
         self,
@@ -180,7 +189,8 @@ class Engine(ControlStore):
         self._walk = np.zeros(model.config.latent_dim)
         self._added = np.zeros(model.config.latent_dim)  # what the controls add, glided (step.glide)
         self._grips: dict[int, tuple] = {}  # each gripping (or let-go) reach and how firmly it holds (_gripped)
-        self._pose: np.ndarray | None = None  # the encoding the gripping reaches hold the body at, low-passed (_posed)
+        self._pose: np.ndarray | None = None  # the encoding the gripping reaches hold the body at (_posed)
+        self._passage: tuple | None = None  # from which encoding, to which pose asked, steps taken (_posed)
         self._pull = np.zeros(model.config.latent_dim)  # and what it moves the step's encoding by
         self._rng = np.random.default_rng(seed)
         self._codec = model.codec
@@ -242,18 +252,23 @@ class Engine(ControlStore):
 
     def _posed(self, c: Controls, indices: dict, plain) -> np.ndarray:
         """What the gripping reaches move the step's encoding by (`step.grip_pose`): toward the recorded pose
-        they ask for (sca of the way from the plain encoding), the encoding low-passed from step to step by
-        `GRIP`, so that the body takes the pose within a few steps and passes from one to the next as the
-        target moves; let go, what it moved by fades as fast. Outside the glide, which would let the dance's
-        own motion pass over the pose, and the alignment."""
+        they ask for (sca of the way from the plain encoding), in a straight line from where the body was
+        when that pose was first asked, done in `PASSAGE` steps, so that the body takes the pose within a
+        quarter of a second and passes from one to the next as the target moves; let go, what it moved by
+        fades by `GRIP` a step. Outside the glide, which would let the dance's own motion pass over the
+        pose, and the alignment."""
         asked = maths.grip_pose(c, indices)
         if asked is None:
-            self._pose = None
+            self._pose = self._passage = None
             self._pull = self.GRIP * self._pull
             return self._pull
         pose, share = asked
-        was = plain + self._pull if self._pose is None else self._pose
-        self._pose = self.GRIP * was + (1 - self.GRIP) * (plain + share * (pose - plain))
+        if self._passage is None or not np.array_equal(self._passage[1], pose):
+            self._passage = (plain + self._pull if self._pose is None else self._pose, pose, 0)
+        start, _, taken = self._passage
+        self._passage = (start, pose, taken + 1)
+        way = min(1.0, (taken + 1) / self.PASSAGE)
+        self._pose = (1 - way) * start + way * (plain + share * (pose - plain))
         self._pull = self._pose - plain
         return self._pull
 
@@ -273,9 +288,9 @@ class Engine(ControlStore):
 
     def _gripped(self, c: Controls, rotations: np.ndarray, skeleton) -> tuple[np.ndarray, tuple]:
         """The stream's frames with the limb of each gripping reach (a hand's or a foot's) turned onto its target
-        (`limb.put_limb_end`) by a weight that rises to ``sca`` (within [0, 1]) from the step the reach began,
-        so that the limb takes hold within a few steps, and falls as fast toward the last target when it is
-        let go (a limb dropped at once jumped half a metre in a frame), or pushed away (a negative sca,
+        (`limb.put_limb_end`) by a weight that moves to ``sca`` (within [0, 1]) by 1 / `TAKE_HOLD` a step
+        from the step the reach began, so that the limb takes hold within a second, and falls by the pole
+        `GRIP` toward the last target when it is let go (a limb dropped at once jumped half a metre in a frame), or pushed away (a negative sca,
         which leaves the moving to the latent difference: `Reach.by_difference`). Returned with what it did to
         each limb (`Grips.limbs`)."""
         gripping = {r.point: r for r in c.reaches if not r.by_difference}
@@ -284,7 +299,10 @@ class Engine(ControlStore):
             chain = limb_chain(skeleton, point)
             reach, before = self._grips.get(point, (None, 0.0))
             reach = gripping.get(point, reach)
-            weight = self.GRIP * before + (1 - self.GRIP) * (min(reach.sca, 1.0) if point in gripping else 0.0)
+            if point in gripping:
+                weight = before + np.clip(min(reach.sca, 1.0) - before, -1 / self.TAKE_HOLD, 1 / self.TAKE_HOLD)
+            else:
+                weight = self.GRIP * before
             if chain is None or (point not in gripping and weight < 0.01):
                 continue  # no limb to grip with, or let go
             ramp = np.linspace(before, weight, len(rotations) + 1)[1:]  # frame by frame: the hand never jumps at a step's edge
