@@ -157,7 +157,7 @@ def test_the_gripping_body_takes_a_pose_it_was_recorded_in_and_gives_the_dance_b
 
 
 def test_the_gripping_body_arrives_within_a_quarter_second_and_then_holds_still(model, dance_a):
-    """The body passes to the recorded pose in `Engine.PASSAGE` steps, in a straight line, where a pole's tail
+    """The body passes to the recorded pose in `Grip.PASSAGE` steps, in a straight line, where a pole's tail
     kept it moving for half a second: from the seventh step on (the blender's and the notch's overlap
     after the third) the body before the limb moves by less than a quarter of a centimetre a step (the
     pole's: up to 4 cm), and by the last step less than 0.05 cm."""

@@ -28,7 +28,8 @@ from ..motion.skeleton import Skeleton
 from ..problems import Callbacks
 from . import step as maths
 from .controls import Controls, Reach
-from .limb import limb_chain, put_limb_end
+from .grip import Grip
+from .limb import put_limb_end
 from .live_clock import LiveClock
 from .store import ControlStore
 
@@ -37,7 +38,7 @@ __all__ = ["Engine", "Frames", "Grips"]
 
 @dataclass(frozen=True)
 class Grips:
-    """What a step's grip did (`Engine._gripped`), kept so that the live clock can grip each frame again onto
+    """What a step's grip did (`Grip.gripped`), kept so that the live clock can grip each frame again onto
     the targets of the moment it leaves (`Frames.as_it_leaves`): ``ungripped (H, J, 4)`` the step's frames
     before the grip; ``limbs`` each gripping (or letting go) reach, its limb's chain and its weight a frame."""
 
@@ -149,19 +150,6 @@ class Engine(ControlStore):
     #: step to step (`step.glide`; about 0.16 s to settle; None: the paper's controls alone)
     GLIDE = 0.6
 
-    #: the pole by which a gripping reach's limb and body let go, step by step: as the glide's
-    GRIP = 0.6
-
-    #: the steps in which a gripping reach's limb takes hold of the target (`_gripped`), in a straight ramp:
-    #: slower than the body's passage, so that the arm turns mostly once the body has come, and done within
-    #: 0.64 s (docs/results.md, *The grip's window*)
-    TAKE_HOLD = 8
-
-    #: the steps in which a gripping reach's body passes to the recorded pose it asks for (`_posed`): in a
-    #: straight line, so that it is done in 0.24 s where the pole's tail took half a second, no faster at
-    #: the start (docs/results.md, *The grip's window*)
-    PASSAGE = 3
-
     def __init__(
         self,
         model: Model,
@@ -188,10 +176,7 @@ class Engine(ControlStore):
         self._emitted = 0
         self._walk = np.zeros(model.config.latent_dim)
         self._added = np.zeros(model.config.latent_dim)  # what the controls add, glided (step.glide)
-        self._grips: dict[int, tuple] = {}  # each gripping (or let-go) reach and how firmly it holds (_gripped)
-        self._pose: np.ndarray | None = None  # the encoding the gripping reaches hold the body at (_posed)
-        self._passage: tuple | None = None  # from which encoding, to which pose asked, steps taken (_posed)
-        self._pull = np.zeros(model.config.latent_dim)  # and what it moves the step's encoding by
+        self._grip = Grip(model.config.latent_dim)
         self._rng = np.random.default_rng(seed)
         self._codec = model.codec
         self.step_times_ms: deque[float] = deque(maxlen=10_000)
@@ -232,12 +217,12 @@ class Engine(ControlStore):
             z = z + shift
         else:
             z, self._added = maths.glide(plain, z, shift, self._added, self.glide)
-        z = z + self._posed(c, indices, plain)
+        z = z + self._grip.posed(c, indices, plain)
         sequence = maths.decode(self._codec, c, z, motion.skeleton)
         if self.align is not None:
             sequence = self._aligned(c, sequence, plain)
         blended = self._notch(self._blender.push(sequence))
-        rotations, limbs = self._gripped(c, blended, motion.skeleton)
+        rotations, limbs = self._grip.gripped(c, blended, motion.skeleton)
         positions = forward_kinematics(rotations, motion.skeleton.offsets, motion.skeleton.parents)
         self.playhead_frame = start
         ms = (time.perf_counter() - began) * 1e3
@@ -249,28 +234,6 @@ class Engine(ControlStore):
         self._emitted += len(rotations)
         self.step_listeners(frames, motion)
         return frames
-
-    def _posed(self, c: Controls, indices: dict, plain) -> np.ndarray:
-        """What the gripping reaches move the step's encoding by (`step.grip_pose`): toward the recorded pose
-        they ask for (sca of the way from the plain encoding), in a straight line from where the body was
-        when that pose was first asked, done in `PASSAGE` steps, so that the body takes the pose within a
-        quarter of a second and passes from one to the next as the target moves; let go, what it moved by
-        fades by `GRIP` a step. Outside the glide, which would let the dance's own motion pass over the
-        pose, and the alignment."""
-        asked = maths.grip_pose(c, indices)
-        if asked is None:
-            self._pose = self._passage = None
-            self._pull = self.GRIP * self._pull
-            return self._pull
-        pose, share = asked
-        if self._passage is None or not np.array_equal(self._passage[1], pose):
-            self._passage = (plain + self._pull if self._pose is None else self._pose, pose, 0)
-        start, _, taken = self._passage
-        self._passage = (start, pose, taken + 1)
-        way = min(1.0, (taken + 1) / self.PASSAGE)
-        self._pose = (1 - way) * start + way * (plain + share * (pose - plain))
-        self._pull = self._pose - plain
-        return self._pull
 
     def _aligned(self, c: Controls, sequence: np.ndarray, plain: np.ndarray) -> np.ndarray:
         """``sequence`` aligned with the stream (`step.align`) while a joint is held or reaching; the plain
@@ -285,32 +248,6 @@ class Engine(ControlStore):
         sequence = maths.align(sequence, plain_sequence, self._blender, self._plain_blender, self.align, c)
         self._plain_blender.push(plain_sequence)
         return sequence
-
-    def _gripped(self, c: Controls, rotations: np.ndarray, skeleton) -> tuple[np.ndarray, tuple]:
-        """The stream's frames with the limb of each gripping reach (a hand's or a foot's) turned onto its target
-        (`limb.put_limb_end`) by a weight that moves to ``sca`` (within [0, 1]) by 1 / `TAKE_HOLD` a step
-        from the step the reach began, so that the limb takes hold within a second, and falls by the pole
-        `GRIP` toward the last target when it is let go (a limb dropped at once jumped half a metre in a frame), or pushed away (a negative sca,
-        which leaves the moving to the latent difference: `Reach.by_difference`). Returned with what it did to
-        each limb (`Grips.limbs`)."""
-        gripping = {r.point: r for r in c.reaches if not r.by_difference}
-        grips, limbs = {}, []
-        for point in {**self._grips, **gripping}:
-            chain = limb_chain(skeleton, point)
-            reach, before = self._grips.get(point, (None, 0.0))
-            reach = gripping.get(point, reach)
-            if point in gripping:
-                weight = before + np.clip(min(reach.sca, 1.0) - before, -1 / self.TAKE_HOLD, 1 / self.TAKE_HOLD)
-            else:
-                weight = self.GRIP * before
-            if chain is None or (point not in gripping and weight < 0.01):
-                continue  # no limb to grip with, or let go
-            ramp = np.linspace(before, weight, len(rotations) + 1)[1:]  # frame by frame: the hand never jumps at a step's edge
-            rotations = put_limb_end(rotations, skeleton, point, chain, reach.target, ramp)
-            grips[point] = reach, weight
-            limbs.append((reach, chain, ramp))
-        self._grips = grips
-        return rotations, tuple(limbs)
 
     def held(self, pose) -> Frames:
         """One hop of ``pose`` (rotations, positions; None: the recording's first) again, numbered on: what
