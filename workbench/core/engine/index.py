@@ -51,12 +51,12 @@ def drawn(model: Model, motion: Motion, point: int, encodings: np.ndarray, batch
     puts ``point`` (``(N, 3)``, as `window_positions`) and how far the decoding lies from the recorded window
     (``(N,)``, cm: the root mean square over the points, averaged over the frames)."""
     seq_len, skeleton = model.config.seq_len, motion.skeleton
-    recorded = windows(motion.rotations, seq_len)
+    recorded = motion.positions()  # each frame's once: a frame lies in seq_len windows
     joint, error = [], []
-    for first in range(0, len(recorded), batch):
-        were = recorded[first : first + batch]
-        pair = np.stack([model.decode(encodings[first : first + batch]), were]).astype(np.float64)
-        decoded, original = forward_kinematics(pair, skeleton.offsets, skeleton.parents)
+    for first in range(0, len(encodings), batch):
+        rotations = model.decode(encodings[first : first + batch]).astype(np.float64)
+        decoded = forward_kinematics(rotations, skeleton.offsets, skeleton.parents)
+        original = recorded[first + np.arange(len(decoded))[:, None] + np.arange(seq_len)]
         joint.append(decoded[:, :, point].mean(axis=1))
         error.append(np.sqrt(((decoded - original) ** 2).sum(-1).mean(-1)).mean(-1))
     return np.concatenate(joint or [np.empty((0, 3))]), np.concatenate(error or [np.empty(0)])
