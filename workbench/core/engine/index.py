@@ -46,12 +46,13 @@ def window_positions(positions: np.ndarray, seq_len: int) -> np.ndarray:
     return (csum[seq_len:] - csum[:-seq_len]) / seq_len
 
 
-def drawn(model: Model, motion: Motion, point: int, encodings: np.ndarray, batch: int = 1024):
-    """What the model draws of each window of ``motion`` again from its ``encodings``: where the decoding
-    puts ``point`` (``(N, 3)``, as `window_positions`) and how far the decoding lies from the recorded window
-    (``(N,)``, cm: the root mean square over the points, averaged over the frames)."""
-    seq_len, skeleton = model.config.seq_len, motion.skeleton
-    recorded = motion.positions()  # each frame's once: a frame lies in seq_len windows
+def drawn(model: Model, skeleton, recorded: np.ndarray, point: int, encodings: np.ndarray, batch: int = 1024):
+    """What the model draws again of each window of a recording, whose points are at ``recorded (T, P, 3)``
+    (`Motion.positions`; each frame's worked out once, though it lies in seq_len windows), from the windows'
+    ``encodings``: where the decoding puts ``point`` (``(N, 3)``, as `window_positions`) and how far the
+    decoding lies from the recorded window (``(N,)``, cm: the root mean square over the points, averaged
+    over the frames)."""
+    seq_len = model.config.seq_len
     joint, error = [], []
     for first in range(0, len(encodings), batch):
         rotations = model.decode(encodings[first : first + batch]).astype(np.float64)
@@ -90,8 +91,9 @@ class LatentIndex:
                 pass  # a damaged cache file is rebuilt below
         if not self.from_cache:
             self.encodings = model.encode(windows(motion.rotations, seq_len))
-            self.positions = window_positions(motion.positions()[:, self.point], seq_len)
-            self.drawn_positions, self.drawn_error = drawn(model, motion, self.point, self.encodings)
+            recorded = motion.positions()
+            self.positions = window_positions(recorded[:, self.point], seq_len)
+            self.drawn_positions, self.drawn_error = drawn(model, motion.skeleton, recorded, self.point, self.encodings)
             if cache:
                 self.path.parent.mkdir(parents=True, exist_ok=True)
                 fd, partial = tempfile.mkstemp(dir=self.path.parent, suffix=".tmp.npz")  # one per writer: threads, processes
