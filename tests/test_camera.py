@@ -250,10 +250,11 @@ def test_landmarks_once_a_second_still_steer_and_stay_smooth(engine, seen):
 
 def test_a_flood_of_landmarks_never_freezes_the_dancer(engine, seen):
     """Thirty thousand frames or more from another thread as fast as they come, for two seconds at least,
-    while the engine plays live: the dancer's frames go on (a loop that never waits takes its share of
-    Python's one lock; with the clock's switch interval, `LiveClock.SWITCH_S`, 39-50 frames/s of 50 were
-    left here, at Python's own 11-50), frames that came too close together are dropped, and the last target
-    is the last frame's."""
+    while the engine plays live, each stamped by the kernel's clock as OSC's are (the page's carry the
+    tracker's, at its own pace): the dancer's frames go on, frames that came too close together are dropped,
+    and the last target is the last frame's. Stamped 1 ms apart instead while 44,000-62,000 came a second, a
+    flood steered 5,000-7,000 times a second and the dancer kept 9-50 frames/s of 50; stamped by the clock,
+    49.5-50.5 in eight runs (docs/results.md, *A flood stamped by the clock*)."""
     camera = CameraPuppeteer(engine, steady_hz=None)
     frames, sent = [], []
     engine.add_listener(lambda index, rotations, positions: frames.append(time.monotonic()))
@@ -265,7 +266,7 @@ def test_a_flood_of_landmarks_never_freezes_the_dancer(engine, seen):
         def flood():  # two seconds at least: a quick machine sends the thirty thousand in a third of one
             k = 0
             while k < 30_000 or time.monotonic() - began < 2.0:
-                camera.on_landmarks(seen[k % len(seen)], t=k * 1e-3)
+                camera.on_landmarks(seen[k % len(seen)])
                 k += 1
             sent.append(k)
             done.set()
@@ -274,7 +275,7 @@ def test_a_flood_of_landmarks_never_freezes_the_dancer(engine, seen):
         threading.Thread(target=flood, daemon=True).start()
         assert done.wait(60)
         seconds = time.monotonic() - began
-        assert (len(frames) - count) / seconds > 25, ((len(frames) - count) / seconds, seconds)
+        assert (len(frames) - count) / seconds > 40, ((len(frames) - count) / seconds, seconds)
     finally:
         engine.stop()
     camera.check()  # the newest frame steers (the panel checks four times a second)
