@@ -57,7 +57,7 @@ def drawn(model: Model, skeleton, recorded: np.ndarray, point: int, encodings: n
     for first in range(0, len(encodings), batch):
         rotations = model.decode(encodings[first : first + batch]).astype(np.float64)
         decoded = forward_kinematics(rotations, skeleton.offsets, skeleton.parents)
-        original = recorded[first + np.arange(len(decoded))[:, None] + np.arange(seq_len)]
+        original = windows(recorded[first : first + len(decoded) + seq_len - 1], seq_len)
         joint.append(decoded[:, :, point].mean(axis=1))
         error.append(np.sqrt(((decoded - original) ** 2).sum(-1).mean(-1)).mean(-1))
     return np.concatenate(joint or [np.empty((0, 3))]), np.concatenate(error or [np.empty(0)])
