@@ -368,6 +368,26 @@ def test_holding_a_joint_holds_one_joint_of_each_pair_at_one_orientation_of_the_
         assert (frames[:, joint] == orientation).all(-1).any(), "an orientation the batch has"
 
 
+def test_the_steady_loss_takes_a_pair_of_every_sequence_of_the_batch(dance_a):
+    """A change to the last sequence's second window alone changes the loss: no sequence of the batch is left out."""
+    from workbench.core.model.network import steady_loss
+
+    torch.manual_seed(0)
+    config = ModelConfig(hidden=24, dense=16, latent_dim=8, w_steady=1.0)
+    net = AdversarialAutoencoder(config)
+    sequences = torch.from_numpy(wb.windows(dance_a.rotations, config.training_frames)[::7][:16].copy()).float()
+    offsets, parents = torch.as_tensor(dance_a.skeleton.offsets, dtype=torch.float32), dance_a.skeleton.parents
+
+    def loss(batch):
+        with torch.no_grad():
+            z = net.encode(batch[:, : config.seq_len])
+            return float(steady_loss(net, batch, z, offsets, parents, torch.Generator().manual_seed(1)))
+
+    changed = sequences.clone()
+    changed[-1, config.seq_len :] = sequences[0, config.seq_len :]  # in its second window only
+    assert abs(loss(changed) - loss(sequences)) > 1e-6
+
+
 def test_the_steady_loss_sees_two_windows_that_disagree_where_they_overlap(dance_a):
     """Two windows a hop apart: no loss when each decodes to the recording, a loss when the second is late by
     a frame (as when a shifted latent moves each window its own way)."""

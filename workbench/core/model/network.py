@@ -163,24 +163,19 @@ def autoencoder_losses(
     return total, parts, z
 
 
-#: the share of a batch's sequences that `steady_loss` runs under a control: an eighth validated worse (models/README.md,
-#: *A body that stays smooth under control*)
-STEADY_SHARE = 0.25
-
-
 def steady_loss(model: AdversarialAutoencoder, sequences, z, offsets, parents, generator=None) -> torch.Tensor:
     """`overlap_disagreement` of two windows a hop apart, decoded as the engine decodes them under a control.
 
-    The first `STEADY_SHARE` of ``sequences (B, S, J, 4)`` (a batch comes shuffled) each gives its first two
-    windows, with one joint held in both (`hold_a_joint`), as joint orientation control writes it in; one
-    shift is added to both encodings: the difference of two of the batch's encodings ``z (B, D)`` times a
-    random share, as position control adds the difference of two places' encodings. Where the two decodings
-    disagree on the frames they share, the stream trembles at the hop rate under that control (docs/design.md
-    §4); a model trained on each window alone never sees it.
+    Each of ``sequences (B, S, J, 4)`` gives its first two windows, with one joint held in both (`hold_a_joint`),
+    as joint orientation control writes it in; one shift is added to both encodings: the difference of two
+    of the batch's encodings ``z (B, D)`` times a random share, as position control adds the difference of
+    two places' encodings. Where the two decodings disagree on the frames they share, the stream trembles at
+    the hop rate under that control (docs/design.md §4); a model trained on each window alone never sees it.
+    A quarter of the batch's pairs validated worse and trembled more (models/README.md, *A body that stays
+    smooth under control*).
     """
-    c = model.config
-    n = max(2, round(len(sequences) * STEADY_SHARE))
-    pairs = torch.stack([sequences[:n, : c.seq_len], sequences[:n, c.hop : c.hop + c.seq_len]], dim=1)
+    c, n = model.config, len(sequences)
+    pairs = torch.stack([sequences[:, : c.seq_len], sequences[:, c.hop : c.hop + c.seq_len]], dim=1)
     pairs = hold_a_joint(pairs, sequences, generator)
     picks = torch.randint(0, len(z), (2, n), generator=generator).to(z.device)
     shift = (z[picks[0]] - z[picks[1]]) * torch.rand(n, 1, generator=generator).to(z)
