@@ -396,12 +396,24 @@ def test_the_steady_loss_sees_two_windows_that_disagree_where_they_overlap(dance
     config = ModelConfig(w_steady=1.0)
     sequences = torch.from_numpy(wb.windows(dance_a.rotations, config.training_frames + 1)[::9].copy())
     offsets, parents = torch.as_tensor(dance_a.skeleton.offsets), dance_a.skeleton.parents
-    agree = torch.stack([sequences[:, :8], sequences[:, config.hop : config.hop + 8]], dim=1)
+    hop = config.hop
+    agree = torch.stack([sequences[:, hop:8], sequences[:, hop:8]], dim=1)  # the frames the two windows share
     assert config.training_frames == 12 and overlap_disagreement(config, agree, offsets, parents) < 1e-20
     assert ModelConfig(w_steady=1.0, w_blend=1.0).training_frames == 16  # the blend's three windows hold the pair
     late = agree.clone()
-    late[:, 1] = sequences[:, config.hop + 1 : config.hop + 9]
+    late[:, 1] = sequences[:, hop + 1 : 9]
     assert overlap_disagreement(config, late, offsets, parents) > 1e-3
+
+
+@pytest.mark.parametrize("decoder", ["repeat", "autoregressive"])
+def test_a_windows_first_frames_decode_alone_as_in_the_whole_window(decoder):
+    """The steady loss decodes only the frames of a second window that the first shares: they must be the
+    whole window's first frames, for either decoder."""
+    torch.manual_seed(3)
+    net = AdversarialAutoencoder(ModelConfig(n_joints=5, hidden=16, dense=12, latent_dim=6, decoder=decoder))
+    z = torch.randn(4, 6)
+    with torch.no_grad():
+        assert torch.equal(net.decode(z, frames=3), net.decode(z)[:, :3])
 
 
 def test_the_autoregressive_decoder_feeds_each_frame_the_previous_pose_the_recordings_when_forced(dance_windows):

@@ -69,32 +69,34 @@ class AdversarialAutoencoder(nn.Module):
         _, (h, _) = self.encoder_lstm(x.flatten(2))
         return self.encoder_dense(h[-1])
 
-    def decode_raw(self, z: torch.Tensor, teacher: torch.Tensor | None = None, forcing: float = 0.0, generator=None):
-        """Unnormalised quaternions ``(B, L, J, 4)`` from latents ``(B, D)`` (the losses need the norm).
+    def decode_raw(self, z: torch.Tensor, teacher: torch.Tensor | None = None, forcing: float = 0.0, generator=None, frames=None):
+        """Unnormalised quaternions ``(B, L, J, 4)`` from latents ``(B, D)`` (the losses need the norm); with
+        ``frames``, only a window's first ``frames``: the decoder runs forward in time, so they are the same.
 
         An autoregressive decoder is fed, frame by frame, the previous frame's pose: with probability
         ``forcing`` (per window and frame) the recording's, ``teacher (B, L, J, 4)``, else its own."""
         c = self.config
+        frames = c.seq_len if frames is None else frames
         d = self.decoder_dense(z)
         if c.decoder == "repeat":
-            y, _ = self.decoder_lstm(d[:, None].expand(-1, c.seq_len, -1))
+            y, _ = self.decoder_lstm(d[:, None].expand(-1, frames, -1))
             return self.decoder_out(y).unflatten(-1, (c.n_joints, 4))
         forced = teacher is not None and forcing > 0
         if forced:
             teacher = hemisphere(teacher).flatten(2)
-        previous, state, frames = d.new_zeros(len(d), c.fed_back), None, []
-        for t in range(c.seq_len):
+        previous, state, poses = d.new_zeros(len(d), c.fed_back), None, []
+        for t in range(frames):
             y, state = self.decoder_lstm(torch.cat((d, previous), -1)[:, None], state)
-            frames.append(self.decoder_out(y[:, 0]).unflatten(-1, (c.n_joints, 4)))
-            previous = hemisphere(F.normalize(frames[-1], dim=-1)).flatten(1)
+            poses.append(self.decoder_out(y[:, 0]).unflatten(-1, (c.n_joints, 4)))
+            previous = hemisphere(F.normalize(poses[-1], dim=-1)).flatten(1)
             if forced:
                 use = torch.rand(len(d), 1, generator=generator).to(d.device) < forcing
                 previous = torch.where(use, teacher[:, t], previous)
-        return torch.stack(frames, 1)
+        return torch.stack(poses, 1)
 
-    def decode(self, z: torch.Tensor) -> torch.Tensor:
-        """Unit quaternions ``(B, L, J, 4)`` from latents ``(B, D)``."""
-        return F.normalize(self.decode_raw(z), dim=-1)
+    def decode(self, z: torch.Tensor, frames=None) -> torch.Tensor:
+        """Unit quaternions ``(B, L, J, 4)`` from latents ``(B, D)``; with ``frames``, a window's first ``frames``."""
+        return F.normalize(self.decode_raw(z, frames=frames), dim=-1)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """Autoencode pose sequences: ``decode(encode(x))``."""
@@ -180,7 +182,9 @@ def steady_loss(model: AdversarialAutoencoder, sequences, z, offsets, parents, g
     picks = torch.randint(0, len(z), (2, n), generator=generator).to(z.device)
     shift = (z[picks[0]] - z[picks[1]]) * torch.rand(n, 1, generator=generator).to(z)
     latents = model.encode(pairs.flatten(0, 1)).unflatten(0, (n, 2)) + shift[:, None]
-    return overlap_disagreement(c, model.decode(latents.flatten(0, 1)).unflatten(0, (n, 2)), offsets, parents)
+    # the frames the two share, the first's from the hop on and the second's as many: the second's are decoded alone
+    shared = model.decode(latents[:, 0])[:, c.hop :], model.decode(latents[:, 1], c.seq_len - c.hop)
+    return overlap_disagreement(c, torch.stack(shared, 1), offsets, parents)
 
 
 def hold_a_joint(pairs: torch.Tensor, batch: torch.Tensor, generator=None) -> torch.Tensor:
@@ -195,10 +199,9 @@ def hold_a_joint(pairs: torch.Tensor, batch: torch.Tensor, generator=None) -> to
     return torch.where(mine, held[:, None, None, None, :], pairs)
 
 
-def overlap_disagreement(c: ModelConfig, decoded: torch.Tensor, offsets, parents) -> torch.Tensor:
-    """Mean squared distance, in units of ``position_scale_cm``, between the points of ``decoded (n, 2, L, J, 4)``,
-    windows a hop apart, on the frames they share: where the stream blends them."""
-    shared = torch.stack([decoded[:, 0, c.seq_len - c.hop :], decoded[:, 1, : c.hop]], dim=1)
+def overlap_disagreement(c: ModelConfig, shared: torch.Tensor, offsets, parents) -> torch.Tensor:
+    """Mean squared distance, in units of ``position_scale_cm``, between the points of ``shared (n, 2, F, J, 4)``:
+    the ``F = L − hop`` frames that two windows a hop apart share, as each decodes them, where the stream blends them."""
     points = forward_kinematics(shared, offsets, parents)
     return (((points[:, 0] - points[:, 1]) / c.position_scale_cm) ** 2).sum(-1).mean()
 
