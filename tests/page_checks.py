@@ -101,8 +101,10 @@ def on_page(page, xy) -> tuple[float, float]:
 
 
 def click_point(page, point: int, tries: int = 4) -> None:
-    """Click where the view draws ``point`` now (again if the dancer moved and the view picked another)."""
+    """Click where the view draws ``point`` now (again if the dancer moved, or the page's layout did, and the
+    view picked another or none: the view's last pick is cleared first, so that only this click's counts)."""
     for _ in range(tries):
+        page.evaluate("window.__workbench_views[0].selected = null")
         page.mouse.click(*on_page(page, view_stats(page)["screen"]["points"][point]))
         try:
             until(page, lambda: view_stats(page).get("selected") == point, timeout=0.5)
