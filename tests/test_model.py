@@ -318,21 +318,23 @@ def test_joint_swap_gives_one_joint_another_windows_rotations(dance_windows):
     assert torch.equal(_swap_joint(x, 0.0, torch.Generator()), x)
 
 
-def test_the_blend_loss_sees_overlapping_windows_that_disagree(dance_a):
+@pytest.mark.parametrize("seq_len", [8, 9])
+def test_the_blend_loss_sees_overlapping_windows_that_disagree(dance_a, seq_len):
     """Three windows a hop apart, blended as the stream blends them: no loss when each decodes to the
-    recording, a loss when the middle one is late by a frame (the wobble at the hop rate)."""
+    recording, a loss when the middle one is late by a frame (the wobble at the hop rate). An odd window
+    (9 frames, hop 4) overlaps the next by more than a hop; its frames must still meet the next's in time."""
     from workbench.core.model.network import blend_loss
 
-    config = ModelConfig(w_blend=1.0)
-    sequences = torch.from_numpy(wb.windows(dance_a.rotations, config.training_frames + 1)[::9].copy())
+    config = ModelConfig(w_blend=1.0, seq_len=seq_len)
+    frames, hop = config.training_frames, config.hop
+    sequences = torch.from_numpy(wb.windows(dance_a.rotations, frames + 1)[::9].copy())
     offsets = torch.as_tensor(dance_a.skeleton.offsets)
     parents = dance_a.skeleton.parents
-    starts = [0, config.hop, 2 * config.hop]
-    agree = torch.stack([sequences[:, s : s + 8] for s in starts], dim=1)
-    assert config.training_frames == 16 and blend_loss(config, agree, sequences[:, :16], offsets, parents) < 1e-20
+    agree = torch.stack([sequences[:, s : s + seq_len] for s in (0, hop, 2 * hop)], dim=1)
+    assert blend_loss(config, agree, sequences[:, :frames], offsets, parents) < 1e-20
     late = agree.clone()
-    late[:, 1] = sequences[:, config.hop + 1 : config.hop + 9]
-    assert blend_loss(config, late, sequences[:, :16], offsets, parents) > 0.05
+    late[:, 1] = sequences[:, hop + 1 : hop + 1 + seq_len]
+    assert blend_loss(config, late, sequences[:, :frames], offsets, parents) > 0.05
 
 
 @pytest.mark.train

@@ -212,13 +212,15 @@ def blend_loss(c: ModelConfig, decoded: torch.Tensor, sequences: torch.Tensor, o
 
     ``decoded (B, 3, L, J, 4)``: the windows at frames 0, H and 2H of ``sequences (B, L + 2H, J, 4)``. The
     overlaps are mixed with the blender's Hann weights (normalised linear interpolation, which SLERP is
-    close to at these angles): frames H .. L + H − 1. Where consecutive windows disagree the mix wobbles at
+    close to at these angles): frames H .. 3H − 1 (for an odd L the blender also weighs, a little, a window's
+    last frame against the one after next's first). Where consecutive windows disagree the mix wobbles at
     the hop rate; this is the loss that sees it (docs/design.md §2).
     """
     hop, window = c.hop, hann_weights(c.seq_len, decoded)
-    second_halves, first_halves = decoded[:, :-1, c.seq_len - hop :], decoded[:, 1:, :hop]
+    # a window's frames from the hop on meet the next window's first frames: its hop .. 2 hop − 1 with the next's 0 .. hop − 1
+    second_halves, first_halves = decoded[:, :-1, hop : 2 * hop], decoded[:, 1:, :hop]
     sign = torch.where((second_halves * first_halves).sum(-1, keepdim=True) < 0, -1.0, 1.0)
-    mixed = window[c.seq_len - hop :, None, None] * second_halves + window[:hop, None, None] * sign * first_halves
+    mixed = window[hop : 2 * hop, None, None] * second_halves + window[:hop, None, None] * sign * first_halves
     blended = F.normalize(mixed, dim=-1).flatten(1, 2)
     truth = sequences[:, hop : hop + blended.shape[1]]
 
