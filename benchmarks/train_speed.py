@@ -1,7 +1,8 @@
 """Training time and validation error: the default settings against the loop of before #40 (batches of 32).
 
     python benchmarks/train_speed.py [--minutes-of-data 5] [--windows-seen N] [--means B:LR:T,...]
-                                     [--w-steady W [--w-position P]] [--no-before] [--page] [--seed 0] [--out DIR]
+                                     [--w-steady W [--w-position P] [--steady-threads T]] [--no-before] [--page]
+                                     [--seed 0] [--out DIR]
 
 The data is what a workshop brings: five minutes of 50 fps mocap of one 31-joint skeleton, built from the
 two CMU recordings this machine has (01_01.bvh, 01_03.bvh, Debian's assimp-testmodels, 60 s together).
@@ -22,8 +23,8 @@ alignment (the largest of its figures, #16's goal 1.5) and the share the card al
 ``--page`` trains with the workbench page open beside it, dancing with its sound on (`soak.page_beside`),
 and prints what the page drew and whether its sound ran dry: the plan must hold there too (#40).
 ``--means`` adds runs of other batch sizes, learning rates and threads, each on its own; ``--w-steady`` one
-with the steady loss, its position loss at ``--w-position`` (models/README.md, *A body that stays smooth
-under control*).
+with the steady loss, its position loss at ``--w-position``, on ``--steady-threads`` torch threads
+(models/README.md, *A body that stays smooth under control*).
 """
 
 from __future__ import annotations
@@ -182,6 +183,12 @@ def main():
         help="the position loss's weight in the steady loss's run (models/README.md recommends 1.5 beside it)",
     )
     parser.add_argument(
+        "--steady-threads",
+        type=int,
+        default=1,
+        help="torch threads of the steady loss's run: its batch, the pairs beside the windows, shares out where the defaults' does not",
+    )
+    parser.add_argument(
         "--no-before", action="store_true", help="leave out the loop of before #40 (run only where the defaults differ from it)"
     )
     parser.add_argument(
@@ -218,10 +225,13 @@ def main():
         rate = b / ms * 1e3
         print(f"| {b} | {n} | {ms:.1f} | {rate:.0f} | {rate * work / 1e9:.1f} | {matmul_gflops(mc, b, n):.0f} |", flush=True)
     if args.w_steady:
-        steady = batch_ms(clips, (128,), (1,), args.w_steady)[128, 1]
+        threads = sorted({1, args.steady_threads})
+        steady = batch_ms(clips, (128,), threads, args.w_steady)
         again = batch_ms(clips, (128,), (1,))[128, 1]
         print(
-            f"with the steady loss at {args.w_steady:g}: {steady:.1f} ms a batch of 128 on one thread, {again:.1f} without it, measured after"
+            f"with the steady loss at {args.w_steady:g}, a batch of 128: "
+            + ", ".join(f"{steady[128, n]:.1f} ms on {n} thread{'s' * (n > 1)}" for n in threads)
+            + f"; {again:.1f} without it on one, measured after"
         )
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores", flush=True)
     cap = {"windows_seen": args.windows_seen} if args.windows_seen else {}
@@ -238,7 +248,8 @@ def main():
     if args.w_steady:
         position = {} if args.w_position is None else {"w_position": args.w_position}
         label = f"steady loss {args.w_steady:g}" + (f", position loss {args.w_position:g}" if position else "")
-        configs[label] = wb.TrainConfig(seed=args.seed, **cap)
+        label += f", {args.steady_threads} threads" if args.steady_threads > 1 else ""
+        configs[label] = wb.TrainConfig(seed=args.seed, threads=args.steady_threads, **cap)
         model_configs[label] = wb.ModelConfig(w_steady=args.w_steady, **position)
     runs = []
     with tempfile.TemporaryDirectory() as tmp, ExitStack() as beside:
