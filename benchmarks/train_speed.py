@@ -186,7 +186,7 @@ def main():
         "--steady-threads",
         type=int,
         default=1,
-        help="torch threads of the steady loss's run: its batch, the pairs beside the windows, shares out where the defaults' does not",
+        help="torch threads of the steady loss's run, whose batch holds the pairs beside the windows (models/README.md: two did not reliably pay)",
     )
     parser.add_argument(
         "--no-before", action="store_true", help="leave out the loop of before #40 (run only where the defaults differ from it)"
